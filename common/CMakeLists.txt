@@ -1,0 +1,28 @@
+# fovea::common — volumes, the wavelet transform, the foveal order (no networking here).
+add_library(fovea_common
+  util/errors.cpp
+  util/parallel.cpp
+  volume/volume.cpp
+  volume/phantom.cpp
+  volume/volume_io.cpp
+  volume/nifti_io.cpp
+  volume/nrrd_io.cpp
+  volume/den_reader.cpp
+  volume/raw_reader.cpp
+  volume/image_stack.cpp
+  wavelet/wavelet_layout.cpp
+  wavelet/s_transform.cpp
+  wavelet/wavelet_volume.cpp
+  wavelet/node_set.cpp
+  wavelet/foveated_octree.cpp
+  foveal/fovea.cpp
+  foveal/foveal_scheduler.cpp
+)
+add_library(fovea::common ALIAS fovea_common)
+target_include_directories(fovea_common PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(fovea_common
+  PUBLIC Threads::Threads
+  PRIVATE NIFTI::niftiio NIFTI::nifti2 fovea::teem OpenImageIO::OpenImageIO
+          nlohmann_json::nlohmann_json ZLIB::ZLIB)
+
+add_subdirectory(tool)

@@ -1,0 +1,56 @@
+#pragma once
+// FoveatedOctree: the piecewise-constant volume that a set of nodes defines (DESIGN.md §2).
+//
+// With all 7 details of a node zero, inverse lifting gives 8 children equal to their parent,
+// so the approximation plus any node set is exactly an octree whose leaves — the
+// super-voxels — are cubes of one value. A cell of level ℓ has side 2^(L−ℓ) voxels: level 0
+// cells are the approximation grid's, level L cells are single voxels. A cell is split when its
+// node, or any node below it, is in the set; each split applies inverse_node once.
+//
+// Leaves wholly inside the padding are dropped: padding is never shown.
+
+#include <span>
+#include <vector>
+
+#include "common/wavelet/node_set.hpp"
+#include "common/wavelet/wavelet_volume.hpp"
+
+namespace fovea::common {
+
+/// One leaf: the cell `cell` of level `level` (side 2^(L−level) voxels, its first voxel at
+/// cell · side) holding one value.
+template <Coefficient C>
+struct SuperVoxel {
+    int level = 0;
+    Position3 cell{0, 0, 0};
+    C value{};
+    bool operator==(const SuperVoxel&) const = default;
+};
+
+template <Coefficient C>
+class FoveatedOctree {
+public:
+    /// Builds the leaves from the level-0 approximation and any node set, in O(m · L) for m
+    /// nodes (plus the approximation cells). Nodes outside the layout's node grids are an
+    /// InvariantError.
+    static FoveatedOctree build(const WaveletHeader& header, std::span<const C> approximation,
+                                const NodeSet<C>& nodes);
+
+    const WaveletHeader& header() const { return m_header; }
+    /// The super-voxels, depth first: level-0 cells in x-fastest order, children by offset.
+    const std::vector<SuperVoxel<C>>& leaves() const { return m_leaves; }
+    /// Side in voxels of a leaf.
+    std::int64_t side(const SuperVoxel<C>& leaf) const {
+        return m_header.layout.block_side(leaf.level);
+    }
+
+    /// Paints every leaf into a volume of the original dims and the source type: the
+    /// foveated volume, voxel for voxel.
+    Volume rasterize() const;
+
+private:
+    WaveletHeader m_header;
+    std::vector<SuperVoxel<C>> m_leaves;
+};
+
+}  // namespace fovea::common

@@ -1,0 +1,39 @@
+# One test binary per unit, mirroring the modules (STYLE.md "Tests").
+include(GoogleTest)
+
+set(FOVEA_DATASETS_DIR "${PROJECT_SOURCE_DIR}/datasets" CACHE PATH "Fetched real data sets")
+
+add_library(fovea_test_support STATIC support/test_support.cpp)
+target_link_libraries(fovea_test_support PUBLIC fovea::common GTest::gtest)
+target_compile_definitions(fovea_test_support PUBLIC
+  FOVEA_DATASETS_DIR="${FOVEA_DATASETS_DIR}"
+  FOVEA_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+# fovea_add_test(NAME SOURCE LABELS... [LIBS ...])
+function(fovea_add_test name source)
+  cmake_parse_arguments(ARG "" "" "LABELS;LIBS" ${ARGN})
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE fovea_test_support GTest::gtest_main ${ARG_LIBS})
+  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+fovea_add_test(test_volume        common/test_volume.cpp        LABELS unit)
+fovea_add_test(test_phantom       common/test_phantom.cpp       LABELS unit)
+fovea_add_test(test_volume_io     common/test_volume_io.cpp     LABELS unit
+               LIBS OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json ZLIB::ZLIB)
+fovea_add_test(test_real_datasets common/test_real_datasets.cpp LABELS integration slow)
+fovea_add_test(test_s_transform   common/test_s_transform.cpp   LABELS unit
+               LIBS nlohmann_json::nlohmann_json)
+fovea_add_test(test_foveated_octree common/test_foveated_octree.cpp LABELS unit)
+fovea_add_test(test_foveal_scheduler common/test_foveal_scheduler.cpp LABELS unit)
+fovea_add_test(test_fovea         common/test_fovea.cpp         LABELS unit)
+
+# CLI runs: fovea-tool is run as a process and its output matched.
+fovea_add_test(test_fovea_tool    common/test_fovea_tool.cpp    LABELS integration
+               LIBS OpenImageIO::OpenImageIO)
+target_compile_definitions(test_fovea_tool PRIVATE FOVEA_TOOL_PATH="$<TARGET_FILE:fovea-tool>")
+add_dependencies(test_fovea_tool fovea-tool)
+
+if(FOVEA_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
