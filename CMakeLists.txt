@@ -19,9 +19,16 @@ add_compile_options(-Wall -Wextra -Wpedantic -Wno-missing-field-initializers)
 # Every third-party dependency is found here, once; modules link what they need.
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
-find_package(NIFTI REQUIRED CONFIG)
-find_package(Teem REQUIRED CONFIG PATHS /usr/lib/Teem-1.12.0 /usr/lib/x86_64-linux-gnu/Teem-1.12.0)
 find_package(OpenImageIO REQUIRED CONFIG)
+# Debian's OpenImageIO target names /usr/include/opencv4, which exists only with OpenCV's
+# headers; fovea uses no OpenCV, so the path is dropped rather than pulling OpenCV in.
+foreach(prop INTERFACE_INCLUDE_DIRECTORIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES)
+  get_target_property(dirs OpenImageIO::OpenImageIO ${prop})
+  if(dirs)
+    list(FILTER dirs EXCLUDE REGEX "opencv")
+    set_target_properties(OpenImageIO::OpenImageIO PROPERTIES ${prop} "${dirs}")
+  endif()
+endforeach()
 find_package(nlohmann_json REQUIRED CONFIG)
 find_package(CLI11 REQUIRED CONFIG)
 if(FOVEA_BUILD_TESTS)
@@ -31,11 +38,22 @@ if(FOVEA_BUILD_BENCH)
   find_package(benchmark REQUIRED)
 endif()
 
-# Teem ships no imported target; wrap it so modules link it like the others.
+# Debian's NIFTIConfig.cmake points at /usr/lib instead of the multiarch folder, so nifticlib
+# is found by hand and wrapped like the others.
+find_path(NIFTI_INCLUDE_DIR nifti2_io.h PATH_SUFFIXES nifti REQUIRED)
+find_library(NIFTI2_LIBRARY nifti2 REQUIRED)
+find_library(NIFTI_ZNZ_LIBRARY znz REQUIRED)
+add_library(fovea_nifti INTERFACE)
+target_include_directories(fovea_nifti INTERFACE ${NIFTI_INCLUDE_DIR})
+target_link_libraries(fovea_nifti INTERFACE ${NIFTI2_LIBRARY} ${NIFTI_ZNZ_LIBRARY} ZLIB::ZLIB m)
+add_library(fovea::nifti ALIAS fovea_nifti)
+
+# Teem's TeemConfig.cmake names its build machine's library path; find it by hand too.
+find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
+find_library(TEEM_LIBRARY teem REQUIRED)
 add_library(fovea_teem INTERFACE)
-target_include_directories(fovea_teem INTERFACE ${Teem_INCLUDE_DIRS})
-target_link_directories(fovea_teem INTERFACE ${Teem_LIBRARY_DIRS})
-target_link_libraries(fovea_teem INTERFACE ${Teem_LIBRARIES})
+target_include_directories(fovea_teem INTERFACE ${TEEM_INCLUDE_DIR})
+target_link_libraries(fovea_teem INTERFACE ${TEEM_LIBRARY})
 add_library(fovea::teem ALIAS fovea_teem)
 
 add_subdirectory(common)

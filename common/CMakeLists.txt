@@ -22,7 +22,7 @@ add_library(fovea::common ALIAS fovea_common)
 target_include_directories(fovea_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(fovea_common
   PUBLIC Threads::Threads
-  PRIVATE NIFTI::niftiio NIFTI::nifti2 fovea::teem OpenImageIO::OpenImageIO
+  PRIVATE fovea::nifti fovea::teem OpenImageIO::OpenImageIO
           nlohmann_json::nlohmann_json ZLIB::ZLIB)
 
 add_subdirectory(tool)
