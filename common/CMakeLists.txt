@@ -2,6 +2,7 @@
 add_library(fovea_common
   util/errors.cpp
   util/parallel.cpp
+  util/large_buffer.cpp
   volume/volume.cpp
   volume/phantom.cpp
   volume/volume_io.cpp

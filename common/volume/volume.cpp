@@ -87,10 +87,10 @@ Volume::Volume(const Dims3& dims, ScalarType type, const Vec3& spacing_mm)
     m_affine = Affine::from_spacing(spacing_mm);
     const auto n = static_cast<std::size_t>(fovea::common::voxel_count(dims));
     switch (type) {
-        case ScalarType::u8: m_samples = std::vector<std::uint8_t>(n); break;
-        case ScalarType::u16: m_samples = std::vector<std::uint16_t>(n); break;
-        case ScalarType::i16: m_samples = std::vector<std::int16_t>(n); break;
-        case ScalarType::f32: m_samples = std::vector<float>(n); break;
+        case ScalarType::u8: m_samples = LargeVector<std::uint8_t>(n); break;
+        case ScalarType::u16: m_samples = LargeVector<std::uint16_t>(n); break;
+        case ScalarType::i16: m_samples = LargeVector<std::int16_t>(n); break;
+        case ScalarType::f32: m_samples = LargeVector<float>(n); break;
     }
 }
 

@@ -19,6 +19,8 @@
 #include <variant>
 #include <vector>
 
+#include "common/util/large_buffer.hpp"
+
 namespace fovea::common {
 
 /// The scalar types fovea stores and streams.
@@ -71,8 +73,8 @@ struct Affine {
 /// A dense scalar volume. Thread safety: const access is safe from many threads.
 class Volume {
 public:
-    using Samples = std::variant<std::vector<std::uint8_t>, std::vector<std::uint16_t>,
-                                 std::vector<std::int16_t>, std::vector<float>>;
+    using Samples = std::variant<LargeVector<std::uint8_t>, LargeVector<std::uint16_t>,
+                                 LargeVector<std::int16_t>, LargeVector<float>>;
 
     Volume() = default;
     /// A zero-filled volume; dims are checked with check_dims ("volume" names it).
@@ -97,11 +99,11 @@ public:
     /// The samples as type T; T must match type() (checked).
     template <class T>
     std::span<T> samples() {
-        return std::span<T>(std::get<std::vector<T>>(m_samples));
+        return std::span<T>(std::get<LargeVector<T>>(m_samples));
     }
     template <class T>
     std::span<const T> samples() const {
-        return std::span<const T>(std::get<std::vector<T>>(m_samples));
+        return std::span<const T>(std::get<LargeVector<T>>(m_samples));
     }
     const Samples& sample_storage() const { return m_samples; }
     Samples& sample_storage() { return m_samples; }
@@ -125,7 +127,7 @@ private:
     Samples m_samples;
 };
 
-/// Calls f(std::vector<T>&) or f(const std::vector<T>&) on the volume's typed samples.
+/// Calls f(LargeVector<T>&) or f(const LargeVector<T>&) on the volume's typed samples.
 template <class F>
 decltype(auto) visit_samples(Volume& v, F&& f) {
     return std::visit(std::forward<F>(f), v.sample_storage());

@@ -85,30 +85,6 @@ void check_grid(std::size_t size, const Dims3& p, int levels) {
 }  // namespace
 
 template <Coefficient C>
-std::array<C, 8> forward_node(const std::array<C, 8>& children) {
-    std::array<C, 8> v = children;
-    for (int axis_bit : {1, 2, 4}) {
-        for (int c = 0; c < 8; ++c) {
-            if (!(c & axis_bit)) lift_forward(v[c], v[c | axis_bit]);
-        }
-    }
-    return v;
-}
-
-template <Coefficient C>
-std::array<C, 8> inverse_node(C parent, const std::array<C, 7>& details) {
-    std::array<C, 8> v{};
-    v[0] = parent;
-    for (int code = 1; code < 8; ++code) v[code] = details[code - 1];
-    for (int axis_bit : {4, 2, 1}) {
-        for (int c = 0; c < 8; ++c) {
-            if (!(c & axis_bit)) lift_inverse(v[c], v[c | axis_bit]);
-        }
-    }
-    return v;
-}
-
-template <Coefficient C>
 void forward_s_transform(std::span<C> grid, const Dims3& padded, int levels, int threads) {
     check_grid(grid.size(), padded, levels);
     for (int j = 1; j <= levels; ++j) {
@@ -124,10 +100,6 @@ void inverse_s_transform(std::span<C> grid, const Dims3& padded, int levels, int
     }
 }
 
-template std::array<std::int32_t, 8> forward_node(const std::array<std::int32_t, 8>&);
-template std::array<float, 8> forward_node(const std::array<float, 8>&);
-template std::array<std::int32_t, 8> inverse_node(std::int32_t, const std::array<std::int32_t, 7>&);
-template std::array<float, 8> inverse_node(float, const std::array<float, 7>&);
 template void forward_s_transform(std::span<std::int32_t>, const Dims3&, int, int);
 template void forward_s_transform(std::span<float>, const Dims3&, int, int);
 template void inverse_s_transform(std::span<std::int32_t>, const Dims3&, int, int);

@@ -59,13 +59,33 @@ constexpr void lift_inverse(C& s, C& d) {
 /// approximation value and the node's 7 details (index code − 1). All-zero details give eight
 /// copies of the parent.
 template <Coefficient C>
-std::array<C, 8> inverse_node(C parent, const std::array<C, 7>& details);
+constexpr std::array<C, 8> inverse_node(C parent, const std::array<C, 7>& details) {
+    std::array<C, 8> v{};
+    v[0] = parent;
+    for (int code = 1; code < 8; ++code) v[code] = details[code - 1];
+    for (int axis_bit : {4, 2, 1}) {
+        for (int c = 0; c < 8; ++c) {
+            if (!(c & axis_bit)) lift_inverse(v[c], v[c | axis_bit]);
+        }
+    }
+    return v;
+}
 
-/// The forward transform of one 2×2×2 block: returns {parent, 7 details} as [0] and [1..7].
+/// The forward transform of one 2×2×2 block, children by offset as above: returns the parent's
+/// approximation in [0] and detail `code` in [code], in place of the children.
 template <Coefficient C>
-std::array<C, 8> forward_node(const std::array<C, 8>& children);
+constexpr std::array<C, 8> forward_node(std::array<C, 8> v) {
+    for (int axis_bit : {1, 2, 4}) {
+        for (int c = 0; c < 8; ++c) {
+            if (!(c & axis_bit)) lift_forward(v[c], v[c | axis_bit]);
+        }
+    }
+    return v;
+}
 
-/// Forward L-level transform of a padded grid (x fastest) in place, interleaved layout. Each
+/// Forward L-level transform of a padded grid (x fastest) in place, interleaved layout: the
+/// plain axis-by-axis form of DESIGN.md §2, kept as the reference for the block-wise transform
+/// of WaveletVolume (the tests check that they agree) and used by the full-grid reconstruction. Each
 /// padded side must be a multiple of 2^L (checked). Runs on `threads` threads (0 = all cores).
 template <Coefficient C>
 void forward_s_transform(std::span<C> grid, const Dims3& padded, int levels, int threads = 0);

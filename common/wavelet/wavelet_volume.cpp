@@ -13,7 +13,7 @@ namespace {
 // Moves coefficients between the interleaved grid and the packed per-node arrays. Forward
 // step j = L − ℓ has sample stride h = 2^(j−1); node p's block starts at 2p·h.
 template <Coefficient C, bool Pack>
-void move_level(std::vector<C>& grid, const WaveletLayout& layout, int level,
+void move_level(LargeVector<C>& grid, const WaveletLayout& layout, int level,
                 std::conditional_t<Pack, C*, const C*> details, int threads) {
     const Dims3 P = layout.padded();
     const Dims3 n = layout.nodes(level);
@@ -44,7 +44,7 @@ void move_level(std::vector<C>& grid, const WaveletLayout& layout, int level,
 }
 
 template <Coefficient C, bool Pack>
-void move_approximation(std::vector<C>& grid, const WaveletLayout& layout,
+void move_approximation(LargeVector<C>& grid, const WaveletLayout& layout,
                         std::conditional_t<Pack, C*, const C*> approximation) {
     const Dims3 P = layout.padded();
     const Dims3 n = layout.approximation_dims();
@@ -60,14 +60,97 @@ void move_approximation(std::vector<C>& grid, const WaveletLayout& layout,
     }
 }
 
+// Block-wise steps: the fast path of the transform. Haar's lifting pairs never cross a
+// 2×2×2 block, so one forward step is forward_node on every block of the current
+// approximation, writing the level's packed details and the next, 8× smaller approximation
+// in one streaming pass; the inverse runs it backwards. Same arithmetic as the axis-by-axis
+// reference (forward_s_transform), which the tests hold it to.
+//
+// Rows of a block: r[oy | oz<<1] is the source row at (y0 + oy, z0 + oz).
+template <Coefficient C, class Row>
+inline void forward_block_row(const std::array<const Row*, 4>& r, std::int64_t blocks,
+                              std::int64_t last_x, C* approx, C* details) {
+    // Blocks whose two x samples both lie inside the source need no clamping.
+    const std::int64_t interior = std::min(blocks, (last_x + 1) / 2);
+    auto block = [&](std::int64_t bx, std::int64_t x0, std::int64_t x1) {
+        const std::array<C, 8> t = forward_node<C>(
+            {static_cast<C>(r[0][x0]), static_cast<C>(r[0][x1]), static_cast<C>(r[1][x0]),
+             static_cast<C>(r[1][x1]), static_cast<C>(r[2][x0]), static_cast<C>(r[2][x1]),
+             static_cast<C>(r[3][x0]), static_cast<C>(r[3][x1])});
+        approx[bx] = t[0];
+        C* d = details + details_per_node * bx;
+        for (int k = 0; k < details_per_node; ++k) d[k] = t[k + 1];
+    };
+    for (std::int64_t bx = 0; bx < interior; ++bx) block(bx, 2 * bx, 2 * bx + 1);
+    for (std::int64_t bx = interior; bx < blocks; ++bx) {
+        block(bx, std::min(2 * bx, last_x), std::min(2 * bx + 1, last_x));
+    }
+}
+
+// One forward step from a source grid of dims `src` (edge-replicated beyond it) to `out` blocks.
+template <Coefficient C, class T>
+void forward_step(const T* source, const Dims3& src, const Dims3& out, C* approx, C* details,
+                  int threads) {
+    parallel_for(0, out[2], [&](std::int64_t z0, std::int64_t z1) {
+        for (std::int64_t bz = z0; bz < z1; ++bz) {
+            for (std::int64_t by = 0; by < out[1]; ++by) {
+                std::array<const T*, 4> rows;
+                for (int o = 0; o < 4; ++o) {
+                    const std::int64_t y = std::min(2 * by + (o & 1), src[1] - 1);
+                    const std::int64_t z = std::min(2 * bz + (o >> 1), src[2] - 1);
+                    rows[o] = source + src[0] * (y + src[1] * z);
+                }
+                const std::int64_t row = out[0] * (by + out[1] * bz);
+                forward_block_row<C>(rows, out[0], src[0] - 1, approx + row,
+                                     details + details_per_node * row);
+            }
+        }
+    }, threads);
+}
+
+// One inverse step from `in` blocks to a grid of dims `dst` (children beyond it are dropped:
+// padding is never shown). Writes samples of type T.
+template <Coefficient C, class T>
+void inverse_step(const C* approx, const C* details, const Dims3& in, T* target,
+                  const Dims3& dst, int threads) {
+    parallel_for(0, in[2], [&](std::int64_t z0, std::int64_t z1) {
+        for (std::int64_t bz = z0; bz < z1; ++bz) {
+            if (2 * bz >= dst[2]) continue;
+            for (std::int64_t by = 0; by < in[1]; ++by) {
+                if (2 * by >= dst[1]) continue;
+                std::array<T*, 4> rows{};
+                std::array<bool, 4> present{};
+                for (int o = 0; o < 4; ++o) {
+                    const std::int64_t y = 2 * by + (o & 1), z = 2 * bz + (o >> 1);
+                    present[o] = y < dst[1] && z < dst[2];
+                    rows[o] = target + dst[0] * (present[o] ? y + dst[1] * z : 0);
+                }
+                const std::int64_t row = in[0] * (by + in[1] * bz);
+                for (std::int64_t bx = 0; bx < in[0] && 2 * bx < dst[0]; ++bx) {
+                    std::array<C, details_per_node> d;
+                    const C* src = details + details_per_node * (row + bx);
+                    for (int k = 0; k < details_per_node; ++k) d[k] = src[k];
+                    const std::array<C, 8> v = inverse_node<C>(approx[row + bx], d);
+                    const bool second_x = 2 * bx + 1 < dst[0];
+                    for (int o = 0; o < 4; ++o) {
+                        if (!present[o]) continue;
+                        rows[o][2 * bx] = sample_from_coefficient<T>(v[2 * o]);
+                        if (second_x) rows[o][2 * bx + 1] = sample_from_coefficient<T>(v[2 * o + 1]);
+                    }
+                }
+            }
+        }
+    }, threads);
+}
+
 }  // namespace
 
 template <Coefficient C>
-std::vector<C> padded_grid(const Volume& volume, const WaveletLayout& layout, int threads) {
+LargeVector<C> padded_grid(const Volume& volume, const WaveletLayout& layout, int threads) {
     const Dims3 d = volume.dims();
     const Dims3 P = layout.padded();
     FOVEA_CHECK(d == layout.dims());
-    std::vector<C> grid(static_cast<std::size_t>(voxel_count(P)));
+    LargeVector<C> grid(static_cast<std::size_t>(voxel_count(P)));
     visit_samples(volume, [&](const auto& samples) {
         parallel_for(0, P[2], [&](std::int64_t z0, std::int64_t z1) {
             for (std::int64_t z = z0; z < z1; ++z) {
@@ -128,12 +211,38 @@ WaveletVolume<C> WaveletVolume<C>::forward(const Volume& volume, int levels, int
     WaveletHeader header{WaveletLayout(volume.dims(), L), volume.type(),
                          volume.spacing(), volume.affine()};
     WaveletVolume result(header);
-    std::vector<C> grid = padded_grid<C>(volume, header.layout, threads);
-    forward_s_transform<C>(grid, header.layout.padded(), L, threads);
-    for (int level = 0; level < L; ++level) {
-        move_level<C, true>(grid, header.layout, level, result.m_details[level].data(), threads);
+    const WaveletLayout& layout = header.layout;
+    if (L == 0) {
+        // No detail level: the approximation is the volume itself.
+        visit_samples(volume, [&](const auto& v) {
+            std::transform(v.begin(), v.end(), result.m_approximation.begin(),
+                           [](auto x) { return static_cast<C>(x); });
+        });
+        return result;
     }
-    move_approximation<C, true>(grid, header.layout, result.m_approximation.data());
+    // Step j = L − ℓ reads the previous approximation (the source for j = 1) and writes level
+    // ℓ's details; intermediate approximations are 1/8, 1/64, … of the volume.
+    LargeVector<C> current, next;
+    for (int level = L - 1; level >= 0; --level) {
+        const Dims3 out = layout.nodes(level);
+        C* approx_out;
+        if (level == 0) {
+            approx_out = result.m_approximation.data();
+        } else {
+            next.assign(static_cast<std::size_t>(voxel_count(out)), C{});
+            approx_out = next.data();
+        }
+        C* details_out = result.m_details[level].data();
+        if (level == L - 1) {
+            visit_samples(volume, [&](const auto& v) {
+                forward_step<C>(v.data(), volume.dims(), out, approx_out, details_out, threads);
+            });
+        } else {
+            forward_step<C>(current.data(), layout.nodes(level + 1), out, approx_out, details_out,
+                            threads);
+        }
+        current.swap(next);
+    }
     return result;
 }
 
@@ -151,13 +260,34 @@ typename WaveletVolume<C>::Details WaveletVolume<C>::node(const NodeKey& key) co
 template <Coefficient C>
 Volume WaveletVolume<C>::inverse(int threads) const {
     const WaveletLayout& layout = m_header.layout;
-    std::vector<C> grid(static_cast<std::size_t>(voxel_count(layout.padded())), C{});
-    for (int level = 0; level < layout.levels(); ++level) {
-        move_level<C, false>(grid, layout, level, m_details[level].data(), threads);
+    const int L = layout.levels();
+    Volume out(layout.dims(), m_header.type, m_header.spacing);
+    out.set_affine(m_header.affine);
+    if (L == 0) {
+        visit_samples(out, [&](auto& v) {
+            using T = typename std::decay_t<decltype(v)>::value_type;
+            std::transform(m_approximation.begin(), m_approximation.end(), v.begin(),
+                           [](C x) { return sample_from_coefficient<T>(x); });
+        });
+        return out;
     }
-    move_approximation<C, false>(grid, layout, m_approximation.data());
-    inverse_s_transform<C>(grid, layout.padded(), layout.levels(), threads);
-    return crop_grid<C>(grid, m_header, threads);
+    LargeVector<C> current(m_approximation.begin(), m_approximation.end()), next;
+    for (int level = 0; level < L; ++level) {
+        const Dims3 in = layout.nodes(level);
+        if (level == L - 1) {
+            visit_samples(out, [&](auto& v) {
+                inverse_step<C>(current.data(), m_details[level].data(), in, v.data(),
+                                layout.dims(), threads);
+            });
+        } else {
+            const Dims3 finer = layout.nodes(level + 1);
+            next.assign(static_cast<std::size_t>(voxel_count(finer)), C{});
+            inverse_step<C>(current.data(), m_details[level].data(), in, next.data(), finer,
+                            threads);
+            current.swap(next);
+        }
+    }
+    return out;
 }
 
 AnyWaveletVolume forward_transform(const Volume& volume, int levels, int threads) {
@@ -174,7 +304,7 @@ Volume reconstruct_volume(const WaveletHeader& header, std::span<const C> approx
     FOVEA_CHECK(static_cast<std::int64_t>(approximation.size()) ==
                 voxel_count(layout.approximation_dims()));
     const Dims3 P = layout.padded();
-    std::vector<C> grid(static_cast<std::size_t>(voxel_count(P)), C{});
+    LargeVector<C> grid(static_cast<std::size_t>(voxel_count(P)), C{});
     move_approximation<C, false>(grid, layout, approximation.data());
     nodes.for_each([&](const NodeKey& key, const auto& details) {
         const Dims3 n = layout.nodes(key.level);
@@ -198,8 +328,8 @@ template Volume reconstruct_volume(const WaveletHeader&, std::span<const std::in
                                    const NodeSet<std::int32_t>&, int);
 template Volume reconstruct_volume(const WaveletHeader&, std::span<const float>,
                                    const NodeSet<float>&, int);
-template std::vector<std::int32_t> padded_grid(const Volume&, const WaveletLayout&, int);
-template std::vector<float> padded_grid(const Volume&, const WaveletLayout&, int);
+template LargeVector<std::int32_t> padded_grid(const Volume&, const WaveletLayout&, int);
+template LargeVector<float> padded_grid(const Volume&, const WaveletLayout&, int);
 template Volume crop_grid(std::span<const std::int32_t>, const WaveletHeader&, int);
 template Volume crop_grid(std::span<const float>, const WaveletHeader&, int);
 

@@ -78,8 +78,8 @@ public:
 
 private:
     WaveletHeader m_header;
-    std::vector<C> m_approximation;
-    std::vector<std::vector<C>> m_details;
+    LargeVector<C> m_approximation;
+    std::vector<LargeVector<C>> m_details;
 };
 
 /// Either coefficient type, chosen by the source's scalar type.
@@ -98,7 +98,7 @@ Volume reconstruct_volume(const WaveletHeader& header, std::span<const C> approx
 /// Interleaved-grid helpers shared by the transform and reconstruction: pad a volume into a
 /// grid of the layout's padded dims, and crop a grid back into a volume of the header's type.
 template <Coefficient C>
-std::vector<C> padded_grid(const Volume& volume, const WaveletLayout& layout, int threads = 0);
+LargeVector<C> padded_grid(const Volume& volume, const WaveletLayout& layout, int threads = 0);
 template <Coefficient C>
 Volume crop_grid(std::span<const C> grid, const WaveletHeader& header, int threads = 0);
 

@@ -172,6 +172,43 @@ INSTANTIATE_TEST_SUITE_P(
                                          Dims3{1, 1, 1}, Dims3{65, 2, 31}),
                        ::testing::Values(-1, 0, 1, 3, 6)));
 
+TEST(STransform, BlockwiseTransformAgreesWithTheAxisByAxisReference) {
+    for (const Dims3 dims : {Dims3{19, 12, 7}, Dims3{32, 32, 32}, Dims3{5, 40, 3}}) {
+        for (int levels : {1, 2, 4}) {
+            const Volume source = test::random_volume(dims, ScalarType::i16, 8);
+            const auto fast = WaveletVolume<std::int32_t>::forward(source, levels);
+            auto grid = padded_grid<std::int32_t>(source, fast.layout());
+            forward_s_transform<std::int32_t>(grid, fast.layout().padded(), levels);
+            const Dims3 P = fast.layout().padded();
+            auto at = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
+                return grid[x + P[0] * (y + P[1] * z)];
+            };
+            for (int level = 0; level < levels; ++level) {
+                const Dims3 n = fast.layout().nodes(level);
+                const std::int64_t h = fast.layout().block_side(level) / 2;
+                for (std::int64_t z = 0; z < n[2]; ++z)
+                    for (std::int64_t y = 0; y < n[1]; ++y)
+                        for (std::int64_t x = 0; x < n[0]; ++x)
+                            for (int code = 1; code < 8; ++code)
+                                ASSERT_EQ(fast.node({level, {x, y, z}})[code - 1],
+                                          at((2 * x + (code & 1)) * h, (2 * y + (code >> 1 & 1)) * h,
+                                             (2 * z + (code >> 2 & 1)) * h))
+                                    << "level " << level << " code " << code;
+            }
+            const Dims3 n0 = fast.layout().approximation_dims();
+            const std::int64_t b = fast.layout().block_side(0);
+            for (std::int64_t z = 0; z < n0[2]; ++z)
+                for (std::int64_t y = 0; y < n0[1]; ++y)
+                    for (std::int64_t x = 0; x < n0[0]; ++x)
+                        ASSERT_EQ(fast.approximation()[x + n0[0] * (y + n0[1] * z)],
+                                  at(x * b, y * b, z * b));
+            // And the reference inverse undoes it.
+            inverse_s_transform<std::int32_t>(grid, P, levels);
+            EXPECT_EQ(grid, padded_grid<std::int32_t>(source, fast.layout()));
+        }
+    }
+}
+
 TEST(STransform, OneThreadEqualsManyThreads) {
     const Volume source = test::random_volume({67, 45, 38}, ScalarType::i16, 3);
     const auto one = WaveletVolume<std::int32_t>::forward(source, 3, 1);

@@ -1,0 +1,43 @@
+#pragma once
+// An allocator for the big flat arrays (volumes, coefficient grids) that asks the kernel to
+// fill the pages up front.
+//
+// Why: a fresh 512 MiB array costs one page fault per 4 KiB page on first touch. On the virtual
+// machines fovea runs on (a firecracker VM here) that is ~1.2 s for 512 MiB, more than the
+// whole 512³ transform; mmap with MAP_POPULATE maps the same memory in ~0.2 s. Small requests
+// go to operator new as usual.
+
+#include <cstddef>
+#include <new>
+#include <vector>
+
+namespace fovea::common {
+
+/// Allocations of at least this many bytes are mmap'ed and populated.
+constexpr std::size_t large_buffer_threshold = std::size_t{4} << 20;
+
+void* allocate_large(std::size_t bytes);
+void deallocate_large(void* p, std::size_t bytes);
+
+/// std::allocator-compatible; stateless, so containers using it swap and move freely.
+template <class T>
+struct LargeBufferAllocator {
+    using value_type = T;
+    LargeBufferAllocator() = default;
+    template <class U>
+    LargeBufferAllocator(const LargeBufferAllocator<U>&) {}
+
+    T* allocate(std::size_t n) {
+        if (n > static_cast<std::size_t>(-1) / sizeof(T)) throw std::bad_alloc();
+        return static_cast<T*>(allocate_large(n * sizeof(T)));
+    }
+    void deallocate(T* p, std::size_t n) { deallocate_large(p, n * sizeof(T)); }
+    template <class U>
+    bool operator==(const LargeBufferAllocator<U>&) const { return true; }
+};
+
+/// A std::vector whose big buffers are populated up front.
+template <class T>
+using LargeVector = std::vector<T, LargeBufferAllocator<T>>;
+
+}  // namespace fovea::common
