@@ -1,4 +1,6 @@
 # One test binary per unit, mirroring the modules (STYLE.md "Tests").
+# Labels: `unit` (fast, no real data), `integration` (real data sets, processes).
+# `ctest -L unit` runs the fast set.
 include(GoogleTest)
 
 set(FOVEA_DATASETS_DIR "${PROJECT_SOURCE_DIR}/datasets" CACHE PATH "Fetched real data sets")
@@ -14,14 +16,15 @@ function(fovea_add_test name source)
   cmake_parse_arguments(ARG "" "" "LABELS;LIBS" ${ARGN})
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE fovea_test_support GTest::gtest_main ${ARG_LIBS})
-  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" DISCOVERY_TIMEOUT 60)
+  # One label a binary: gtest_discover_tests flattens a list given in PROPERTIES.
+  gtest_discover_tests(${name} PROPERTIES LABELS ${ARG_LABELS} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 fovea_add_test(test_volume        common/test_volume.cpp        LABELS unit)
 fovea_add_test(test_phantom       common/test_phantom.cpp       LABELS unit)
 fovea_add_test(test_volume_io     common/test_volume_io.cpp     LABELS unit
                LIBS OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json ZLIB::ZLIB)
-fovea_add_test(test_real_datasets common/test_real_datasets.cpp LABELS integration slow)
+fovea_add_test(test_real_datasets common/test_real_datasets.cpp LABELS integration)
 fovea_add_test(test_s_transform   common/test_s_transform.cpp   LABELS unit
                LIBS nlohmann_json::nlohmann_json)
 fovea_add_test(test_foveated_octree common/test_foveated_octree.cpp LABELS unit)

@@ -6,9 +6,15 @@
 // machines fovea runs on (a firecracker VM here) that is ~1.2 s for 512 MiB, more than the
 // whole 512³ transform; mmap with MAP_POPULATE maps the same memory in ~0.2 s. Small requests
 // go to operator new as usual.
+//
+// Memory comes back zeroed (mmap's pages are, small blocks are cleared), so the allocator
+// default-initialises instead of value-initialising: `LargeVector<int> v(n)` is n zeros without a
+// single-threaded zeroing pass, and the first real writes — which cost the most here — happen
+// in whatever parallel loop fills the array.
 
 #include <cstddef>
 #include <new>
+#include <utility>
 #include <vector>
 
 namespace fovea::common {
@@ -16,6 +22,7 @@ namespace fovea::common {
 /// Allocations of at least this many bytes are mmap'ed and populated.
 constexpr std::size_t large_buffer_threshold = std::size_t{4} << 20;
 
+/// `bytes` of zeroed memory; throws std::bad_alloc.
 void* allocate_large(std::size_t bytes);
 void deallocate_large(void* p, std::size_t bytes);
 
@@ -32,6 +39,15 @@ struct LargeBufferAllocator {
         return static_cast<T*>(allocate_large(n * sizeof(T)));
     }
     void deallocate(T* p, std::size_t n) { deallocate_large(p, n * sizeof(T)); }
+    /// Default-initialises (the memory is already zero); other constructions as usual.
+    template <class U, class... Args>
+    void construct(U* p, Args&&... args) {
+        if constexpr (sizeof...(Args) == 0) {
+            ::new (static_cast<void*>(p)) U;
+        } else {
+            ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+        }
+    }
     template <class U>
     bool operator==(const LargeBufferAllocator<U>&) const { return true; }
 };

@@ -192,11 +192,12 @@ Volume crop_grid(std::span<const C> grid, const WaveletHeader& header, int threa
 template <Coefficient C>
 WaveletVolume<C>::WaveletVolume(const WaveletHeader& header) : m_header(header) {
     const WaveletLayout& layout = m_header.layout;
-    m_approximation.assign(static_cast<std::size_t>(voxel_count(layout.approximation_dims())), C{});
+    // LargeVector(n) is n zeros; the first writes land in the transform's parallel loops.
+    m_approximation = LargeVector<C>(static_cast<std::size_t>(voxel_count(layout.approximation_dims())));
     m_details.resize(static_cast<std::size_t>(layout.levels()));
     for (int level = 0; level < layout.levels(); ++level) {
-        m_details[level].assign(
-            static_cast<std::size_t>(voxel_count(layout.nodes(level)) * details_per_node), C{});
+        m_details[level] =
+            LargeVector<C>(static_cast<std::size_t>(voxel_count(layout.nodes(level)) * details_per_node));
     }
 }
 
@@ -229,7 +230,7 @@ WaveletVolume<C> WaveletVolume<C>::forward(const Volume& volume, int levels, int
         if (level == 0) {
             approx_out = result.m_approximation.data();
         } else {
-            next.assign(static_cast<std::size_t>(voxel_count(out)), C{});
+            next = LargeVector<C>(static_cast<std::size_t>(voxel_count(out)));
             approx_out = next.data();
         }
         C* details_out = result.m_details[level].data();
@@ -281,7 +282,7 @@ Volume WaveletVolume<C>::inverse(int threads) const {
             });
         } else {
             const Dims3 finer = layout.nodes(level + 1);
-            next.assign(static_cast<std::size_t>(voxel_count(finer)), C{});
+            next = LargeVector<C>(static_cast<std::size_t>(voxel_count(finer)));
             inverse_step<C>(current.data(), m_details[level].data(), in, next.data(), finer,
                             threads);
             current.swap(next);
