@@ -15,8 +15,8 @@ std::vector<std::string_view> split_commas(std::string_view text) {
     std::size_t start = 0;
     while (true) {
         const std::size_t comma = text.find(',', start);
-        parts.push_back(text.substr(start, comma == std::string_view::npos ? text.npos
-                                                                            : comma - start));
+        parts.push_back(
+            text.substr(start, comma == std::string_view::npos ? text.npos : comma - start));
         if (comma == std::string_view::npos) break;
         start = comma + 1;
     }

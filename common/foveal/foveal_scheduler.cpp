@@ -58,8 +58,7 @@ double foveal_distance(const LevelGrid<D>& grid, int level,
 
 template <std::size_t D>
 double effective_foveal_distance(const LevelGrid<D>& grid, int level,
-                                 std::array<std::int64_t, D> position,
-                                 const FoveaPoint<D>& fovea) {
+                                 std::array<std::int64_t, D> position, const FoveaPoint<D>& fovea) {
     double rho = foveal_distance(grid, level, position, fovea);
     for (int l = level - 1; l >= 0; --l) {
         for (auto& c : position) c /= 2;
@@ -69,8 +68,7 @@ double effective_foveal_distance(const LevelGrid<D>& grid, int level,
 }
 
 template <std::size_t D>
-FovealScheduler<D>::FovealScheduler(LevelGrid<D> grid, const FoveaPoint<D>& fovea,
-                                    double stop_rate)
+FovealScheduler<D>::FovealScheduler(LevelGrid<D> grid, const FoveaPoint<D>& fovea, double stop_rate)
     : m_grid(std::move(grid)), m_stop_rate(stop_rate) {
     FOVEA_CHECK(m_grid.counts.size() == m_grid.block_side.size());
     if (!(stop_rate > 0)) throw UsageError("stop rate must be > 0");

@@ -66,7 +66,7 @@ double effective_foveal_distance(const LevelGrid<D>& grid, int level,
 /// Thread safety: none; one session owns one scheduler.
 template <std::size_t D>
 class FovealScheduler {
-public:
+  public:
     /// `stop_rate` > 0: nodes with ρ_eff ≥ stop_rate are not yielded (infinity: all nodes).
     FovealScheduler(LevelGrid<D> grid, const FoveaPoint<D>& fovea,
                     double stop_rate = std::numeric_limits<double>::infinity());
@@ -95,7 +95,7 @@ public:
     std::uint64_t total_count() const { return m_total; }
     bool is_sent(int level, const std::array<std::int64_t, D>& position) const;
 
-private:
+  private:
     void load_shell(int shell);
     void advance_past_empty_shells();
     std::uint64_t flat_index(int level, const std::array<std::int64_t, D>& position) const;

@@ -84,7 +84,10 @@ int run_transform(const Volume& v, int requested_levels, int threads, std::ostre
         << std::setprecision(3) << "inverse_s: " << inverse_s << " (" << std::setprecision(1)
         << mvox / inverse_s << " Mvoxel/s)\n"
         << std::setprecision(9) << "max_abs_error: " << worst << "\n"
-        << "round_trip: " << (lossless ? "lossless" : ok ? "within 1e-6 of the range" : "FAILED")
+        << "round_trip: "
+        << (lossless ? "lossless"
+            : ok     ? "within 1e-6 of the range"
+                     : "FAILED")
         << "\n";
     if (!ok) err << "fovea-tool: round trip of " << v.source() << " is not exact\n";
     return ok ? 0 : 1;
@@ -162,8 +165,10 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
     fv->excludes(fm);
     foveate_cmd->add_option("--rate", rate, "foveal rate r > 0 (inf: everything)")->required();
     foveate_cmd->add_option("--slice", slice, "write slice AXIS=K as an image instead");
-    foveate_cmd->add_option("--out", out_path, "output: .nrrd/.nhdr/.nii/.nii.gz, or an image "
-                                               "with --slice")
+    foveate_cmd
+        ->add_option("--out", out_path,
+                     "output: .nrrd/.nhdr/.nii/.nii.gz, or an image "
+                     "with --slice")
         ->required();
 
     try {
@@ -206,7 +211,8 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
             [&](const auto& w) { return foveate(w, fovea_from_voxel(voxel), rate, out); }, wv);
         if (slice_request) {
             const auto [lo, hi] = volume.value_range();
-            write_slice_image(foveated, slice_request->axis, slice_request->index, out_path, lo, hi);
+            write_slice_image(foveated, slice_request->axis, slice_request->index, out_path, lo,
+                              hi);
         } else {
             write_volume(foveated, out_path);
         }

@@ -13,19 +13,19 @@ namespace fovea::common {
 
 /// A file or data set that cannot be read as what it claims to be.
 class FormatError : public std::runtime_error {
-public:
+  public:
     using std::runtime_error::runtime_error;
 };
 
 /// A command-line argument or configuration value that is out of its domain.
 class UsageError : public std::runtime_error {
-public:
+  public:
     using std::runtime_error::runtime_error;
 };
 
 /// An internal invariant that did not hold: a bug, never the user's input.
 class InvariantError : public std::logic_error {
-public:
+  public:
     using std::logic_error::logic_error;
 };
 
@@ -33,7 +33,7 @@ public:
 
 }  // namespace fovea::common
 
-#define FOVEA_CHECK(condition)                                                 \
-    do {                                                                       \
+#define FOVEA_CHECK(condition)                                                         \
+    do {                                                                               \
         if (!(condition)) ::fovea::common::fail_check(#condition, __FILE__, __LINE__); \
     } while (false)

@@ -8,8 +8,8 @@ namespace fovea::common {
 
 void* allocate_large(std::size_t bytes) {
     if (bytes < large_buffer_threshold) return std::memset(::operator new(bytes), 0, bytes);
-    void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_POPULATE,
-                   -1, 0);
+    void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE,
+                   MAP_PRIVATE | MAP_ANONYMOUS | MAP_POPULATE, -1, 0);
     if (p == MAP_FAILED) throw std::bad_alloc();
     return p;
 }

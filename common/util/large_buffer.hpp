@@ -49,7 +49,9 @@ struct LargeBufferAllocator {
         }
     }
     template <class U>
-    bool operator==(const LargeBufferAllocator<U>&) const { return true; }
+    bool operator==(const LargeBufferAllocator<U>&) const {
+        return true;
+    }
 };
 
 /// A std::vector whose big buffers are populated up front.

@@ -10,10 +10,14 @@ namespace fovea::common {
 
 std::string_view to_string(ScalarType type) {
     switch (type) {
-        case ScalarType::u8: return "u8";
-        case ScalarType::u16: return "u16";
-        case ScalarType::i16: return "i16";
-        case ScalarType::f32: return "f32";
+        case ScalarType::u8:
+            return "u8";
+        case ScalarType::u16:
+            return "u16";
+        case ScalarType::i16:
+            return "i16";
+        case ScalarType::f32:
+            return "f32";
     }
     return "unknown";
 }
@@ -28,10 +32,13 @@ std::optional<ScalarType> parse_scalar_type(std::string_view name) {
 
 std::size_t bytes_per_sample(ScalarType type) {
     switch (type) {
-        case ScalarType::u8: return 1;
+        case ScalarType::u8:
+            return 1;
         case ScalarType::u16:
-        case ScalarType::i16: return 2;
-        case ScalarType::f32: return 4;
+        case ScalarType::i16:
+            return 2;
+        case ScalarType::f32:
+            return 4;
     }
     return 0;
 }
@@ -87,10 +94,18 @@ Volume::Volume(const Dims3& dims, ScalarType type, const Vec3& spacing_mm)
     m_affine = Affine::from_spacing(spacing_mm);
     const auto n = static_cast<std::size_t>(fovea::common::voxel_count(dims));
     switch (type) {
-        case ScalarType::u8: m_samples = LargeVector<std::uint8_t>(n); break;
-        case ScalarType::u16: m_samples = LargeVector<std::uint16_t>(n); break;
-        case ScalarType::i16: m_samples = LargeVector<std::int16_t>(n); break;
-        case ScalarType::f32: m_samples = LargeVector<float>(n); break;
+        case ScalarType::u8:
+            m_samples = LargeVector<std::uint8_t>(n);
+            break;
+        case ScalarType::u16:
+            m_samples = LargeVector<std::uint16_t>(n);
+            break;
+        case ScalarType::i16:
+            m_samples = LargeVector<std::int16_t>(n);
+            break;
+        case ScalarType::f32:
+            m_samples = LargeVector<float>(n);
+            break;
     }
 }
 

@@ -72,7 +72,7 @@ struct Affine {
 
 /// A dense scalar volume. Thread safety: const access is safe from many threads.
 class Volume {
-public:
+  public:
     using Samples = std::variant<LargeVector<std::uint8_t>, LargeVector<std::uint16_t>,
                                  LargeVector<std::int16_t>, LargeVector<float>>;
 
@@ -118,7 +118,7 @@ public:
 
     bool operator==(const Volume& other) const;
 
-private:
+  private:
     Dims3 m_dims{0, 0, 0};
     ScalarType m_type = ScalarType::u8;
     Vec3 m_spacing{1, 1, 1};

@@ -33,9 +33,10 @@ struct Builder {
         const std::array<C, 8> children =
             inverse_node<C>(value, details ? *details : std::array<C, 7>{});
         for (int o = 0; o < 8; ++o) {
-            visit(level + 1, {2 * cell[0] + (o & 1), 2 * cell[1] + ((o >> 1) & 1),
-                              2 * cell[2] + ((o >> 2) & 1)},
-                  children[o]);
+            visit(
+                level + 1,
+                {2 * cell[0] + (o & 1), 2 * cell[1] + ((o >> 1) & 1), 2 * cell[2] + ((o >> 2) & 1)},
+                children[o]);
         }
     }
 };

@@ -29,7 +29,7 @@ struct SuperVoxel {
 
 template <Coefficient C>
 class FoveatedOctree {
-public:
+  public:
     /// Builds the leaves from the level-0 approximation and any node set, in O(m · L) for m
     /// nodes (plus the approximation cells). Nodes outside the layout's node grids are an
     /// InvariantError.
@@ -48,7 +48,7 @@ public:
     /// foveated volume, voxel for voxel.
     Volume rasterize() const;
 
-private:
+  private:
     WaveletHeader m_header;
     std::vector<SuperVoxel<C>> m_leaves;
 };

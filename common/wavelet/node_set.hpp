@@ -31,7 +31,7 @@ NodeKey unpack_node_key(std::uint64_t packed);
 /// A sparse set of nodes with details. Thread safety: none; one writer, or readers only.
 template <Coefficient C>
 class NodeSet {
-public:
+  public:
     using Details = std::array<C, details_per_node>;
 
     /// Adds a node; returns false (and changes nothing) when it is already present.
@@ -63,7 +63,7 @@ public:
         for (std::size_t i = 0; i < m_keys.size(); ++i) f(unpack_node_key(m_keys[i]), m_details[i]);
     }
 
-private:
+  private:
     std::unordered_map<std::uint64_t, std::uint32_t> m_slots;
     std::vector<std::uint64_t> m_keys;
     std::vector<Details> m_details;

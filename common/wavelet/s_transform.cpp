@@ -12,11 +12,17 @@ template <Coefficient C, bool Forward>
 inline void lift_rows(C* a, C* b, std::int64_t count, std::int64_t stride) {
     if (stride == 1) {
         for (std::int64_t i = 0; i < count; ++i) {
-            if constexpr (Forward) lift_forward(a[i], b[i]); else lift_inverse(a[i], b[i]);
+            if constexpr (Forward)
+                lift_forward(a[i], b[i]);
+            else
+                lift_inverse(a[i], b[i]);
         }
     } else {
         for (std::int64_t i = 0; i < count * stride; i += stride) {
-            if constexpr (Forward) lift_forward(a[i], b[i]); else lift_inverse(a[i], b[i]);
+            if constexpr (Forward)
+                lift_forward(a[i], b[i]);
+            else
+                lift_inverse(a[i], b[i]);
         }
     }
 }
@@ -29,41 +35,50 @@ void transform_step(C* grid, const Dims3& p, std::int64_t h, int threads) {
     const std::int64_t samples_x = nx / h;  // samples per row at this step
 
     auto pass_x = [&] {
-        parallel_for(0, nz / h, [&](std::int64_t z0, std::int64_t z1) {
-            for (std::int64_t zi = z0; zi < z1; ++zi) {
-                for (std::int64_t y = 0; y < ny; y += h) {
-                    C* r = grid + zi * h * plane + y * row;
-                    // Pairs are (2k·h, (2k+1)·h): a de-interleave, so a plain pair loop.
-                    for (std::int64_t k = 0; k < samples_x / 2; ++k) {
-                        if constexpr (Forward) {
-                            lift_forward(r[2 * k * h], r[(2 * k + 1) * h]);
-                        } else {
-                            lift_inverse(r[2 * k * h], r[(2 * k + 1) * h]);
+        parallel_for(
+            0, nz / h,
+            [&](std::int64_t z0, std::int64_t z1) {
+                for (std::int64_t zi = z0; zi < z1; ++zi) {
+                    for (std::int64_t y = 0; y < ny; y += h) {
+                        C* r = grid + zi * h * plane + y * row;
+                        // Pairs are (2k·h, (2k+1)·h): a de-interleave, so a plain pair loop.
+                        for (std::int64_t k = 0; k < samples_x / 2; ++k) {
+                            if constexpr (Forward) {
+                                lift_forward(r[2 * k * h], r[(2 * k + 1) * h]);
+                            } else {
+                                lift_inverse(r[2 * k * h], r[(2 * k + 1) * h]);
+                            }
                         }
                     }
                 }
-            }
-        }, threads);
+            },
+            threads);
     };
     auto pass_y = [&] {
-        parallel_for(0, nz / h, [&](std::int64_t z0, std::int64_t z1) {
-            for (std::int64_t zi = z0; zi < z1; ++zi) {
-                C* pl = grid + zi * h * plane;
-                for (std::int64_t y = 0; y < ny; y += 2 * h) {
-                    lift_rows<C, Forward>(pl + y * row, pl + (y + h) * row, samples_x, h);
+        parallel_for(
+            0, nz / h,
+            [&](std::int64_t z0, std::int64_t z1) {
+                for (std::int64_t zi = z0; zi < z1; ++zi) {
+                    C* pl = grid + zi * h * plane;
+                    for (std::int64_t y = 0; y < ny; y += 2 * h) {
+                        lift_rows<C, Forward>(pl + y * row, pl + (y + h) * row, samples_x, h);
+                    }
                 }
-            }
-        }, threads);
+            },
+            threads);
     };
     auto pass_z = [&] {
-        parallel_for(0, ny / h, [&](std::int64_t y0, std::int64_t y1) {
-            for (std::int64_t yi = y0; yi < y1; ++yi) {
-                C* r = grid + yi * h * row;
-                for (std::int64_t z = 0; z < nz; z += 2 * h) {
-                    lift_rows<C, Forward>(r + z * plane, r + (z + h) * plane, samples_x, h);
+        parallel_for(
+            0, ny / h,
+            [&](std::int64_t y0, std::int64_t y1) {
+                for (std::int64_t yi = y0; yi < y1; ++yi) {
+                    C* r = grid + yi * h * row;
+                    for (std::int64_t z = 0; z < nz; z += 2 * h) {
+                        lift_rows<C, Forward>(r + z * plane, r + (z + h) * plane, samples_x, h);
+                    }
                 }
-            }
-        }, threads);
+            },
+            threads);
     };
     if constexpr (Forward) {
         pass_x();

@@ -85,8 +85,8 @@ constexpr std::array<C, 8> forward_node(std::array<C, 8> v) {
 
 /// Forward L-level transform of a padded grid (x fastest) in place, interleaved layout: the
 /// plain axis-by-axis form of DESIGN.md §2, kept as the reference for the block-wise transform
-/// of WaveletVolume (the tests check that they agree) and used by the full-grid reconstruction. Each
-/// padded side must be a multiple of 2^L (checked). Runs on `threads` threads (0 = all cores).
+/// of WaveletVolume (the tests check that they agree) and used by the full-grid reconstruction.
+/// Each padded side must be a multiple of 2^L (checked). Runs on `threads` threads (0 = all cores).
 template <Coefficient C>
 void forward_s_transform(std::span<C> grid, const Dims3& padded, int levels, int threads = 0);
 

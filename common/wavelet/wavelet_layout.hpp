@@ -30,7 +30,7 @@ using Position3 = std::array<std::int64_t, 3>;
 
 /// Levels, padded dims and node grids of one transformed volume.
 class WaveletLayout {
-public:
+  public:
     WaveletLayout() = default;
     /// `levels` in [0, max_levels]; throws UsageError outside it. dims must pass check_dims.
     WaveletLayout(const Dims3& dims, int levels);
@@ -60,7 +60,7 @@ public:
 
     bool operator==(const WaveletLayout&) const = default;
 
-private:
+  private:
     Dims3 m_dims{0, 0, 0};
     Dims3 m_padded{0, 0, 0};
     int m_levels = 0;

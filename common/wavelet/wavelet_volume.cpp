@@ -21,26 +21,29 @@ void move_level(LargeVector<C>& grid, const WaveletLayout& layout, int level,
     const std::int64_t row = P[0], plane = P[0] * P[1];
     std::int64_t offsets[details_per_node];
     for (int code = 1; code < 8; ++code) {
-        offsets[code - 1] = ((code & 1) ? h : 0) + ((code & 2) ? h * row : 0) +
-                            ((code & 4) ? h * plane : 0);
+        offsets[code - 1] =
+            ((code & 1) ? h : 0) + ((code & 2) ? h * row : 0) + ((code & 4) ? h * plane : 0);
     }
-    parallel_for(0, n[2], [&](std::int64_t z0, std::int64_t z1) {
-        for (std::int64_t z = z0; z < z1; ++z) {
-            for (std::int64_t y = 0; y < n[1]; ++y) {
-                for (std::int64_t x = 0; x < n[0]; ++x) {
-                    const std::int64_t base = 2 * h * (x + y * row + z * plane);
-                    auto* node = details + details_per_node * (x + n[0] * (y + n[1] * z));
-                    for (int k = 0; k < details_per_node; ++k) {
-                        if constexpr (Pack) {
-                            node[k] = grid[base + offsets[k]];
-                        } else {
-                            grid[base + offsets[k]] = node[k];
+    parallel_for(
+        0, n[2],
+        [&](std::int64_t z0, std::int64_t z1) {
+            for (std::int64_t z = z0; z < z1; ++z) {
+                for (std::int64_t y = 0; y < n[1]; ++y) {
+                    for (std::int64_t x = 0; x < n[0]; ++x) {
+                        const std::int64_t base = 2 * h * (x + y * row + z * plane);
+                        auto* node = details + details_per_node * (x + n[0] * (y + n[1] * z));
+                        for (int k = 0; k < details_per_node; ++k) {
+                            if constexpr (Pack) {
+                                node[k] = grid[base + offsets[k]];
+                            } else {
+                                grid[base + offsets[k]] = node[k];
+                            }
                         }
                     }
                 }
             }
-        }
-    }, threads);
+        },
+        threads);
 }
 
 template <Coefficient C, bool Pack>
@@ -54,7 +57,10 @@ void move_approximation(LargeVector<C>& grid, const WaveletLayout& layout,
             for (std::int64_t x = 0; x < n[0]; ++x) {
                 C& g = grid[b * (x + P[0] * (y + P[1] * z))];
                 const std::int64_t i = x + n[0] * (y + n[1] * z);
-                if constexpr (Pack) approximation[i] = g; else g = approximation[i];
+                if constexpr (Pack)
+                    approximation[i] = g;
+                else
+                    g = approximation[i];
             }
         }
     }
@@ -91,56 +97,63 @@ inline void forward_block_row(const std::array<const Row*, 4>& r, std::int64_t b
 template <Coefficient C, class T>
 void forward_step(const T* source, const Dims3& src, const Dims3& out, C* approx, C* details,
                   int threads) {
-    parallel_for(0, out[2], [&](std::int64_t z0, std::int64_t z1) {
-        for (std::int64_t bz = z0; bz < z1; ++bz) {
-            for (std::int64_t by = 0; by < out[1]; ++by) {
-                std::array<const T*, 4> rows;
-                for (int o = 0; o < 4; ++o) {
-                    const std::int64_t y = std::min(2 * by + (o & 1), src[1] - 1);
-                    const std::int64_t z = std::min(2 * bz + (o >> 1), src[2] - 1);
-                    rows[o] = source + src[0] * (y + src[1] * z);
+    parallel_for(
+        0, out[2],
+        [&](std::int64_t z0, std::int64_t z1) {
+            for (std::int64_t bz = z0; bz < z1; ++bz) {
+                for (std::int64_t by = 0; by < out[1]; ++by) {
+                    std::array<const T*, 4> rows;
+                    for (int o = 0; o < 4; ++o) {
+                        const std::int64_t y = std::min(2 * by + (o & 1), src[1] - 1);
+                        const std::int64_t z = std::min(2 * bz + (o >> 1), src[2] - 1);
+                        rows[o] = source + src[0] * (y + src[1] * z);
+                    }
+                    const std::int64_t row = out[0] * (by + out[1] * bz);
+                    forward_block_row<C>(rows, out[0], src[0] - 1, approx + row,
+                                         details + details_per_node * row);
                 }
-                const std::int64_t row = out[0] * (by + out[1] * bz);
-                forward_block_row<C>(rows, out[0], src[0] - 1, approx + row,
-                                     details + details_per_node * row);
             }
-        }
-    }, threads);
+        },
+        threads);
 }
 
 // One inverse step from `in` blocks to a grid of dims `dst` (children beyond it are dropped:
 // padding is never shown). Writes samples of type T.
 template <Coefficient C, class T>
-void inverse_step(const C* approx, const C* details, const Dims3& in, T* target,
-                  const Dims3& dst, int threads) {
-    parallel_for(0, in[2], [&](std::int64_t z0, std::int64_t z1) {
-        for (std::int64_t bz = z0; bz < z1; ++bz) {
-            if (2 * bz >= dst[2]) continue;
-            for (std::int64_t by = 0; by < in[1]; ++by) {
-                if (2 * by >= dst[1]) continue;
-                std::array<T*, 4> rows{};
-                std::array<bool, 4> present{};
-                for (int o = 0; o < 4; ++o) {
-                    const std::int64_t y = 2 * by + (o & 1), z = 2 * bz + (o >> 1);
-                    present[o] = y < dst[1] && z < dst[2];
-                    rows[o] = target + dst[0] * (present[o] ? y + dst[1] * z : 0);
-                }
-                const std::int64_t row = in[0] * (by + in[1] * bz);
-                for (std::int64_t bx = 0; bx < in[0] && 2 * bx < dst[0]; ++bx) {
-                    std::array<C, details_per_node> d;
-                    const C* src = details + details_per_node * (row + bx);
-                    for (int k = 0; k < details_per_node; ++k) d[k] = src[k];
-                    const std::array<C, 8> v = inverse_node<C>(approx[row + bx], d);
-                    const bool second_x = 2 * bx + 1 < dst[0];
+void inverse_step(const C* approx, const C* details, const Dims3& in, T* target, const Dims3& dst,
+                  int threads) {
+    parallel_for(
+        0, in[2],
+        [&](std::int64_t z0, std::int64_t z1) {
+            for (std::int64_t bz = z0; bz < z1; ++bz) {
+                if (2 * bz >= dst[2]) continue;
+                for (std::int64_t by = 0; by < in[1]; ++by) {
+                    if (2 * by >= dst[1]) continue;
+                    std::array<T*, 4> rows{};
+                    std::array<bool, 4> present{};
                     for (int o = 0; o < 4; ++o) {
-                        if (!present[o]) continue;
-                        rows[o][2 * bx] = sample_from_coefficient<T>(v[2 * o]);
-                        if (second_x) rows[o][2 * bx + 1] = sample_from_coefficient<T>(v[2 * o + 1]);
+                        const std::int64_t y = 2 * by + (o & 1), z = 2 * bz + (o >> 1);
+                        present[o] = y < dst[1] && z < dst[2];
+                        rows[o] = target + dst[0] * (present[o] ? y + dst[1] * z : 0);
+                    }
+                    const std::int64_t row = in[0] * (by + in[1] * bz);
+                    for (std::int64_t bx = 0; bx < in[0] && 2 * bx < dst[0]; ++bx) {
+                        std::array<C, details_per_node> d;
+                        const C* src = details + details_per_node * (row + bx);
+                        for (int k = 0; k < details_per_node; ++k) d[k] = src[k];
+                        const std::array<C, 8> v = inverse_node<C>(approx[row + bx], d);
+                        const bool second_x = 2 * bx + 1 < dst[0];
+                        for (int o = 0; o < 4; ++o) {
+                            if (!present[o]) continue;
+                            rows[o][2 * bx] = sample_from_coefficient<T>(v[2 * o]);
+                            if (second_x)
+                                rows[o][2 * bx + 1] = sample_from_coefficient<T>(v[2 * o + 1]);
+                        }
                     }
                 }
             }
-        }
-    }, threads);
+        },
+        threads);
 }
 
 }  // namespace
@@ -152,18 +165,22 @@ LargeVector<C> padded_grid(const Volume& volume, const WaveletLayout& layout, in
     FOVEA_CHECK(d == layout.dims());
     LargeVector<C> grid(static_cast<std::size_t>(voxel_count(P)));
     visit_samples(volume, [&](const auto& samples) {
-        parallel_for(0, P[2], [&](std::int64_t z0, std::int64_t z1) {
-            for (std::int64_t z = z0; z < z1; ++z) {
-                const std::int64_t sz = std::min(z, d[2] - 1);
-                for (std::int64_t y = 0; y < P[1]; ++y) {
-                    const std::int64_t sy = std::min(y, d[1] - 1);
-                    const auto* src = samples.data() + d[0] * (sy + d[1] * sz);
-                    C* dst = grid.data() + P[0] * (y + P[1] * z);
-                    for (std::int64_t x = 0; x < d[0]; ++x) dst[x] = static_cast<C>(src[x]);
-                    for (std::int64_t x = d[0]; x < P[0]; ++x) dst[x] = static_cast<C>(src[d[0] - 1]);
+        parallel_for(
+            0, P[2],
+            [&](std::int64_t z0, std::int64_t z1) {
+                for (std::int64_t z = z0; z < z1; ++z) {
+                    const std::int64_t sz = std::min(z, d[2] - 1);
+                    for (std::int64_t y = 0; y < P[1]; ++y) {
+                        const std::int64_t sy = std::min(y, d[1] - 1);
+                        const auto* src = samples.data() + d[0] * (sy + d[1] * sz);
+                        C* dst = grid.data() + P[0] * (y + P[1] * z);
+                        for (std::int64_t x = 0; x < d[0]; ++x) dst[x] = static_cast<C>(src[x]);
+                        for (std::int64_t x = d[0]; x < P[0]; ++x)
+                            dst[x] = static_cast<C>(src[d[0] - 1]);
+                    }
                 }
-            }
-        }, threads);
+            },
+            threads);
     });
     return grid;
 }
@@ -176,15 +193,19 @@ Volume crop_grid(std::span<const C> grid, const WaveletHeader& header, int threa
     out.set_affine(header.affine);
     visit_samples(out, [&](auto& samples) {
         using T = typename std::decay_t<decltype(samples)>::value_type;
-        parallel_for(0, d[2], [&](std::int64_t z0, std::int64_t z1) {
-            for (std::int64_t z = z0; z < z1; ++z) {
-                for (std::int64_t y = 0; y < d[1]; ++y) {
-                    const C* src = grid.data() + P[0] * (y + P[1] * z);
-                    T* dst = samples.data() + d[0] * (y + d[1] * z);
-                    for (std::int64_t x = 0; x < d[0]; ++x) dst[x] = sample_from_coefficient<T>(src[x]);
+        parallel_for(
+            0, d[2],
+            [&](std::int64_t z0, std::int64_t z1) {
+                for (std::int64_t z = z0; z < z1; ++z) {
+                    for (std::int64_t y = 0; y < d[1]; ++y) {
+                        const C* src = grid.data() + P[0] * (y + P[1] * z);
+                        T* dst = samples.data() + d[0] * (y + d[1] * z);
+                        for (std::int64_t x = 0; x < d[0]; ++x)
+                            dst[x] = sample_from_coefficient<T>(src[x]);
+                    }
                 }
-            }
-        }, threads);
+            },
+            threads);
     });
     return out;
 }
@@ -193,11 +214,12 @@ template <Coefficient C>
 WaveletVolume<C>::WaveletVolume(const WaveletHeader& header) : m_header(header) {
     const WaveletLayout& layout = m_header.layout;
     // LargeVector(n) is n zeros; the first writes land in the transform's parallel loops.
-    m_approximation = LargeVector<C>(static_cast<std::size_t>(voxel_count(layout.approximation_dims())));
+    m_approximation =
+        LargeVector<C>(static_cast<std::size_t>(voxel_count(layout.approximation_dims())));
     m_details.resize(static_cast<std::size_t>(layout.levels()));
     for (int level = 0; level < layout.levels(); ++level) {
-        m_details[level] =
-            LargeVector<C>(static_cast<std::size_t>(voxel_count(layout.nodes(level)) * details_per_node));
+        m_details[level] = LargeVector<C>(
+            static_cast<std::size_t>(voxel_count(layout.nodes(level)) * details_per_node));
     }
 }
 
@@ -209,8 +231,8 @@ WaveletVolume<C> WaveletVolume<C>::forward(const Volume& volume, int levels, int
                          " volume does not transform into this coefficient type");
     }
     const int L = levels < 0 ? WaveletLayout::default_levels(volume.dims()) : levels;
-    WaveletHeader header{WaveletLayout(volume.dims(), L), volume.type(),
-                         volume.spacing(), volume.affine()};
+    WaveletHeader header{WaveletLayout(volume.dims(), L), volume.type(), volume.spacing(),
+                         volume.affine()};
     WaveletVolume result(header);
     const WaveletLayout& layout = header.layout;
     if (L == 0) {

@@ -53,7 +53,7 @@ T sample_from_coefficient(C value) {
 
 template <Coefficient C>
 class WaveletVolume {
-public:
+  public:
     using Details = std::array<C, details_per_node>;
 
     /// Pads `volume` (edge replication), transforms it with `levels` levels (−1 = the default
@@ -76,7 +76,7 @@ public:
     explicit WaveletVolume(const WaveletHeader& header);
     WaveletVolume() = default;
 
-private:
+  private:
     WaveletHeader m_header;
     LargeVector<C> m_approximation;
     std::vector<LargeVector<C>> m_details;

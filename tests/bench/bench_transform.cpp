@@ -21,7 +21,8 @@ const Volume& phantom(std::int64_t side, ScalarType type) {
         Volume v(u8.dims(), ScalarType::u16);
         auto src = u8.samples<std::uint8_t>();
         auto dst = v.samples<std::uint16_t>();
-        for (std::size_t i = 0; i < src.size(); ++i) dst[i] = static_cast<std::uint16_t>(src[i] * 257);
+        for (std::size_t i = 0; i < src.size(); ++i)
+            dst[i] = static_cast<std::uint16_t>(src[i] * 257);
         u8 = std::move(v);
     }
     return cache.emplace(std::pair{side, type}, std::move(u8)).first->second;
@@ -48,7 +49,8 @@ void BM_Inverse(benchmark::State& state, ScalarType type) {
 
 void BM_SchedulerAllNodes(benchmark::State& state) {
     const std::int64_t side = state.range(0);
-    const WaveletLayout layout({side, side, side}, WaveletLayout::default_levels({side, side, side}));
+    const WaveletLayout layout({side, side, side},
+                               WaveletLayout::default_levels({side, side, side}));
     const auto grid = volume_level_grid(layout);
     std::vector<ScheduledNode<3>> out;
     out.reserve(1 << 16);
@@ -64,10 +66,26 @@ void BM_SchedulerAllNodes(benchmark::State& state) {
     state.SetItemsProcessed(static_cast<std::int64_t>(nodes));
 }
 
-BENCHMARK_CAPTURE(BM_Forward, u8, ScalarType::u8)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Forward, u16, ScalarType::u16)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Inverse, u8, ScalarType::u8)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Inverse, u16, ScalarType::u16)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Forward, u8, ScalarType::u8)
+    ->Arg(256)
+    ->Arg(512)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_Forward, u16, ScalarType::u16)
+    ->Arg(256)
+    ->Arg(512)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_Inverse, u8, ScalarType::u8)
+    ->Arg(256)
+    ->Arg(512)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_Inverse, u16, ScalarType::u16)
+    ->Arg(256)
+    ->Arg(512)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK(BM_SchedulerAllNodes)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

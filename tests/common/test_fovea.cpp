@@ -38,7 +38,9 @@ TEST(Fovea, RefusesMalformedText) {
 }
 
 TEST(Fovea, RefusesAFoveaOutsideTheVolume) {
-    EXPECT_EQ(usage_error([] { checked_voxel({181, 0, 0}, {181, 217, 181}, "--fovea"); }),
+    EXPECT_EQ(usage_error([] {
+                  checked_voxel({181, 0, 0}, {181, 217, 181}, "--fovea");
+              }),
               "--fovea 181,0,0 is outside the volume (dims 181x217x181)");
     EXPECT_NO_THROW(checked_voxel({180, 216, 180}, {181, 217, 181}, "--fovea"));
     EXPECT_THROW(checked_voxel({-1, 0, 0}, {4, 4, 4}, "--fovea"), UsageError);

@@ -1,9 +1,8 @@
 // fovea-tool run as a process, its output and exit codes matched (STYLE.md: CLI tools tested by
 // running them).
 
-#include <gtest/gtest.h>
-
 #include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
 
 #include <cstdlib>
 #include <fstream>
@@ -72,7 +71,8 @@ TEST(FoveaTool, TransformReportsALosslessRoundTrip) {
 TEST(FoveaTool, FoveateWritesTheExactRateRVolume) {
     test::TempDir tmp;
     const auto out = tmp / "ch2-rate2.nrrd";
-    const ToolRun r = run_tool("foveate " + ch2() + " --fovea 90,108,90 --rate 2 --out " + out.string());
+    const ToolRun r =
+        run_tool("foveate " + ch2() + " --fovea 90,108,90 --rate 2 --out " + out.string());
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.out.find("wrote: " + out.string()), std::string::npos);
     const Volume written = load_volume(out.string());
@@ -96,8 +96,8 @@ TEST(FoveaTool, FoveateWritesTheExactRateRVolume) {
 TEST(FoveaTool, FoveateWritesASliceImage) {
     test::TempDir tmp;
     const auto out = tmp / "slice.png";
-    const ToolRun r = run_tool("foveate " + ch2() + " --fovea-mm 0,0,0 --rate 3 --slice z=72 --out " +
-                           out.string());
+    const ToolRun r = run_tool("foveate " + ch2() +
+                               " --fovea-mm 0,0,0 --rate 3 --slice z=72 --out " + out.string());
     ASSERT_EQ(r.code, 0) << r.err;
     auto in = OIIO::ImageInput::open(out.string());
     ASSERT_TRUE(in) << OIIO::geterror();

@@ -120,8 +120,8 @@ TEST(FovealScheduler, ShellsAreDisjointAndTheirUnionIsEveryNode) {
 
 TEST(FovealScheduler, RateRSetHoldsItsAncestorsForRAtLeastOne) {
     const auto grid = volume_grid({100, 70, 45}, 4);
-    for (const Position3 v : {Position3{0, 0, 0}, Position3{50, 35, 22}, Position3{99, 1, 44},
-                              Position3{31, 32, 33}}) {
+    for (const Position3 v :
+         {Position3{0, 0, 0}, Position3{50, 35, 22}, Position3{99, 1, 44}, Position3{31, 32, 33}}) {
         const auto fovea = fovea_from_voxel(v);
         for (double r : {1.0, 1.5, 2.0, 3.0, 7.25}) {
             for (const auto& n : all_nodes(grid, fovea)) {
@@ -197,15 +197,15 @@ TEST(FovealScheduler, FoveaMoveNeverRepeatsANodeAndKeepsParentsFirst) {
     std::map<std::tuple<int, std::int64_t, std::int64_t, std::int64_t>, std::size_t> at;
     for (std::size_t i = 0; i < out.size(); ++i) {
         const auto& n = out[i];
-        EXPECT_TRUE(at.emplace(std::tuple{n.level, n.position[0], n.position[1], n.position[2]}, i)
-                        .second)
+        EXPECT_TRUE(
+            at.emplace(std::tuple{n.level, n.position[0], n.position[1], n.position[2]}, i).second)
             << "node sent twice";
     }
     for (std::size_t i = 0; i < out.size(); ++i) {
         const auto& n = out[i];
         if (n.level == 0) continue;
-        const auto parent = at.at({n.level - 1, n.position[0] / 2, n.position[1] / 2,
-                                   n.position[2] / 2});
+        const auto parent =
+            at.at({n.level - 1, n.position[0] / 2, n.position[1] / 2, n.position[2] / 2});
         EXPECT_LT(parent, i) << "node before its parent";
     }
 }

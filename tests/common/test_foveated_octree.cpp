@@ -47,14 +47,16 @@ void expect_octree_equals_full_grid(const WaveletVolume<C>& wv, const NodeSet<C>
 TEST(FoveatedOctree, AgreesWithFullGridReconstructionAtEveryRate) {
     for (ScalarType type : {ScalarType::u8, ScalarType::i16, ScalarType::f32}) {
         const Volume source = test::random_volume({45, 38, 27}, type, 11);
-        std::visit([&](const auto& wv) {
-            using C = std::decay_t<decltype(wv.approximation()[0])>;
-            for (double rate : {0.5, 1.0, 2.0, 3.0, 4.0, 8.0}) {
-                expect_octree_equals_full_grid<C>(wv, rate_set(wv, {30, 4, 20}, rate),
-                                                  std::string(to_string(type)) + " rate " +
-                                                      std::to_string(rate));
-            }
-        }, forward_transform(source, 3));
+        std::visit(
+            [&](const auto& wv) {
+                using C = std::decay_t<decltype(wv.approximation()[0])>;
+                for (double rate : {0.5, 1.0, 2.0, 3.0, 4.0, 8.0}) {
+                    expect_octree_equals_full_grid<C>(
+                        wv, rate_set(wv, {30, 4, 20}, rate),
+                        std::string(to_string(type)) + " rate " + std::to_string(rate));
+                }
+            },
+            forward_transform(source, 3));
     }
 }
 
@@ -91,7 +93,8 @@ TEST(FoveatedOctree, EachNodeAddsSevenLeaves) {
     const auto wv = WaveletVolume<std::int32_t>::forward(source, 3);
     for (double rate : {1.0, 2.0, 5.0}) {
         const auto set = rate_set(wv, {16, 16, 8}, rate);
-        const auto octree = FoveatedOctree<std::int32_t>::build(wv.header(), wv.approximation(), set);
+        const auto octree =
+            FoveatedOctree<std::int32_t>::build(wv.header(), wv.approximation(), set);
         EXPECT_EQ(octree.leaves().size(),
                   voxel_count(wv.layout().approximation_dims()) + 7 * set.size());
     }
@@ -100,8 +103,8 @@ TEST(FoveatedOctree, EachNodeAddsSevenLeaves) {
 TEST(FoveatedOctree, EmptySetIsTheApproximationBlownUp) {
     const Volume source = test::random_volume({20, 20, 20}, ScalarType::u8, 4);
     const auto wv = WaveletVolume<std::int32_t>::forward(source, 2);
-    const auto octree =
-        FoveatedOctree<std::int32_t>::build(wv.header(), wv.approximation(), NodeSet<std::int32_t>{});
+    const auto octree = FoveatedOctree<std::int32_t>::build(wv.header(), wv.approximation(),
+                                                            NodeSet<std::int32_t>{});
     const Volume v = octree.rasterize();
     for (std::int64_t z = 0; z < 20; ++z)
         for (std::int64_t y = 0; y < 20; ++y)

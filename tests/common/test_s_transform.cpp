@@ -7,8 +7,8 @@
 #include <nlohmann/json.hpp>
 
 #include "common/foveal/fovea.hpp"
-#include "common/util/errors.hpp"
 #include "common/foveal/foveal_scheduler.hpp"
+#include "common/util/errors.hpp"
 #include "common/wavelet/foveated_octree.hpp"
 #include "common/wavelet/s_transform.hpp"
 #include "common/wavelet/wavelet_volume.hpp"
@@ -54,8 +54,8 @@ TEST(STransform, ForwardMatchesIndependentVectorsForEverySubband) {
         const int L = c["levels"];
         const auto wv = WaveletVolume<std::int32_t>::forward(source, L);
         const WaveletLayout& layout = wv.layout();
-        ASSERT_EQ(layout.padded(), (Dims3{c["padded_dims"][0], c["padded_dims"][1],
-                                          c["padded_dims"][2]}));
+        ASSERT_EQ(layout.padded(),
+                  (Dims3{c["padded_dims"][0], c["padded_dims"][1], c["padded_dims"][2]}));
         const Dims3 n0 = layout.approximation_dims();
         for (std::int64_t x = 0; x < n0[0]; ++x)
             for (std::int64_t y = 0; y < n0[1]; ++y)
@@ -75,8 +75,8 @@ TEST(STransform, ForwardMatchesIndependentVectorsForEverySubband) {
                         for (std::int64_t z = 0; z < n[2]; ++z)
                             ASSERT_EQ(wv.node({level, {x, y, z}})[code - 1],
                                       band[x][y][z].get<int>())
-                                << "L=" << L << " level " << level << " subband " << key
-                                << " at " << x << "," << y << "," << z;
+                                << "L=" << L << " level " << level << " subband " << key << " at "
+                                << x << "," << y << "," << z;
                 ++subbands_checked;
             }
         }
@@ -100,7 +100,8 @@ TEST(STransform, FoveatedReconstructionsMatchIndependentVectors) {
             while (scheduler.next(order, 1000) > 0) {
             }
             NodeSet<std::int32_t> held;
-            for (const auto& n : order) held.insert({n.level, n.position}, wv.node({n.level, n.position}));
+            for (const auto& n : order)
+                held.insert({n.level, n.position}, wv.node({n.level, n.position}));
             const Volume expected = volume_from_nested(f["volume"], ScalarType::u8);
             EXPECT_EQ(reconstruct_volume<std::int32_t>(wv.header(), wv.approximation(), held),
                       expected)
@@ -148,29 +149,31 @@ TEST_P(RoundTrip, IsLosslessForIntegersAndWithin1e6OfTheRangeForFloats) {
     const auto [type, dims, levels] = GetParam();
     const Volume source = test::random_volume(dims, type, 42);
     const AnyWaveletVolume any = forward_transform(source, levels);
-    std::visit([&](const auto& wv) {
-        const Volume back = wv.inverse();
-        if (type != ScalarType::f32) {
-            EXPECT_EQ(back, source);
-        } else {
-            const auto [lo, hi] = source.value_range();
-            const auto a = source.samples<float>();
-            const auto b = back.samples<float>();
-            double worst = 0;
-            for (std::size_t i = 0; i < a.size(); ++i)
-                worst = std::max(worst, double(std::abs(a[i] - b[i])));
-            EXPECT_LE(worst, 1e-6 * (hi - lo));
-        }
-    }, any);
+    std::visit(
+        [&](const auto& wv) {
+            const Volume back = wv.inverse();
+            if (type != ScalarType::f32) {
+                EXPECT_EQ(back, source);
+            } else {
+                const auto [lo, hi] = source.value_range();
+                const auto a = source.samples<float>();
+                const auto b = back.samples<float>();
+                double worst = 0;
+                for (std::size_t i = 0; i < a.size(); ++i)
+                    worst = std::max(worst, double(std::abs(a[i] - b[i])));
+                EXPECT_LE(worst, 1e-6 * (hi - lo));
+            }
+        },
+        any);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    TypesAndOddDims, RoundTrip,
-    ::testing::Combine(::testing::Values(ScalarType::u8, ScalarType::u16, ScalarType::i16,
-                                         ScalarType::f32),
-                       ::testing::Values(Dims3{7, 5, 3}, Dims3{33, 17, 9}, Dims3{16, 16, 16},
-                                         Dims3{1, 1, 1}, Dims3{65, 2, 31}),
-                       ::testing::Values(-1, 0, 1, 3, 6)));
+INSTANTIATE_TEST_SUITE_P(TypesAndOddDims, RoundTrip,
+                         ::testing::Combine(::testing::Values(ScalarType::u8, ScalarType::u16,
+                                                              ScalarType::i16, ScalarType::f32),
+                                            ::testing::Values(Dims3{7, 5, 3}, Dims3{33, 17, 9},
+                                                              Dims3{16, 16, 16}, Dims3{1, 1, 1},
+                                                              Dims3{65, 2, 31}),
+                                            ::testing::Values(-1, 0, 1, 3, 6)));
 
 TEST(STransform, BlockwiseTransformAgreesWithTheAxisByAxisReference) {
     for (const Dims3 dims : {Dims3{19, 12, 7}, Dims3{32, 32, 32}, Dims3{5, 40, 3}}) {
@@ -190,9 +193,10 @@ TEST(STransform, BlockwiseTransformAgreesWithTheAxisByAxisReference) {
                     for (std::int64_t y = 0; y < n[1]; ++y)
                         for (std::int64_t x = 0; x < n[0]; ++x)
                             for (int code = 1; code < 8; ++code)
-                                ASSERT_EQ(fast.node({level, {x, y, z}})[code - 1],
-                                          at((2 * x + (code & 1)) * h, (2 * y + (code >> 1 & 1)) * h,
-                                             (2 * z + (code >> 2 & 1)) * h))
+                                ASSERT_EQ(
+                                    fast.node({level, {x, y, z}})[code - 1],
+                                    at((2 * x + (code & 1)) * h, (2 * y + (code >> 1 & 1)) * h,
+                                       (2 * z + (code >> 2 & 1)) * h))
                                     << "level " << level << " code " << code;
             }
             const Dims3 n0 = fast.layout().approximation_dims();
