@@ -12,6 +12,8 @@ packages=(
   libnifti2-dev libteem-dev zlib1g-dev
   # command lines and JSON
   libcli11-dev nlohmann-json3-dev
+  # content hashes for the preprocessing cache keys
+  libxxhash-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # later modules: maps (Cairo, GEOS judge), interactive client (ImGui), headless X

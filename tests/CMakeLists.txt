@@ -5,7 +5,7 @@ include(GoogleTest)
 
 set(FOVEA_DATASETS_DIR "${PROJECT_SOURCE_DIR}/datasets" CACHE PATH "Fetched real data sets")
 
-add_library(fovea_test_support STATIC support/test_support.cpp)
+add_library(fovea_test_support STATIC support/test_support.cpp support/server_process.cpp)
 target_link_libraries(fovea_test_support PUBLIC fovea::common GTest::gtest)
 target_compile_definitions(fovea_test_support PUBLIC
   FOVEA_DATASETS_DIR="${FOVEA_DATASETS_DIR}"
@@ -36,6 +36,20 @@ fovea_add_test(test_fovea_tool    common/test_fovea_tool.cpp    LABELS integrati
                LIBS OpenImageIO::OpenImageIO)
 target_compile_definitions(test_fovea_tool PRIVATE FOVEA_TOOL_PATH="$<TARGET_FILE:fovea-tool>")
 add_dependencies(test_fovea_tool fovea-tool)
+
+fovea_add_test(test_wire          proto/test_wire.cpp           LABELS unit LIBS fovea::proto)
+fovea_add_test(test_node_codec    proto/test_node_codec.cpp     LABELS unit LIBS fovea::proto)
+fovea_add_test(test_recording     proto/test_recording.cpp      LABELS unit LIBS fovea::proto)
+
+fovea_add_test(test_catalog       server/test_catalog.cpp       LABELS unit LIBS fovea::server)
+fovea_add_test(test_served_volume server/test_served_volume.cpp LABELS unit LIBS fovea::server)
+fovea_add_test(test_bandwidth     server/test_bandwidth.cpp     LABELS unit LIBS fovea::server)
+
+# A real fovea-server child process on loopback.
+fovea_add_test(test_streaming     integration/test_streaming.cpp LABELS integration
+               LIBS fovea::client)
+target_compile_definitions(test_streaming PRIVATE FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>")
+add_dependencies(test_streaming fovea-server)
 
 if(FOVEA_BUILD_BENCH)
   add_subdirectory(bench)

@@ -1,0 +1,52 @@
+#pragma once
+// A client's TCP connection to fovea-server: frames in, frames out, with timeouts. Asio lives
+// only here (and in server/); callers see messages.
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "proto/wire.hpp"
+
+namespace fovea::client {
+
+/// A connection failure: unreachable server, timeout, dropped connection, a bad frame, or an
+/// Error message from the server (then code() is its wire code).
+class NetError : public std::runtime_error {
+public:
+    NetError(const std::string& what, std::optional<proto::ErrorCode> code = std::nullopt)
+        : std::runtime_error(what), m_code(code) {}
+    std::optional<proto::ErrorCode> code() const { return m_code; }
+
+private:
+    std::optional<proto::ErrorCode> m_code;
+};
+
+class Connection {
+public:
+    /// Connects to host:port within `timeout`; throws NetError naming the address.
+    static std::unique_ptr<Connection> connect(const std::string& host, std::uint16_t port,
+                                               std::chrono::milliseconds timeout);
+    virtual ~Connection() = default;
+
+    /// Sends one message (blocking, within `timeout`).
+    virtual void send(const proto::Message& message,
+                      std::chrono::milliseconds timeout = std::chrono::seconds(10)) = 0;
+    /// The next message from the server, waiting at most `timeout`. `raw_frame`, when given,
+    /// receives the frame's bytes exactly as they arrived (for recordings). Throws NetError on
+    /// timeout, disconnect or a bad frame. An Error message is returned, not thrown.
+    virtual proto::Message receive(std::chrono::milliseconds timeout,
+                                   std::vector<std::uint8_t>* raw_frame = nullptr) = 0;
+    /// Bytes received so far, frame headers included.
+    virtual std::uint64_t bytes_received() const = 0;
+    virtual void close() = 0;
+};
+
+/// Splits "HOST:PORT"; throws common::UsageError naming the text.
+std::pair<std::string, std::uint16_t> parse_host_port(const std::string& text);
+
+}  // namespace fovea::client

@@ -1,0 +1,8 @@
+# fovea::proto — frames, messages, coefficient codec, recordings. No I/O (no sockets, no files).
+add_library(fovea_proto
+  wire.cpp
+  node_codec.cpp
+  recording.cpp
+)
+add_library(fovea::proto ALIAS fovea_proto)
+target_link_libraries(fovea_proto PUBLIC fovea::common PRIVATE zstd::libzstd_shared ZLIB::ZLIB)

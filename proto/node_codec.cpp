@@ -1,0 +1,450 @@
+#include "proto/node_codec.hpp"
+
+#include <zstd.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <utility>
+
+#include "common/util/errors.hpp"
+#include "proto/byte_io.hpp"
+
+namespace fovea::proto {
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Bit tricks
+
+/// Spreads the low 21 bits of x so bit i lands on bit 3i.
+constexpr std::uint64_t spread3(std::uint64_t x) {
+    x &= 0x1fffff;
+    x = (x | x << 32) & 0x1f00000000ffffULL;
+    x = (x | x << 16) & 0x1f0000ff0000ffULL;
+    x = (x | x << 8) & 0x100f00f00f00f00fULL;
+    x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
+    x = (x | x << 2) & 0x1249249249249249ULL;
+    return x;
+}
+
+/// The inverse of spread3: gathers bits 0, 3, 6, … into bits 0, 1, 2, ….
+constexpr std::uint64_t compact3(std::uint64_t x) {
+    x &= 0x1249249249249249ULL;
+    x = (x ^ (x >> 2)) & 0x10c30c30c30c30c3ULL;
+    x = (x ^ (x >> 4)) & 0x100f00f00f00f00fULL;
+    x = (x ^ (x >> 8)) & 0x1f0000ff0000ffULL;
+    x = (x ^ (x >> 16)) & 0x1f00000000ffffULL;
+    x = (x ^ (x >> 32)) & 0x1fffffULL;
+    return x;
+}
+
+constexpr std::uint32_t zigzag(std::int32_t v) {
+    return (static_cast<std::uint32_t>(v) << 1) ^ static_cast<std::uint32_t>(v >> 31);
+}
+constexpr std::int32_t unzigzag(std::uint32_t z) {
+    return static_cast<std::int32_t>((z >> 1) ^ (0u - (z & 1u)));
+}
+
+/// round(x / step), halves away from zero, saturated to int32; NaN travels as 0.
+std::int32_t quantize(double x, double step) {
+    const double q = x / step;
+    if (std::isnan(q)) return 0;
+    if (q >= 2147483647.0) return std::numeric_limits<std::int32_t>::max();
+    if (q <= -2147483648.0) return std::numeric_limits<std::int32_t>::min();
+    return static_cast<std::int32_t>(std::llround(q));
+}
+
+/// q · step as an int32: rounded to nearest (halves away from zero), clamped to the int32 range.
+std::int32_t dequantize_int(std::int32_t q, double step) {
+    const double v = static_cast<double>(q) * step;
+    if (v >= 2147483647.0) return std::numeric_limits<std::int32_t>::max();
+    if (v <= -2147483648.0) return std::numeric_limits<std::int32_t>::min();
+    return static_cast<std::int32_t>(std::llround(v));
+}
+
+/// One coefficient as the u32 word that is shuffled (PROTOCOL.md §4.1 and §4.3).
+template <common::Coefficient C, bool Quantized>
+std::uint32_t to_word(C c, double step) {
+    if constexpr (Quantized) {
+        return zigzag(quantize(static_cast<double>(c), step));
+    } else if constexpr (std::is_same_v<C, float>) {
+        return std::bit_cast<std::uint32_t>(c);
+    } else {
+        return zigzag(c);
+    }
+}
+
+template <common::Coefficient C, bool Quantized>
+C from_word(std::uint32_t w, double step) {
+    if constexpr (Quantized) {
+        if constexpr (std::is_same_v<C, float>) {
+            return static_cast<float>(static_cast<double>(unzigzag(w)) * step);
+        } else {
+            return dequantize_int(unzigzag(w), step);
+        }
+    } else if constexpr (std::is_same_v<C, float>) {
+        return std::bit_cast<float>(w);
+    } else {
+        return unzigzag(w);
+    }
+}
+
+/// Byte-plane shuffle: byte b of word j goes to out[b · n + j].
+void shuffle(const std::uint32_t* words, std::size_t n, std::uint8_t* out) {
+    for (int b = 0; b < 4; ++b) {
+        std::uint8_t* plane = out + static_cast<std::size_t>(b) * n;
+        const int shift = 8 * b;
+        for (std::size_t j = 0; j < n; ++j) plane[j] = static_cast<std::uint8_t>(words[j] >> shift);
+    }
+}
+
+/// The inverse of shuffle for word j.
+inline std::uint32_t unshuffled_word(const std::uint8_t* planes, std::size_t n, std::size_t j) {
+    return std::uint32_t(planes[j]) | std::uint32_t(planes[n + j]) << 8 |
+           std::uint32_t(planes[2 * n + j]) << 16 | std::uint32_t(planes[3 * n + j]) << 24;
+}
+
+DecodeStatus refuse(std::string* why, DecodeStatus status, std::string text) {
+    if (why) *why = std::move(text);
+    return status;
+}
+
+std::string position_text(const common::Position3& p) {
+    return "(" + std::to_string(p[0]) + ", " + std::to_string(p[1]) + ", " + std::to_string(p[2]) +
+           ")";
+}
+
+// ---------------------------------------------------------------------------------------------
+// zstd contexts, one per thread: creating one per call would cost more than compressing a
+// small batch.
+
+struct CctxFree {
+    void operator()(ZSTD_CCtx* c) const { ZSTD_freeCCtx(c); }
+};
+struct DctxFree {
+    void operator()(ZSTD_DCtx* c) const { ZSTD_freeDCtx(c); }
+};
+
+ZSTD_CCtx* thread_cctx() {
+    thread_local std::unique_ptr<ZSTD_CCtx, CctxFree> cctx(ZSTD_createCCtx());
+    FOVEA_CHECK(cctx != nullptr);
+    return cctx.get();
+}
+ZSTD_DCtx* thread_dctx() {
+    thread_local std::unique_ptr<ZSTD_DCtx, DctxFree> dctx(ZSTD_createDCtx());
+    FOVEA_CHECK(dctx != nullptr);
+    return dctx.get();
+}
+
+/// Per-thread scratch of the node-block encoder and decoder: reused across calls, so a batch
+/// costs no allocation once a thread has seen its largest batch.
+struct Scratch {
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> order;  // (level << 60 | code, index)
+    std::vector<std::uint32_t> words;
+    std::vector<std::uint8_t> raw;
+};
+Scratch& scratch() {
+    thread_local Scratch s;
+    return s;
+}
+
+constexpr int level_shift = 60;
+constexpr std::uint64_t code_mask = (std::uint64_t{1} << level_shift) - 1;
+constexpr std::int64_t coordinate_limit = std::int64_t{1} << 20;
+
+template <common::Coefficient C, bool Quantized>
+void write_group_coefficients(std::span<const C> coefficients,
+                              const std::pair<std::uint64_t, std::uint32_t>* group,
+                              std::size_t count, double step, std::uint32_t* words,
+                              std::uint8_t* out) {
+    // Subband-major words: like coefficients of neighbouring nodes sit side by side.
+    for (std::size_t i = 0; i < count; ++i) {
+        const C* c = coefficients.data() + std::size_t{7} * group[i].second;
+        for (std::size_t s = 0; s < 7; ++s) words[s * count + i] = to_word<C, Quantized>(c[s], step);
+    }
+    shuffle(words, 7 * count, out);
+}
+
+template <common::Coefficient C, bool Quantized>
+void read_group_coefficients(const std::uint8_t* planes, std::size_t count, double step,
+                             C* out) {
+    const std::size_t n = 7 * count;
+    for (std::size_t s = 0; s < 7; ++s) {
+        for (std::size_t i = 0; i < count; ++i) {
+            out[7 * i + s] = from_word<C, Quantized>(unshuffled_word(planes, n, s * count + i), step);
+        }
+    }
+}
+
+}  // namespace
+
+std::uint64_t morton_code(const common::Position3& p) {
+    return spread3(static_cast<std::uint64_t>(p[0])) |
+           spread3(static_cast<std::uint64_t>(p[1])) << 1 |
+           spread3(static_cast<std::uint64_t>(p[2])) << 2;
+}
+
+common::Position3 morton_position(std::uint64_t code) {
+    return {static_cast<std::int64_t>(compact3(code)), static_cast<std::int64_t>(compact3(code >> 1)),
+            static_cast<std::int64_t>(compact3(code >> 2))};
+}
+
+std::vector<std::uint8_t> zstd_compress(std::span<const std::uint8_t> data, int level) {
+    FOVEA_CHECK(level >= 1 && level <= 19);
+    std::vector<std::uint8_t> out(ZSTD_compressBound(data.size()));
+    const std::size_t n =
+        ZSTD_compressCCtx(thread_cctx(), out.data(), out.size(), data.data(), data.size(), level);
+    // With a bound-sized output and a valid level, zstd fails only on a bug or out of memory.
+    FOVEA_CHECK(!ZSTD_isError(n));
+    out.resize(n);
+    return out;
+}
+
+DecodeStatus zstd_decompress(std::span<const std::uint8_t> data, std::size_t max_bytes,
+                             std::vector<std::uint8_t>& out, std::string* why) {
+    const unsigned long long size = ZSTD_getFrameContentSize(data.data(), data.size());
+    if (size == ZSTD_CONTENTSIZE_ERROR) {
+        return refuse(why, DecodeStatus::malformed, "zstd: not a zstd frame");
+    }
+    if (size == ZSTD_CONTENTSIZE_UNKNOWN) {
+        return refuse(why, DecodeStatus::malformed, "zstd: the frame does not state its size");
+    }
+    if (size > max_bytes) {
+        return refuse(why, DecodeStatus::too_large,
+                      "zstd: the frame claims " + std::to_string(size) + " bytes, more than the " +
+                          std::to_string(max_bytes) + " allowed");
+    }
+    const std::size_t frame_bytes = ZSTD_findFrameCompressedSize(data.data(), data.size());
+    if (ZSTD_isError(frame_bytes)) {
+        return refuse(why, DecodeStatus::malformed,
+                      std::string("zstd: ") + ZSTD_getErrorName(frame_bytes));
+    }
+    if (frame_bytes != data.size()) {
+        return refuse(why, DecodeStatus::malformed,
+                      "zstd: " + std::to_string(data.size() - frame_bytes) +
+                          " bytes after the frame");
+    }
+    out.resize(static_cast<std::size_t>(size));
+    const std::size_t got =
+        ZSTD_decompressDCtx(thread_dctx(), out.data(), out.size(), data.data(), data.size());
+    if (ZSTD_isError(got)) {
+        return refuse(why, DecodeStatus::malformed, std::string("zstd: ") + ZSTD_getErrorName(got));
+    }
+    if (got != size) {
+        return refuse(why, DecodeStatus::malformed,
+                      "zstd: the frame holds " + std::to_string(got) + " bytes, not the " +
+                          std::to_string(size) + " it states");
+    }
+    return DecodeStatus::ok;
+}
+
+template <common::Coefficient C>
+std::vector<std::uint8_t> encode_node_block(std::span<const common::NodeKey> keys,
+                                            std::span<const C> coefficients,
+                                            double quantization_step, int zstd_level) {
+    FOVEA_CHECK(keys.size() <= max_batch_nodes);
+    FOVEA_CHECK(coefficients.size() == 7 * keys.size());
+    FOVEA_CHECK(std::isfinite(quantization_step) && quantization_step >= 0);
+    const std::size_t n = keys.size();
+    Scratch& s = scratch();
+
+    // 1. Sort key: level in the top bits, the Morton code below, so one sort groups the levels
+    // and orders each. A scheduler's batch is often sorted already; then the sort is skipped.
+    s.order.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const common::NodeKey& k = keys[i];
+        FOVEA_CHECK(k.level >= 0 && k.level < 16);
+        for (std::int64_t c : k.position) FOVEA_CHECK(c >= 0 && c < coordinate_limit);
+        s.order[i] = {std::uint64_t(k.level) << level_shift | morton_code(k.position),
+                      static_cast<std::uint32_t>(i)};
+    }
+    if (!std::is_sorted(s.order.begin(), s.order.end())) std::sort(s.order.begin(), s.order.end());
+
+    // 2. Level groups: header, position deltas, shuffled coefficient words.
+    s.raw.resize(max_node_block_bytes(static_cast<std::uint32_t>(n)));
+    s.words.resize(7 * n);
+    std::uint8_t* p = s.raw.data();
+    for (std::size_t g = 0; g < n;) {
+        const std::uint64_t level = s.order[g].first >> level_shift;
+        std::size_t e = g + 1;
+        while (e < n && (s.order[e].first >> level_shift) == level) ++e;
+        const std::size_t count = e - g;
+        *p++ = static_cast<std::uint8_t>(level);
+        p += write_varint(p, count);
+        std::uint64_t previous = 0;
+        for (std::size_t i = g; i < e; ++i) {
+            const std::uint64_t code = s.order[i].first & code_mask;
+            FOVEA_CHECK(i == g || code != previous);  // no node twice in one block
+            p += write_varint(p, code - previous);
+            previous = code;
+        }
+        if (quantization_step > 0) {
+            write_group_coefficients<C, true>(coefficients, &s.order[g], count, quantization_step,
+                                              s.words.data(), p);
+        } else {
+            write_group_coefficients<C, false>(coefficients, &s.order[g], count, 0, s.words.data(),
+                                               p);
+        }
+        p += 28 * count;
+        g = e;
+    }
+    const auto raw_size = static_cast<std::size_t>(p - s.raw.data());
+    return zstd_compress(std::span<const std::uint8_t>(s.raw.data(), raw_size), zstd_level);
+}
+
+template <common::Coefficient C>
+DecodeStatus decode_node_block(std::span<const std::uint8_t> payload, std::uint32_t expected_count,
+                               const common::WaveletLayout& layout, double quantization_step,
+                               NodeBlock<C>& out, std::string* why) {
+    if (expected_count > max_batch_nodes) {
+        return refuse(why, DecodeStatus::too_large,
+                      "node block: " + std::to_string(expected_count) + " nodes is over the " +
+                          std::to_string(max_batch_nodes) + " limit");
+    }
+    if (!std::isfinite(quantization_step) || quantization_step < 0) {
+        return refuse(why, DecodeStatus::malformed,
+                      "node block: quantization step " + std::to_string(quantization_step) +
+                          " is not a finite number >= 0");
+    }
+    Scratch& s = scratch();
+    const DecodeStatus unpacked =
+        zstd_decompress(payload, max_node_block_bytes(expected_count), s.raw, why);
+    if (unpacked != DecodeStatus::ok) return unpacked;
+
+    out.keys.resize(expected_count);
+    out.coefficients.resize(std::size_t{7} * expected_count);
+    ByteReader r(s.raw);
+    int previous_level = -1;
+    std::size_t total = 0;
+    while (r.remaining() > 0) {
+        std::uint8_t level = 0;
+        r.u8(level);
+        const std::string where = "node block: level " + std::to_string(level);
+        if (level >= layout.levels()) {
+            return refuse(why, DecodeStatus::malformed,
+                          where + " is not below the grid's " + std::to_string(layout.levels()) +
+                              " levels");
+        }
+        if (level <= previous_level) {
+            return refuse(why, DecodeStatus::malformed,
+                          where + " follows level " + std::to_string(previous_level) +
+                              " (levels must ascend)");
+        }
+        previous_level = level;
+        std::uint64_t count = 0;
+        if (!r.varint(count)) {
+            return refuse(why, DecodeStatus::malformed, where + ": the node count is cut off");
+        }
+        if (count == 0) {
+            return refuse(why, DecodeStatus::malformed, where + ": a group of 0 nodes");
+        }
+        if (count > expected_count - total) {
+            return refuse(why, DecodeStatus::malformed,
+                          where + ": the block holds more than the expected " +
+                              std::to_string(expected_count) + " nodes");
+        }
+        const common::Dims3 grid = layout.nodes(level);
+        std::uint64_t code = 0;
+        for (std::size_t i = 0; i < count; ++i) {
+            std::uint64_t delta = 0;
+            if (!r.varint(delta)) {
+                return refuse(why, DecodeStatus::malformed,
+                              where + ": the position of node " + std::to_string(i) +
+                                  " is cut off");
+            }
+            if (i > 0 && delta == 0) {
+                return refuse(why, DecodeStatus::malformed,
+                              where + ": node " + position_text(morton_position(code)) +
+                                  " appears twice");
+            }
+            constexpr std::uint64_t code_limit = std::uint64_t{1} << 63;
+            if (delta >= code_limit - code) {
+                return refuse(why, DecodeStatus::malformed,
+                              where + ": node " + std::to_string(i) + " lies outside the grid");
+            }
+            code += delta;
+            const common::Position3 p = morton_position(code);
+            if (p[0] >= grid[0] || p[1] >= grid[1] || p[2] >= grid[2]) {
+                return refuse(why, DecodeStatus::malformed,
+                              where + ": node " + position_text(p) + " is outside the " +
+                                  std::to_string(grid[0]) + "x" + std::to_string(grid[1]) + "x" +
+                                  std::to_string(grid[2]) + " node grid");
+            }
+            out.keys[total + i] = common::NodeKey{level, p};
+        }
+        std::span<const std::uint8_t> planes;
+        if (!r.bytes(28 * count, planes)) {
+            return refuse(why, DecodeStatus::malformed,
+                          where + ": " + std::to_string(28 * count) +
+                              " bytes of coefficients needed, " + std::to_string(r.remaining()) +
+                              " left");
+        }
+        C* dest = out.coefficients.data() + 7 * total;
+        if (quantization_step > 0) {
+            read_group_coefficients<C, true>(planes.data(), count, quantization_step, dest);
+        } else {
+            read_group_coefficients<C, false>(planes.data(), count, 0, dest);
+        }
+        total += count;
+    }
+    if (total != expected_count) {
+        return refuse(why, DecodeStatus::malformed,
+                      "node block: holds " + std::to_string(total) + " nodes, expected " +
+                          std::to_string(expected_count));
+    }
+    return DecodeStatus::ok;
+}
+
+template <common::Coefficient C>
+std::vector<std::uint8_t> encode_coefficients(std::span<const C> values, int zstd_level) {
+    FOVEA_CHECK(values.size() <= max_approximation_cells);
+    Scratch& s = scratch();
+    s.words.resize(values.size());
+    for (std::size_t i = 0; i < values.size(); ++i) s.words[i] = to_word<C, false>(values[i], 0);
+    s.raw.resize(4 * values.size());
+    shuffle(s.words.data(), values.size(), s.raw.data());
+    return zstd_compress(s.raw, zstd_level);
+}
+
+template <common::Coefficient C>
+DecodeStatus decode_coefficients(std::span<const std::uint8_t> payload, std::size_t expected_count,
+                                 std::vector<C>& out, std::string* why) {
+    if (expected_count > max_approximation_cells) {
+        return refuse(why, DecodeStatus::too_large,
+                      "approximation: " + std::to_string(expected_count) +
+                          " cells is over the " + std::to_string(max_approximation_cells) +
+                          " limit");
+    }
+    Scratch& s = scratch();
+    const DecodeStatus unpacked = zstd_decompress(payload, 4 * expected_count, s.raw, why);
+    if (unpacked != DecodeStatus::ok) return unpacked;
+    if (s.raw.size() != 4 * expected_count) {
+        return refuse(why, DecodeStatus::malformed,
+                      "approximation: " + std::to_string(s.raw.size()) + " bytes, expected " +
+                          std::to_string(4 * expected_count));
+    }
+    out.resize(expected_count);
+    for (std::size_t i = 0; i < expected_count; ++i) {
+        out[i] = from_word<C, false>(unshuffled_word(s.raw.data(), expected_count, i), 0);
+    }
+    return DecodeStatus::ok;
+}
+
+#define FOVEA_PROTO_INSTANTIATE(C)                                                              \
+    template std::vector<std::uint8_t> encode_node_block<C>(                                    \
+        std::span<const common::NodeKey>, std::span<const C>, double, int);                     \
+    template DecodeStatus decode_node_block<C>(std::span<const std::uint8_t>, std::uint32_t,    \
+                                               const common::WaveletLayout&, double,            \
+                                               NodeBlock<C>&, std::string*);                    \
+    template std::vector<std::uint8_t> encode_coefficients<C>(std::span<const C>, int);         \
+    template DecodeStatus decode_coefficients<C>(std::span<const std::uint8_t>, std::size_t,    \
+                                                 std::vector<C>&, std::string*);
+
+FOVEA_PROTO_INSTANTIATE(std::int32_t)
+FOVEA_PROTO_INSTANTIATE(float)
+#undef FOVEA_PROTO_INSTANTIATE
+
+}  // namespace fovea::proto

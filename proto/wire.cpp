@@ -1,0 +1,763 @@
+#include "proto/wire.hpp"
+
+#include <zlib.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string_view>
+#include <type_traits>
+
+#include "common/util/errors.hpp"
+#include "common/wavelet/wavelet_layout.hpp"
+#include "proto/byte_io.hpp"
+#include "proto/node_codec.hpp"
+
+namespace fovea::proto {
+
+namespace {
+
+std::uint32_t crc32_of(std::span<const std::uint8_t> bytes) {
+    // zlib takes uInt lengths; payloads are <= 16 MiB, so one call always suffices.
+    return static_cast<std::uint32_t>(
+        ::crc32(::crc32(0L, Z_NULL, 0), bytes.data(), static_cast<uInt>(bytes.size())));
+}
+
+std::uint32_t load_u32(const std::uint8_t* p) {
+    return std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 |
+           std::uint32_t(p[3]) << 24;
+}
+std::uint16_t load_u16(const std::uint8_t* p) {
+    return static_cast<std::uint16_t>(p[0] | p[1] << 8);
+}
+void store_u32(std::uint8_t* p, std::uint32_t v) {
+    for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
+}
+
+/// A number as a short text for a refusal: "-1", "0.5", "nan", "inf".
+std::string number_text(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return buf;
+}
+
+/// "1 byte", "5 bytes".
+std::string bytes_text(std::size_t n) {
+    return std::to_string(n) + (n == 1 ? " byte" : " bytes");
+}
+
+/// Length of the valid UTF-8 prefix of `s` (RFC 3629: no overlongs, no surrogates, <= U+10FFFF).
+std::size_t valid_utf8_prefix(std::string_view s) {
+    const auto* p = reinterpret_cast<const unsigned char*>(s.data());
+    const std::size_t n = s.size();
+    std::size_t i = 0;
+    while (i < n) {
+        const unsigned char c = p[i];
+        if (c < 0x80) {
+            ++i;
+            continue;
+        }
+        std::size_t len = 0;
+        unsigned lo = 0x80, hi = 0xbf;  // allowed range of the second byte
+        if (c >= 0xc2 && c <= 0xdf) {
+            len = 2;
+        } else if (c >= 0xe0 && c <= 0xef) {
+            len = 3;
+            if (c == 0xe0) lo = 0xa0;
+            if (c == 0xed) hi = 0x9f;
+        } else if (c >= 0xf0 && c <= 0xf4) {
+            len = 4;
+            if (c == 0xf0) lo = 0x90;
+            if (c == 0xf4) hi = 0x8f;
+        } else {
+            return i;
+        }
+        if (n - i < len) return i;
+        if (p[i + 1] < lo || p[i + 1] > hi) return i;
+        for (std::size_t k = 2; k < len; ++k) {
+            if ((p[i + k] & 0xc0) != 0x80) return i;
+        }
+        i += len;
+    }
+    return n;
+}
+
+/// Reads a message's fields in order; the first failure writes "Message.field: reason" to
+/// `why` and every later read fails too, so a decoder can chain reads and test once.
+class PayloadReader {
+public:
+    PayloadReader(std::span<const std::uint8_t> bytes, const char* message, std::string* why)
+        : m_in(bytes), m_message(message), m_why(why) {}
+
+    /// Prefix put before field names, e.g. "datasets[3]." inside a list.
+    void set_prefix(std::string prefix) { m_prefix = std::move(prefix); }
+
+    bool fail(std::string_view field, const std::string& reason) {
+        if (m_failed) return false;
+        m_failed = true;
+        if (m_why) {
+            *m_why = m_message;
+            if (!field.empty()) {
+                *m_why += '.';
+                *m_why += m_prefix;
+                *m_why += field;
+            }
+            *m_why += ": ";
+            *m_why += reason;
+        }
+        return false;
+    }
+    bool failed() const { return m_failed; }
+
+    template <class T>
+    bool read(std::string_view field, T& v) {
+        if (m_failed) return false;
+        bool got = false;
+        if constexpr (std::is_same_v<T, std::uint8_t>) {
+            got = m_in.u8(v);
+        } else if constexpr (std::is_same_v<T, std::uint16_t>) {
+            got = m_in.u16(v);
+        } else if constexpr (std::is_same_v<T, std::uint32_t>) {
+            got = m_in.u32(v);
+        } else if constexpr (std::is_same_v<T, std::uint64_t>) {
+            got = m_in.u64(v);
+        } else {
+            static_assert(std::is_same_v<T, double>);
+            got = m_in.f64(v);
+        }
+        if (!got) return short_of(field, sizeof(T));
+        return true;
+    }
+
+    /// A finite f64.
+    bool finite(std::string_view field, double& v) {
+        if (!read(field, v)) return false;
+        if (!std::isfinite(v)) return fail(field, number_text(v) + " is not finite");
+        return true;
+    }
+    /// A finite f64 >= 0.
+    bool non_negative(std::string_view field, double& v) {
+        if (!finite(field, v)) return false;
+        if (v < 0) return fail(field, number_text(v) + " is negative");
+        return true;
+    }
+    /// A finite f64 > 0.
+    bool positive(std::string_view field, double& v) {
+        if (!finite(field, v)) return false;
+        if (!(v > 0)) return fail(field, number_text(v) + " is not positive");
+        return true;
+    }
+
+    /// u16 length, then that many bytes of UTF-8, length <= max_string_bytes.
+    bool str(std::string_view field, std::string& s) {
+        std::uint16_t length = 0;
+        if (!read(field, length)) return false;
+        if (length > max_string_bytes) {
+            return fail(field, std::to_string(length) + " bytes is over the " +
+                                   std::to_string(max_string_bytes) + "-byte limit");
+        }
+        std::span<const std::uint8_t> bytes;
+        if (!m_in.bytes(length, bytes)) return short_of(field, length);
+        s.assign(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+        const std::size_t good = valid_utf8_prefix(s);
+        if (good != s.size()) {
+            return fail(field, "not valid UTF-8 (byte " + std::to_string(good) + ")");
+        }
+        return true;
+    }
+
+    /// u32 length that must equal the bytes left, then those bytes.
+    bool tail_bytes(std::string_view field, std::vector<std::uint8_t>& out) {
+        std::uint32_t length = 0;
+        if (!read(field, length)) return false;
+        if (length != m_in.remaining()) {
+            return fail(field, "length " + std::to_string(length) + " but " +
+                                   std::to_string(m_in.remaining()) + " bytes follow");
+        }
+        std::span<const std::uint8_t> bytes;
+        m_in.bytes(length, bytes);
+        out.assign(bytes.begin(), bytes.end());
+        return true;
+    }
+
+    /// Three u32 sides, each in [1, max_side], whose product is <= max_voxels.
+    bool dims(std::string_view field, common::Dims3& d) {
+        for (int i = 0; i < 3; ++i) {
+            std::uint32_t side = 0;
+            if (!read(field, side)) return false;
+            if (side < 1 || side > common::volume_limits::max_side) {
+                return fail(field, std::to_string(side) + " is outside [1, " +
+                                       std::to_string(common::volume_limits::max_side) + "]");
+            }
+            d[i] = side;
+        }
+        if (common::voxel_count(d) > common::volume_limits::max_voxels) {
+            return fail(field, std::to_string(common::voxel_count(d)) + " voxels is over the " +
+                                   std::to_string(common::volume_limits::max_voxels) + " limit");
+        }
+        return true;
+    }
+
+    bool scalar_type(std::string_view field, common::ScalarType& t) {
+        std::uint8_t v = 0;
+        if (!read(field, v)) return false;
+        if (v > static_cast<std::uint8_t>(common::ScalarType::f32)) {
+            return fail(field, std::to_string(v) + " is not a known scalar type");
+        }
+        t = static_cast<common::ScalarType>(v);
+        return true;
+    }
+
+    bool levels(std::string_view field, std::uint8_t& v) {
+        if (!read(field, v)) return false;
+        if (v > common::max_levels) {
+            return fail(field, std::to_string(v) + " is above the " +
+                                   std::to_string(common::max_levels) + "-level limit");
+        }
+        return true;
+    }
+
+    bool fovea(FoveaSpec& f) {
+        std::uint8_t kind = 0;
+        if (!read("fovea.kind", kind)) return false;
+        if (kind > static_cast<std::uint8_t>(FoveaKind::lon_lat)) {
+            return fail("fovea.kind", std::to_string(kind) + " is not a known fovea kind");
+        }
+        f.kind = static_cast<FoveaKind>(kind);
+        for (double& v : f.value) {
+            if (!finite("fovea.value", v)) return false;
+        }
+        return true;
+    }
+
+    /// Succeeds when every byte was consumed and no read failed.
+    bool finish() {
+        if (m_failed) return false;
+        if (m_in.remaining() != 0) {
+            const std::size_t n = m_in.remaining();
+            return fail("", bytes_text(n) + " left after the last field");
+        }
+        return true;
+    }
+
+    /// Succeeds for an empty payload (ListDatasets, Pause, Resume, Close).
+    bool empty() {
+        if (m_in.remaining() == 0) return true;
+        return fail("", "payload must be empty, got " + bytes_text(m_in.remaining()));
+    }
+
+    std::size_t remaining() const { return m_in.remaining(); }
+
+private:
+    bool short_of(std::string_view field, std::size_t need) {
+        return fail(field, "payload ends early: " + bytes_text(need) + " needed at byte " +
+                               std::to_string(m_in.offset()) + ", " +
+                               std::to_string(m_in.remaining()) + " left");
+    }
+
+    ByteReader m_in;
+    const char* m_message;
+    std::string* m_why;
+    std::string m_prefix;
+    bool m_failed = false;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Payload encoders
+
+void put_string(ByteWriter& w, const std::string& s) {
+    FOVEA_CHECK(s.size() <= max_string_bytes);
+    w.str(s);
+}
+
+void put_dims(ByteWriter& w, const common::Dims3& d) {
+    for (std::int64_t side : d) {
+        FOVEA_CHECK(side >= 0 && side <= 0xffffffffLL);
+        w.u32(static_cast<std::uint32_t>(side));
+    }
+}
+
+void put_fovea(ByteWriter& w, const FoveaSpec& f) {
+    w.u8(static_cast<std::uint8_t>(f.kind));
+    for (double v : f.value) w.f64(v);
+}
+
+/// An Error sentence cut to the string limit on a character boundary, bad UTF-8 bytes as '?':
+/// a refusal must always be sendable, whatever text (a path, an exception) went into it.
+std::string sendable_sentence(std::string s) {
+    std::size_t i = 0;
+    while (i < s.size()) {
+        const std::size_t good = valid_utf8_prefix(std::string_view(s).substr(i));
+        i += good;
+        if (i < s.size()) s[i++] = '?';
+    }
+    if (s.size() > max_string_bytes) {
+        std::size_t cut = max_string_bytes;
+        while (cut > 0 && (static_cast<unsigned char>(s[cut]) & 0xc0) == 0x80) --cut;
+        s.resize(cut);
+    }
+    return s;
+}
+
+void encode_payload(ByteWriter& w, const Hello& m) {
+    w.u16(m.min_version);
+    w.u16(m.max_version);
+    put_string(w, m.client_name);
+    put_string(w, m.token);
+}
+void encode_payload(ByteWriter& w, const Welcome& m) {
+    w.u16(m.version);
+    put_string(w, m.server_name);
+    w.u32(m.max_payload_bytes);
+    w.u32(m.max_batch_nodes);
+}
+void encode_payload(ByteWriter&, const ListDatasets&) {}
+void encode_payload(ByteWriter& w, const DatasetList& m) {
+    FOVEA_CHECK(m.datasets.size() <= max_datasets);
+    w.u32(static_cast<std::uint32_t>(m.datasets.size()));
+    for (const DatasetInfo& d : m.datasets) {
+        put_string(w, d.name);
+        w.u8(static_cast<std::uint8_t>(d.kind));
+        put_dims(w, d.dims);
+        w.u8(static_cast<std::uint8_t>(d.type));
+        for (double s : d.spacing) w.f64(s);
+        w.u8(d.levels);
+        w.f64(d.value_min);
+        w.f64(d.value_max);
+    }
+}
+void encode_payload(ByteWriter& w, const Open& m) {
+    put_string(w, m.dataset);
+    put_fovea(w, m.fovea);
+    w.u64(m.bandwidth_bps);
+    w.f64(m.stop_rate);
+    w.f64(m.quantization_step);
+}
+void encode_payload(ByteWriter& w, const Opened& m) {
+    put_dims(w, m.dims);
+    put_dims(w, m.padded);
+    w.u8(m.levels);
+    for (double s : m.spacing) w.f64(s);
+    for (double a : m.affine) w.f64(a);
+    w.u8(static_cast<std::uint8_t>(m.type));
+    w.u8(static_cast<std::uint8_t>(m.coefficients));
+    w.f64(m.value_min);
+    w.f64(m.value_max);
+    w.u64(m.total_nodes);
+    FOVEA_CHECK(m.approximation.size() <= max_payload_bytes);
+    w.u32(static_cast<std::uint32_t>(m.approximation.size()));
+    w.bytes(m.approximation);
+}
+void encode_payload(ByteWriter& w, const NodeBatch& m) {
+    w.u32(m.shell);
+    w.u32(m.complete_rate);
+    w.u32(m.node_count);
+    w.u8(static_cast<std::uint8_t>(m.encoding));
+    w.f64(m.quantization_step);
+    FOVEA_CHECK(m.payload.size() <= max_payload_bytes);
+    w.u32(static_cast<std::uint32_t>(m.payload.size()));
+    w.bytes(m.payload);
+}
+void encode_payload(ByteWriter& w, const SetFovea& m) { put_fovea(w, m.fovea); }
+void encode_payload(ByteWriter&, const Pause&) {}
+void encode_payload(ByteWriter&, const Resume&) {}
+void encode_payload(ByteWriter&, const Close&) {}
+void encode_payload(ByteWriter& w, const Done& m) {
+    w.u64(m.nodes_sent);
+    w.u32(m.complete_rate);
+}
+void encode_payload(ByteWriter& w, const Error& m) {
+    w.u16(static_cast<std::uint16_t>(m.code));
+    w.str(sendable_sentence(m.sentence));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Payload decoders
+
+bool decode_payload(PayloadReader& r, Hello& m) {
+    r.read("min_version", m.min_version) && r.read("max_version", m.max_version);
+    if (r.failed()) return false;
+    if (m.min_version < 1) return r.fail("min_version", "0 is not a protocol version");
+    if (m.min_version > m.max_version) {
+        return r.fail("min_version", std::to_string(m.min_version) + " is above max_version " +
+                                         std::to_string(m.max_version));
+    }
+    r.str("client_name", m.client_name) && r.str("token", m.token);
+    return r.finish();
+}
+
+bool decode_payload(PayloadReader& r, Welcome& m) {
+    if (!r.read("version", m.version)) return false;
+    if (m.version < 1) return r.fail("version", "0 is not a protocol version");
+    if (!r.str("server_name", m.server_name)) return false;
+    if (!r.read("max_payload_bytes", m.max_payload_bytes)) return false;
+    if (m.max_payload_bytes < min_payload_limit || m.max_payload_bytes > max_payload_bytes) {
+        return r.fail("max_payload_bytes", std::to_string(m.max_payload_bytes) +
+                                               " is outside [" + std::to_string(min_payload_limit) +
+                                               ", " + std::to_string(max_payload_bytes) + "]");
+    }
+    if (!r.read("max_batch_nodes", m.max_batch_nodes)) return false;
+    if (m.max_batch_nodes > max_batch_nodes) {
+        return r.fail("max_batch_nodes", std::to_string(m.max_batch_nodes) + " is over the " +
+                                             std::to_string(max_batch_nodes) + " limit");
+    }
+    return r.finish();
+}
+
+/// Fewest bytes one DatasetList entry takes (an empty name): lets a count be refused when the
+/// payload could not hold that many entries, before anything is reserved.
+constexpr std::size_t min_dataset_entry_bytes = 2 + 1 + 12 + 1 + 24 + 1 + 16;
+
+bool decode_payload(PayloadReader& r, DatasetList& m) {
+    std::uint32_t count = 0;
+    if (!r.read("count", count)) return false;
+    if (count > max_datasets) {
+        return r.fail("count", std::to_string(count) + " is over the " +
+                                   std::to_string(max_datasets) + " limit");
+    }
+    if (std::uint64_t(count) * min_dataset_entry_bytes > r.remaining()) {
+        return r.fail("count", std::to_string(count) + " entries cannot fit in the " +
+                                   std::to_string(r.remaining()) + " bytes that follow");
+    }
+    m.datasets.clear();
+    m.datasets.resize(count);
+    for (std::uint32_t i = 0; i < count; ++i) {
+        DatasetInfo& d = m.datasets[i];
+        r.set_prefix("datasets[" + std::to_string(i) + "].");
+        if (!r.str("name", d.name)) return false;
+        std::uint8_t kind = 0;
+        if (!r.read("kind", kind)) return false;
+        if (kind > static_cast<std::uint8_t>(DatasetKind::map)) {
+            return r.fail("kind", std::to_string(kind) + " is not a known data set kind");
+        }
+        d.kind = static_cast<DatasetKind>(kind);
+        if (!r.dims("dims", d.dims) || !r.scalar_type("type", d.type)) return false;
+        for (double& s : d.spacing) {
+            if (!r.positive("spacing", s)) return false;
+        }
+        if (!r.levels("levels", d.levels) || !r.finite("value_min", d.value_min) ||
+            !r.finite("value_max", d.value_max)) {
+            return false;
+        }
+        if (d.value_min > d.value_max) {
+            return r.fail("value_min", number_text(d.value_min) + " is above value_max " +
+                                           number_text(d.value_max));
+        }
+    }
+    r.set_prefix("");
+    return r.finish();
+}
+
+bool decode_payload(PayloadReader& r, Open& m) {
+    r.str("dataset", m.dataset) && r.fovea(m.fovea) && r.read("bandwidth_bps", m.bandwidth_bps) &&
+        r.non_negative("stop_rate", m.stop_rate) &&
+        r.non_negative("quantization_step", m.quantization_step);
+    return r.finish();
+}
+
+bool decode_payload(PayloadReader& r, Opened& m) {
+    if (!r.dims("dims", m.dims)) return false;
+    common::Dims3 padded{};
+    for (int i = 0; i < 3; ++i) {
+        std::uint32_t side = 0;
+        if (!r.read("padded", side)) return false;
+        padded[i] = side;
+    }
+    if (!r.levels("levels", m.levels)) return false;
+    // The padding is implied by dims and L (wavelet_layout.hpp); a peer must agree with it.
+    const std::int64_t unit = std::int64_t{1} << m.levels;
+    for (int i = 0; i < 3; ++i) {
+        const std::int64_t expected = (m.dims[i] + unit - 1) / unit * unit;
+        if (padded[i] != expected) {
+            return r.fail("padded", std::to_string(padded[i]) + " is not dims " +
+                                        std::to_string(m.dims[i]) + " rounded up to a multiple of 2^" +
+                                        std::to_string(m.levels) + " (" + std::to_string(expected) +
+                                        ")");
+        }
+    }
+    m.padded = padded;
+    const std::uint64_t cells = std::uint64_t(common::voxel_count(padded)) >> (3 * m.levels);
+    if (cells > max_approximation_cells) {
+        return r.fail("levels", std::to_string(m.levels) + " leaves an approximation of " +
+                                    std::to_string(cells) + " cells, over the " +
+                                    std::to_string(max_approximation_cells) + " limit");
+    }
+    for (double& s : m.spacing) {
+        if (!r.positive("spacing", s)) return false;
+    }
+    for (double& a : m.affine) {
+        if (!r.finite("affine", a)) return false;
+    }
+    if (!r.scalar_type("type", m.type)) return false;
+    std::uint8_t coefficients = 0;
+    if (!r.read("coefficients", coefficients)) return false;
+    if (coefficients > static_cast<std::uint8_t>(CoefficientType::f32)) {
+        return r.fail("coefficients",
+                      std::to_string(coefficients) + " is not a known coefficient type");
+    }
+    m.coefficients = static_cast<CoefficientType>(coefficients);
+    const CoefficientType implied = common::is_integer(m.type) ? CoefficientType::i32
+                                                               : CoefficientType::f32;
+    if (m.coefficients != implied) {
+        return r.fail("coefficients", std::string(m.coefficients == CoefficientType::i32
+                                                      ? "i32"
+                                                      : "f32") +
+                                          " does not match scalar type " +
+                                          std::string(common::to_string(m.type)));
+    }
+    if (!r.finite("value_min", m.value_min) || !r.finite("value_max", m.value_max)) return false;
+    if (m.value_min > m.value_max) {
+        return r.fail("value_min", number_text(m.value_min) + " is above value_max " +
+                                       number_text(m.value_max));
+    }
+    if (!r.read("total_nodes", m.total_nodes)) return false;
+    std::uint64_t all_nodes = 0;
+    for (int level = 0; level < m.levels; ++level) {
+        all_nodes += std::uint64_t(common::voxel_count(padded)) >> (3 * (m.levels - level));
+    }
+    if (m.total_nodes > all_nodes) {
+        return r.fail("total_nodes", std::to_string(m.total_nodes) + " is more than the " +
+                                         std::to_string(all_nodes) + " nodes of the grid");
+    }
+    r.tail_bytes("approximation", m.approximation);
+    return r.finish();
+}
+
+bool decode_payload(PayloadReader& r, NodeBatch& m) {
+    if (!r.read("shell", m.shell) || !r.read("complete_rate", m.complete_rate) ||
+        !r.read("node_count", m.node_count)) {
+        return false;
+    }
+    if (m.node_count > max_batch_nodes) {
+        return r.fail("node_count", std::to_string(m.node_count) + " is over the " +
+                                        std::to_string(max_batch_nodes) + " limit");
+    }
+    std::uint8_t encoding = 0;
+    if (!r.read("encoding", encoding)) return false;
+    if (encoding > static_cast<std::uint8_t>(BatchEncoding::quantized)) {
+        return r.fail("encoding", std::to_string(encoding) + " is not a known batch encoding");
+    }
+    m.encoding = static_cast<BatchEncoding>(encoding);
+    if (!r.finite("quantization_step", m.quantization_step)) return false;
+    if (m.encoding == BatchEncoding::lossless && m.quantization_step != 0) {
+        return r.fail("quantization_step",
+                      number_text(m.quantization_step) + " is not 0 in a lossless batch");
+    }
+    if (m.encoding == BatchEncoding::quantized && !(m.quantization_step > 0)) {
+        return r.fail("quantization_step",
+                      number_text(m.quantization_step) + " is not positive in a quantized batch");
+    }
+    r.tail_bytes("payload", m.payload);
+    return r.finish();
+}
+
+bool decode_payload(PayloadReader& r, SetFovea& m) {
+    r.fovea(m.fovea);
+    return r.finish();
+}
+
+bool decode_payload(PayloadReader& r, ListDatasets&) { return r.empty(); }
+bool decode_payload(PayloadReader& r, Pause&) { return r.empty(); }
+bool decode_payload(PayloadReader& r, Resume&) { return r.empty(); }
+bool decode_payload(PayloadReader& r, Close&) { return r.empty(); }
+
+bool decode_payload(PayloadReader& r, Done& m) {
+    r.read("nodes_sent", m.nodes_sent) && r.read("complete_rate", m.complete_rate);
+    return r.finish();
+}
+
+bool decode_payload(PayloadReader& r, Error& m) {
+    // Any code is accepted: a newer peer may know codes this one does not.
+    std::uint16_t code = 0;
+    r.read("code", code) && r.str("sentence", m.sentence);
+    m.code = static_cast<ErrorCode>(code);
+    return r.finish();
+}
+
+template <class M>
+DecodeStatus decode_as(const Frame& frame, Message& message, std::string* why) {
+    M m;
+    PayloadReader reader(frame.payload, message_type_name(frame.type), why);
+    if (!decode_payload(reader, m)) return DecodeStatus::malformed;
+    message = std::move(m);
+    return DecodeStatus::ok;
+}
+
+}  // namespace
+
+bool is_known_message_type(std::uint16_t type) {
+    return type >= static_cast<std::uint16_t>(MessageType::hello) &&
+           type <= static_cast<std::uint16_t>(MessageType::error);
+}
+
+const char* message_type_name(MessageType type) {
+    switch (type) {
+        case MessageType::hello: return "Hello";
+        case MessageType::welcome: return "Welcome";
+        case MessageType::list_datasets: return "ListDatasets";
+        case MessageType::dataset_list: return "DatasetList";
+        case MessageType::open: return "Open";
+        case MessageType::opened: return "Opened";
+        case MessageType::node_batch: return "NodeBatch";
+        case MessageType::set_fovea: return "SetFovea";
+        case MessageType::pause: return "Pause";
+        case MessageType::resume: return "Resume";
+        case MessageType::close: return "Close";
+        case MessageType::done: return "Done";
+        case MessageType::error: return "Error";
+    }
+    return "unknown";
+}
+
+const char* to_string(DecodeStatus status) {
+    switch (status) {
+        case DecodeStatus::ok: return "ok";
+        case DecodeStatus::need_more: return "need_more";
+        case DecodeStatus::bad_magic: return "bad_magic";
+        case DecodeStatus::bad_version: return "bad_version";
+        case DecodeStatus::too_large: return "too_large";
+        case DecodeStatus::bad_checksum: return "bad_checksum";
+        case DecodeStatus::unknown_type: return "unknown_type";
+        case DecodeStatus::malformed: return "malformed";
+    }
+    return "unknown";
+}
+
+ErrorCode error_code_for(DecodeStatus status) {
+    switch (status) {
+        case DecodeStatus::bad_version: return ErrorCode::unsupported_version;
+        case DecodeStatus::too_large: return ErrorCode::frame_too_large;
+        case DecodeStatus::bad_checksum: return ErrorCode::bad_checksum;
+        case DecodeStatus::unknown_type: return ErrorCode::unknown_message;
+        case DecodeStatus::need_more:  // a peer that stops mid-frame sent a broken frame
+        case DecodeStatus::bad_magic:
+        case DecodeStatus::malformed: return ErrorCode::malformed_frame;
+        case DecodeStatus::ok: break;
+    }
+    return ErrorCode::internal;
+}
+
+void append_frame(std::vector<std::uint8_t>& out, MessageType type,
+                  std::span<const std::uint8_t> payload) {
+    FOVEA_CHECK(payload.size() <= max_payload_bytes);
+    ByteWriter w(out);
+    w.bytes(frame_magic);
+    w.u16(protocol_version);
+    w.u16(static_cast<std::uint16_t>(type));
+    w.u32(static_cast<std::uint32_t>(payload.size()));
+    w.u32(crc32_of(payload));
+    w.bytes(payload);
+}
+
+DecodeStatus decode_frame(std::span<const std::uint8_t> bytes, std::uint32_t max_payload,
+                          Frame& frame, std::size_t& consumed) {
+    const std::size_t have = bytes.size();
+    // Judge each header field as soon as its bytes are in: garbage is refused at its first
+    // byte and an oversized length before any payload is buffered.
+    for (std::size_t i = 0; i < std::min<std::size_t>(have, 4); ++i) {
+        if (bytes[i] != frame_magic[i]) return DecodeStatus::bad_magic;
+    }
+    if (have < 6) return DecodeStatus::need_more;
+    if (load_u16(&bytes[4]) != protocol_version) return DecodeStatus::bad_version;
+    if (have < 8) return DecodeStatus::need_more;
+    const std::uint16_t type = load_u16(&bytes[6]);
+    if (have < 12) return DecodeStatus::need_more;
+    const std::uint32_t length = load_u32(&bytes[8]);
+    if (length > max_payload) return DecodeStatus::too_large;
+    if (!is_known_message_type(type)) return DecodeStatus::unknown_type;
+    if (have < frame_header_bytes + length) return DecodeStatus::need_more;
+    const auto payload = bytes.subspan(frame_header_bytes, length);
+    if (crc32_of(payload) != load_u32(&bytes[12])) return DecodeStatus::bad_checksum;
+    frame.type = static_cast<MessageType>(type);
+    frame.payload.assign(payload.begin(), payload.end());
+    consumed = frame_header_bytes + length;
+    return DecodeStatus::ok;
+}
+
+FrameDecoder::FrameDecoder(std::uint32_t max_payload)
+    : m_max_payload(std::min(max_payload, max_payload_bytes)) {}
+
+void FrameDecoder::feed(std::span<const std::uint8_t> bytes) {
+    // A failed decoder keeps nothing more: the session is ending.
+    if (m_failure) return;
+    // Drop what next() has consumed. The unread tail is at most a part of one frame, and each
+    // byte is moved at most once, so compaction costs O(bytes fed).
+    if (m_start > 0) {
+        m_buffer.erase(m_buffer.begin(), m_buffer.begin() + static_cast<std::ptrdiff_t>(m_start));
+        m_start = 0;
+    }
+    m_buffer.insert(m_buffer.end(), bytes.begin(), bytes.end());
+}
+
+DecodeStatus FrameDecoder::next(Frame& frame) {
+    if (m_failure) return *m_failure;
+    std::size_t consumed = 0;
+    const auto unread = std::span<const std::uint8_t>(m_buffer).subspan(m_start);
+    const DecodeStatus status = decode_frame(unread, m_max_payload, frame, consumed);
+    if (status == DecodeStatus::ok) {
+        m_start += consumed;
+        if (m_start == m_buffer.size()) {
+            m_buffer.clear();
+            m_start = 0;
+        }
+    } else if (status != DecodeStatus::need_more) {
+        m_failure = status;
+    }
+    return status;
+}
+
+std::optional<std::uint16_t> negotiate_version(const Hello& hello) {
+    // This build speaks exactly protocol_version; the highest common one is it or none.
+    if (hello.min_version <= protocol_version && protocol_version <= hello.max_version) {
+        return protocol_version;
+    }
+    return std::nullopt;
+}
+
+MessageType message_type(const Message& message) {
+    // The variant's alternatives are in MessageType order, from hello = 1.
+    static_assert(std::variant_size_v<Message> == static_cast<std::size_t>(MessageType::error));
+    return static_cast<MessageType>(message.index() + 1);
+}
+
+void append_message(std::vector<std::uint8_t>& out, const Message& message) {
+    // Write the payload in place after a header placeholder, then fill in length and CRC:
+    // no second copy of a large NodeBatch.
+    const std::size_t header_at = out.size();
+    out.resize(header_at + frame_header_bytes);
+    ByteWriter w(out);
+    std::visit([&](const auto& m) { encode_payload(w, m); }, message);
+    const std::size_t length = out.size() - header_at - frame_header_bytes;
+    FOVEA_CHECK(length <= max_payload_bytes);
+    std::uint8_t* h = out.data() + header_at;
+    std::copy(frame_magic.begin(), frame_magic.end(), h);
+    h[4] = static_cast<std::uint8_t>(protocol_version);
+    h[5] = static_cast<std::uint8_t>(protocol_version >> 8);
+    const auto type = static_cast<std::uint16_t>(message_type(message));
+    h[6] = static_cast<std::uint8_t>(type);
+    h[7] = static_cast<std::uint8_t>(type >> 8);
+    store_u32(h + 8, static_cast<std::uint32_t>(length));
+    store_u32(h + 12, crc32_of(std::span<const std::uint8_t>(h + frame_header_bytes, length)));
+}
+
+DecodeStatus decode_message(const Frame& frame, Message& message, std::string* why) {
+    switch (frame.type) {
+        case MessageType::hello: return decode_as<Hello>(frame, message, why);
+        case MessageType::welcome: return decode_as<Welcome>(frame, message, why);
+        case MessageType::list_datasets: return decode_as<ListDatasets>(frame, message, why);
+        case MessageType::dataset_list: return decode_as<DatasetList>(frame, message, why);
+        case MessageType::open: return decode_as<Open>(frame, message, why);
+        case MessageType::opened: return decode_as<Opened>(frame, message, why);
+        case MessageType::node_batch: return decode_as<NodeBatch>(frame, message, why);
+        case MessageType::set_fovea: return decode_as<SetFovea>(frame, message, why);
+        case MessageType::pause: return decode_as<Pause>(frame, message, why);
+        case MessageType::resume: return decode_as<Resume>(frame, message, why);
+        case MessageType::close: return decode_as<Close>(frame, message, why);
+        case MessageType::done: return decode_as<Done>(frame, message, why);
+        case MessageType::error: return decode_as<Error>(frame, message, why);
+    }
+    if (why) *why = "frame: message type " + std::to_string(unsigned(frame.type)) + " is unknown";
+    return DecodeStatus::unknown_type;
+}
+
+}  // namespace fovea::proto

@@ -1,0 +1,14 @@
+# fovea::server — catalog, preprocessing cache, Asio sessions; fovea-server.
+add_library(fovea_server
+  catalog.cpp
+  served_volume.cpp
+  session.cpp
+  server.cpp
+)
+add_library(fovea::server ALIAS fovea_server)
+target_include_directories(fovea_server PRIVATE ${XXHASH_INCLUDE_DIR})
+target_link_libraries(fovea_server PUBLIC fovea::proto Boost::headers Threads::Threads
+                      PRIVATE ${XXHASH_LIBRARY})
+
+add_executable(fovea-server main.cpp)
+target_link_libraries(fovea-server PRIVATE fovea::server CLI11::CLI11)

@@ -1,0 +1,85 @@
+#include "server/catalog.hpp"
+
+#include <algorithm>
+#include <set>
+
+#include "common/util/errors.hpp"
+#include "common/volume/volume_io.hpp"
+
+namespace fovea::server {
+
+namespace fs = std::filesystem;
+
+Catalog Catalog::scan(const fs::path& data_dir) {
+    std::error_code ec;
+    if (!fs::is_directory(data_dir, ec)) {
+        throw common::FormatError(data_dir.string() + ": not a readable data directory");
+    }
+    std::vector<fs::path> paths;
+    for (const auto& item : fs::directory_iterator(data_dir, ec)) paths.push_back(item.path());
+    if (ec) throw common::FormatError(data_dir.string() + ": cannot list: " + ec.message());
+    std::sort(paths.begin(), paths.end());
+
+    Catalog catalog;
+    std::set<std::string> seen;
+    for (const auto& path : paths) {
+        const bool stack = fs::is_directory(path, ec);
+        if (!stack && !common::looks_like_volume(path)) continue;
+        if (stack) {
+            // A folder counts only when it holds image slices.
+            bool has_image = false;
+            for (const auto& f : fs::directory_iterator(path, ec)) {
+                const auto ext = f.path().extension().string();
+                if (ext == ".png" || ext == ".tif" || ext == ".tiff" || ext == ".jpg") {
+                    has_image = true;
+                    break;
+                }
+            }
+            if (!has_image) continue;
+        }
+        const std::string name = common::dataset_name(path);
+        if (invalid_name_reason(name)) {
+            catalog.m_warnings.push_back(path.string() + ": skipped, its name '" + name +
+                                         "' is not a valid data set name");
+            continue;
+        }
+        if (!seen.insert(name).second) {
+            catalog.m_warnings.push_back(path.string() + ": skipped, the name '" + name +
+                                         "' is already taken by an earlier file");
+            continue;
+        }
+        catalog.m_entries.push_back({name, proto::DatasetKind::volume, path.string()});
+    }
+    return catalog;
+}
+
+Catalog Catalog::phantoms() {
+    Catalog catalog;
+    catalog.m_entries.push_back(
+        {"shepp-logan", proto::DatasetKind::volume, "phantom:shepp-logan:256"});
+    catalog.m_entries.push_back(
+        {"marschner-lobb", proto::DatasetKind::volume, "phantom:marschner-lobb:128"});
+    return catalog;
+}
+
+const CatalogEntry* Catalog::find(const std::string& name) const {
+    for (const auto& e : m_entries) {
+        if (e.name == name) return &e;
+    }
+    return nullptr;
+}
+
+std::optional<std::string> invalid_name_reason(const std::string& name) {
+    if (name.empty()) return "the name is empty";
+    if (name.size() > 255) return "the name is longer than 255 bytes";
+    if (name.find('/') != std::string::npos || name.find('\\') != std::string::npos) {
+        return "the name contains a path separator";
+    }
+    if (name.find("..") != std::string::npos) return "the name contains '..'";
+    for (unsigned char c : name) {
+        if (c < 0x20 || c > 0x7e) return "the name contains a non-printable byte";
+    }
+    return std::nullopt;
+}
+
+}  // namespace fovea::server

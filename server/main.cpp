@@ -1,0 +1,88 @@
+// fovea-server: see server/README.md.
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <ctime>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+
+#include "common/util/errors.hpp"
+#include "server/server.hpp"
+
+int main(int argc, char** argv) {
+    using namespace fovea::server;
+    CLI::App app{"fovea-server: streams wavelet coefficients of volumes in foveal order"};
+    std::string data_dir, cache_dir, bandwidth, token_file;
+    int levels = -1;
+    ServerConfig config;
+    app.add_option("--data", data_dir, "data set folder (default: the built-in phantoms)");
+    app.add_option("--bind", config.bind, "listen address (default 127.0.0.1)");
+    app.add_option("--port", config.port, "TCP port (default 7700; 0 = any free port)");
+    app.add_option("--port-file", config.port_file, "write the bound port to this file");
+    app.add_option("--cache", cache_dir, "preprocessing cache folder (default DATA/.fovea-cache)");
+    app.add_option("--threads", config.threads, "I/O threads (default 2)")->check(CLI::Range(1, 256));
+    app.add_option("--levels", levels, "wavelet levels L (default: per data set)")
+        ->check(CLI::Range(0, 14));
+    app.add_option("--bandwidth", bandwidth, "per-session cap, e.g. 100M (bit/s) or 10MB/s");
+    app.add_option("--max-clients", config.max_clients, "most concurrent sessions (default 64)")
+        ->check(CLI::Range(1, 100000));
+    app.add_option("--token-file", token_file, "clients must present this file's token in Hello");
+    app.add_option("--name", config.name, "server name sent in Welcome");
+    int idle_s = 120, stall_s = 30;
+    app.add_option("--idle-timeout", idle_s, "seconds a silent, idle client may stay (default 120)")
+        ->check(CLI::Range(1, 86400));
+    app.add_option("--stall-timeout", stall_s, "seconds one write may wait on a client (default 30)")
+        ->check(CLI::Range(1, 86400));
+    CLI11_PARSE(app, argc, argv);
+
+    std::mutex log_mutex;
+    auto log = [&log_mutex](const std::string& line) {
+        const auto now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+        char stamp[32];
+        std::strftime(stamp, sizeof stamp, "%F %T", std::localtime(&now));
+        std::lock_guard lock(log_mutex);
+        std::cerr << stamp << " fovea-server: " << line << std::endl;
+    };
+    try {
+        config.idle_timeout = std::chrono::seconds(idle_s);
+        config.stall_timeout = std::chrono::seconds(stall_s);
+        if (!bandwidth.empty()) config.bandwidth_bps = parse_bandwidth_bps(bandwidth);
+        if (!token_file.empty()) {
+            std::ifstream in(token_file);
+            if (!in) throw fovea::common::UsageError("--token-file " + token_file + ": cannot read");
+            std::getline(in, config.token);
+            if (config.token.empty()) {
+                throw fovea::common::UsageError("--token-file " + token_file + ": empty token");
+            }
+        }
+        auto context = std::make_shared<ServerContext>();
+        context->config = config;
+        context->log = log;
+        context->catalog = data_dir.empty() ? Catalog::phantoms() : Catalog::scan(data_dir);
+        for (const auto& w : context->catalog.warnings()) log(w);
+        if (cache_dir.empty() && !data_dir.empty()) cache_dir = data_dir + "/.fovea-cache";
+        TransformCache cache(cache_dir, log);
+        for (const auto& entry : context->catalog.entries()) {
+            try {
+                context->volumes[entry.name] = cache.load(entry, levels);
+            } catch (const std::exception& e) {
+                // One unreadable file does not stop the others from being served.
+                log("skipping " + entry.name + ": " + e.what());
+            }
+        }
+        if (context->volumes.empty()) throw std::runtime_error("no data set could be loaded");
+        log("serving " + std::to_string(context->volumes.size()) + " data sets" +
+            (config.token.empty() ? "" : " (token required)"));
+        Server server(context);
+        server.listen();
+        server.run(/*handle_signals=*/true);
+        log("stopped after " + std::to_string(context->sessions_served.load()) + " sessions");
+        return 0;
+    } catch (const fovea::common::UsageError& e) {
+        log(std::string("error: ") + e.what());
+        return 2;
+    } catch (const std::exception& e) {
+        log(std::string("error: ") + e.what());
+        return 1;
+    }
+}

@@ -1,0 +1,81 @@
+#pragma once
+// fovea-server: serves a catalog's data sets to many clients over TCP (issue 3). Boost.Asio
+// lives only in server/ session code and client/net/; this header shows none of it.
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "server/catalog.hpp"
+#include "server/served_volume.hpp"
+
+namespace fovea::server {
+
+struct ServerConfig {
+    std::string bind = "127.0.0.1";  ///< listen address; loopback unless told otherwise
+    std::uint16_t port = 7700;       ///< 0: any free port (see port_file)
+    std::filesystem::path port_file;  ///< when set, the bound port is written here
+    int threads = 2;                  ///< I/O threads
+    std::uint64_t bandwidth_bps = 0;  ///< per-session cap in bits/s; 0 = uncapped
+    int max_clients = 64;
+    std::string token;                ///< required in Hello when non-empty
+    std::string name = "fovea-server";
+    std::uint32_t batch_nodes = 4096;  ///< largest NodeBatch, nodes
+    int zstd_level = 1;
+    std::chrono::milliseconds hello_timeout{10000};  ///< connect → Hello
+    std::chrono::milliseconds idle_timeout{120000};  ///< nothing from the client, nothing to send
+    std::chrono::milliseconds stall_timeout{30000};  ///< one write that does not complete
+};
+
+/// Session totals, for the end-of-session log line and tests.
+struct SessionFigures {
+    std::uint64_t nodes = 0;
+    std::uint64_t batches = 0;
+    std::uint64_t coefficient_bytes = 0;  ///< uncompressed, 4 bytes a coefficient
+    std::uint64_t wire_bytes = 0;         ///< everything written to the socket
+    std::uint32_t fovea_moves = 0;
+};
+
+/// Everything sessions share: read-only after start, apart from the counters and the log.
+struct ServerContext {
+    ServerConfig config;
+    Catalog catalog;
+    std::map<std::string, std::shared_ptr<const ServedVolume>> volumes;
+    std::function<void(const std::string&)> log;
+    std::atomic<int> active_sessions{0};
+    std::atomic<std::uint64_t> next_session_id{1};
+    std::atomic<std::uint64_t> sessions_served{0};
+};
+
+class ServerImpl;
+
+/// The listening server. Thread safety: stop() may be called from any thread or a signal
+/// handler's io context; everything else from the owning thread.
+class Server {
+public:
+    explicit Server(std::shared_ptr<ServerContext> context);
+    ~Server();
+    /// Binds and listens; throws std::runtime_error naming the address when that fails.
+    void listen();
+    /// The bound port (after listen()).
+    std::uint16_t port() const;
+    /// Serves until stop() or SIGINT/SIGTERM (when handle_signals), on config.threads threads.
+    void run(bool handle_signals);
+    /// Stops accepting, ends every session with Error(shutting_down), and makes run() return.
+    void stop();
+
+private:
+    std::unique_ptr<ServerImpl> m_impl;
+};
+
+/// Parses a bandwidth such as "100M" (100 Mbit/s), "2.5G", "800k", "12MB/s" (bytes), or a
+/// plain number of bits/s. Throws common::UsageError naming the text.
+std::uint64_t parse_bandwidth_bps(const std::string& text);
+
+}  // namespace fovea::server

@@ -1,0 +1,613 @@
+// Frames and messages (proto/wire.hpp, PROTOCOL.md §2, §3): round trips, each corruption with
+// its exact status, malformed payloads with the field named, and a fuzz-style loop.
+
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "proto/byte_io.hpp"
+#include "proto/node_codec.hpp"
+#include "proto/wire.hpp"
+
+namespace fovea::proto {
+namespace {
+
+using Bytes = std::vector<std::uint8_t>;
+
+Bytes frame_of(const Message& m) {
+    Bytes out;
+    append_message(out, m);
+    return out;
+}
+
+Bytes payload_of(const Message& m) {
+    const Bytes f = frame_of(m);
+    return Bytes(f.begin() + frame_header_bytes, f.end());
+}
+
+/// Decodes `payload` as a message of `type`; returns the status and fills `why`.
+DecodeStatus decode_bytes(MessageType type, const Bytes& payload, std::string& why) {
+    Frame frame{type, payload};
+    Message m;
+    return decode_message(frame, m, &why);
+}
+
+std::string why_of(MessageType type, const Bytes& payload) {
+    std::string why;
+    const DecodeStatus status = decode_bytes(type, payload, why);
+    EXPECT_EQ(status, DecodeStatus::malformed);
+    return why;
+}
+
+void put_f64_at(Bytes& b, std::size_t at, double v) {
+    const auto bits = std::bit_cast<std::uint64_t>(v);
+    for (int i = 0; i < 8; ++i) b[at + i] = static_cast<std::uint8_t>(bits >> (8 * i));
+}
+
+DatasetList sample_dataset_list() {
+    DatasetList list;
+    list.datasets.push_back(DatasetInfo{"ch2", DatasetKind::volume, {181, 217, 181},
+                                        common::ScalarType::u8, {1, 1, 1}, 4, 0, 255});
+    list.datasets.push_back(DatasetInfo{"brain \xc3\xbc", DatasetKind::map, {4096, 2048, 1},
+                                        common::ScalarType::f32, {0.5, 0.25, 2}, 8, -3.5, 1e6});
+    return list;
+}
+
+Opened sample_opened() {
+    Opened o;
+    o.dims = {181, 217, 181};
+    o.padded = {192, 224, 192};
+    o.levels = 4;
+    o.spacing = {1, 1.5, 2};
+    o.affine = {-1, 0, 0, 90, 0, 1.5, 0, -126, 0, 0, 2, -72};
+    o.type = common::ScalarType::i16;
+    o.coefficients = CoefficientType::i32;
+    o.value_min = -1024;
+    o.value_max = 3071;
+    o.total_nodes = 1179000;
+    o.approximation = {1, 2, 3, 4, 5, 250};
+    return o;
+}
+
+std::vector<Message> sample_messages() {
+    return {
+        Hello{1, 3, "fovea-client 0.1 \xe2\x9c\x93", "s3cr3t"},
+        Welcome{1, "fovea-server", 1u << 20, 4096},
+        ListDatasets{},
+        sample_dataset_list(),
+        Open{"ch2", {FoveaKind::voxel, {90, 108, 90}}, 8'000'000, 2.5, 0.5},
+        sample_opened(),
+        NodeBatch{3, 2, 100, BatchEncoding::quantized, 0.25, {9, 8, 7, 6, 5}},
+        SetFovea{{FoveaKind::lon_lat, {-71.06, 42.36, 0}}},
+        Pause{},
+        Resume{},
+        Close{},
+        Done{123456789012ULL, 7},
+        Error{ErrorCode::unknown_dataset, "no data set named 'x'"},
+    };
+}
+
+Bytes all_sample_frames() {
+    Bytes stream;
+    for (const Message& m : sample_messages()) append_message(stream, m);
+    return stream;
+}
+
+/// Drains every complete frame the decoder holds and decodes each.
+void drain(FrameDecoder& d, std::vector<Message>& got) {
+    Frame f;
+    DecodeStatus s;
+    while ((s = d.next(f)) == DecodeStatus::ok) {
+        Message m;
+        std::string why;
+        ASSERT_EQ(decode_message(f, m, &why), DecodeStatus::ok) << why;
+        EXPECT_EQ(message_type(m), f.type);
+        got.push_back(std::move(m));
+    }
+    ASSERT_EQ(s, DecodeStatus::need_more);
+}
+
+Bytes header(const char magic[4], std::uint16_t version, std::uint16_t type, std::uint32_t length) {
+    Bytes b(magic, magic + 4);
+    ByteWriter w(b);
+    w.u16(version);
+    w.u16(type);
+    w.u32(length);
+    w.u32(0);
+    return b;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Round trips
+
+TEST(Messages, EveryTypeRoundTripsThroughAFrame) {
+    const auto messages = sample_messages();
+    ASSERT_EQ(messages.size(), 13u);
+    for (const Message& m : messages) {
+        FrameDecoder d;
+        d.feed(frame_of(m));
+        Frame f;
+        ASSERT_EQ(d.next(f), DecodeStatus::ok);
+        EXPECT_EQ(f.type, message_type(m));
+        Message back;
+        std::string why;
+        ASSERT_EQ(decode_message(f, back, &why), DecodeStatus::ok)
+            << message_type_name(f.type) << ": " << why;
+        EXPECT_EQ(back, m) << message_type_name(f.type);
+        EXPECT_EQ(d.buffered(), 0u);
+    }
+}
+
+TEST(Messages, TypesHaveTheirFixedNumbersAndNames) {
+    EXPECT_EQ(message_type(Hello{}), MessageType::hello);
+    EXPECT_EQ(message_type(Error{}), MessageType::error);
+    EXPECT_EQ(static_cast<int>(message_type(NodeBatch{})), 7);
+    EXPECT_STREQ(message_type_name(MessageType::dataset_list), "DatasetList");
+    EXPECT_STREQ(message_type_name(static_cast<MessageType>(99)), "unknown");
+    EXPECT_TRUE(is_known_message_type(1));
+    EXPECT_TRUE(is_known_message_type(13));
+    EXPECT_FALSE(is_known_message_type(0));
+    EXPECT_FALSE(is_known_message_type(14));
+}
+
+TEST(Messages, ErrorKeepsAnUnknownCode) {
+    const Error e{static_cast<ErrorCode>(999), "from the future"};
+    Frame f{MessageType::error, payload_of(e)};
+    Message back;
+    ASSERT_EQ(decode_message(f, back), DecodeStatus::ok);
+    EXPECT_EQ(std::get<Error>(back), e);
+}
+
+TEST(Messages, ErrorSentenceIsCutToTheLimitAndMadeValidUtf8) {
+    // 4095 ASCII bytes then a 2-byte character: the cut may not split it.
+    std::string long_text(4095, 'a');
+    long_text += "\xc3\xa9 and more";
+    Frame f{MessageType::error, payload_of(Error{ErrorCode::internal, long_text})};
+    Message back;
+    ASSERT_EQ(decode_message(f, back), DecodeStatus::ok);
+    EXPECT_EQ(std::get<Error>(back).sentence, std::string(4095, 'a'));
+
+    Frame g{MessageType::error, payload_of(Error{ErrorCode::internal, "bad \xff byte"})};
+    ASSERT_EQ(decode_message(g, back), DecodeStatus::ok);
+    EXPECT_EQ(std::get<Error>(back).sentence, "bad ? byte");
+}
+
+TEST(Messages, VersionNegotiationPicksTheCommonVersion) {
+    EXPECT_EQ(negotiate_version(Hello{1, 1, "c", ""}), std::optional<std::uint16_t>(1));
+    EXPECT_EQ(negotiate_version(Hello{1, 5, "c", ""}), std::optional<std::uint16_t>(1));
+    EXPECT_EQ(negotiate_version(Hello{2, 5, "c", ""}), std::nullopt);
+}
+
+TEST(Messages, DecodeFailuresMapToTheirWireCodes) {
+    EXPECT_EQ(error_code_for(DecodeStatus::bad_magic), ErrorCode::malformed_frame);
+    EXPECT_EQ(error_code_for(DecodeStatus::bad_version), ErrorCode::unsupported_version);
+    EXPECT_EQ(error_code_for(DecodeStatus::too_large), ErrorCode::frame_too_large);
+    EXPECT_EQ(error_code_for(DecodeStatus::bad_checksum), ErrorCode::bad_checksum);
+    EXPECT_EQ(error_code_for(DecodeStatus::unknown_type), ErrorCode::unknown_message);
+    EXPECT_EQ(error_code_for(DecodeStatus::malformed), ErrorCode::malformed_frame);
+    EXPECT_EQ(error_code_for(DecodeStatus::need_more), ErrorCode::malformed_frame);
+    EXPECT_STREQ(to_string(DecodeStatus::bad_checksum), "bad_checksum");
+}
+
+// ---------------------------------------------------------------------------------------------
+// The frame decoder
+
+TEST(FrameDecoder, DecodesAStreamFedByteByByte) {
+    const Bytes stream = all_sample_frames();
+    FrameDecoder d;
+    std::vector<Message> got;
+    for (std::uint8_t b : stream) {
+        d.feed(std::span<const std::uint8_t>(&b, 1));
+        drain(d, got);
+    }
+    EXPECT_EQ(got, sample_messages());
+    EXPECT_EQ(d.buffered(), 0u);
+}
+
+TEST(FrameDecoder, DecodesSeveralFramesFedInOneChunk) {
+    FrameDecoder d;
+    d.feed(all_sample_frames());
+    std::vector<Message> got;
+    drain(d, got);
+    EXPECT_EQ(got, sample_messages());
+    EXPECT_EQ(d.buffered(), 0u);
+}
+
+TEST(FrameDecoder, KeepsOnlyTheUnreadTailOverALongStream) {
+    // 2000 frames in 777-byte chunks: what stays buffered is never more than a chunk plus the
+    // unread part of one frame.
+    Bytes stream;
+    for (int i = 0; i < 2000; ++i) append_message(stream, Done{std::uint64_t(i), 1});
+    const std::size_t frame_size = stream.size() / 2000;
+    FrameDecoder d;
+    std::vector<Message> got;
+    for (std::size_t at = 0; at < stream.size(); at += 777) {
+        const std::size_t n = std::min<std::size_t>(777, stream.size() - at);
+        d.feed(std::span<const std::uint8_t>(stream).subspan(at, n));
+        EXPECT_LE(d.buffered(), 777 + frame_size);
+        drain(d, got);
+        EXPECT_LT(d.buffered(), frame_size);
+    }
+    ASSERT_EQ(got.size(), 2000u);
+    EXPECT_EQ(std::get<Done>(got.back()).nodes_sent, 1999u);
+}
+
+TEST(FrameDecoder, RefusesBadMagicAtTheFirstByte) {
+    FrameDecoder d;
+    const std::uint8_t x = 'X';
+    d.feed(std::span<const std::uint8_t>(&x, 1));
+    Frame f;
+    EXPECT_EQ(d.next(f), DecodeStatus::bad_magic);
+    // A failed decoder stays failed, whatever comes next.
+    d.feed(frame_of(Pause{}));
+    EXPECT_EQ(d.next(f), DecodeStatus::bad_magic);
+}
+
+TEST(FrameDecoder, RefusesAnotherFrameVersion) {
+    FrameDecoder d;
+    const Bytes h = header("FVEA", 2, 9, 0);
+    d.feed(std::span<const std::uint8_t>(h).first(6));
+    Frame f;
+    EXPECT_EQ(d.next(f), DecodeStatus::bad_version);
+}
+
+TEST(FrameDecoder, RefusesLengthAboveLimitBeforeThePayloadArrives) {
+    {
+        FrameDecoder d;
+        d.feed(header("FVEA", 1, 7, max_payload_bytes + 1));
+        Frame f;
+        EXPECT_EQ(d.next(f), DecodeStatus::too_large);
+    }
+    {
+        // A smaller limit of the decoder's own: 1024 passes, 1025 does not.
+        FrameDecoder d(1024);
+        Bytes ok;
+        append_frame(ok, MessageType::node_batch, Bytes(1024, 0));
+        d.feed(ok);
+        Frame f;
+        EXPECT_EQ(d.next(f), DecodeStatus::ok);
+        d.feed(std::span<const std::uint8_t>(header("FVEA", 1, 7, 1025)).first(12));
+        EXPECT_EQ(d.next(f), DecodeStatus::too_large);
+    }
+}
+
+TEST(FrameDecoder, WaitsForeverOnATruncatedPayload) {
+    Bytes frame = frame_of(Open{"ch2", {}, 0, 0, 0});
+    frame.pop_back();
+    FrameDecoder d;
+    d.feed(frame);
+    Frame f;
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(d.next(f), DecodeStatus::need_more);
+    EXPECT_EQ(d.buffered(), frame.size());
+}
+
+TEST(FrameDecoder, RefusesChecksumMismatch) {
+    Bytes frame = frame_of(Done{5, 6});
+    frame[frame_header_bytes + 2] ^= 0x10;
+    FrameDecoder d;
+    d.feed(frame);
+    Frame f;
+    EXPECT_EQ(d.next(f), DecodeStatus::bad_checksum);
+}
+
+TEST(FrameDecoder, RefusesUnknownMessageType) {
+    for (std::uint16_t type : {std::uint16_t{0}, std::uint16_t{14}, std::uint16_t{0xffff}}) {
+        Bytes frame;
+        append_frame(frame, static_cast<MessageType>(type), {});
+        FrameDecoder d;
+        d.feed(frame);
+        Frame f;
+        EXPECT_EQ(d.next(f), DecodeStatus::unknown_type) << type;
+    }
+}
+
+TEST(FrameDecoder, DecodeFrameReportsWhatItConsumed) {
+    const Bytes stream = all_sample_frames();
+    Frame f;
+    std::size_t consumed = 0;
+    ASSERT_EQ(decode_frame(stream, max_payload_bytes, f, consumed), DecodeStatus::ok);
+    EXPECT_EQ(f.type, MessageType::hello);
+    EXPECT_EQ(consumed, frame_of(sample_messages()[0]).size());
+    EXPECT_EQ(decode_frame(std::span<const std::uint8_t>(stream).first(3), max_payload_bytes, f,
+                           consumed),
+              DecodeStatus::need_more);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Malformed payloads
+
+TEST(Messages, RefusesATrailingByte) {
+    Bytes p = payload_of(Done{1, 2});
+    p.push_back(0);
+    EXPECT_EQ(why_of(MessageType::done, p), "Done: 1 byte left after the last field");
+}
+
+TEST(Messages, RefusesAShortPayload) {
+    Bytes p = payload_of(Open{"ch2", {}, 0, 0, 0});
+    p.resize(5);  // u16 length + "ch2": the fovea kind is missing
+    EXPECT_EQ(why_of(MessageType::open, p),
+              "Open.fovea.kind: payload ends early: 1 byte needed at byte 5, 0 left");
+    p = payload_of(Done{1, 2});
+    p.resize(10);
+    EXPECT_EQ(why_of(MessageType::done, p),
+              "Done.complete_rate: payload ends early: 4 bytes needed at byte 8, 2 left");
+}
+
+TEST(Messages, RefusesAStringOverTheLimit) {
+    Bytes p;
+    ByteWriter w(p);
+    w.u16(1);
+    w.u16(1);
+    w.u16(5000);
+    p.resize(p.size() + 5000, 'a');
+    w.u16(0);
+    EXPECT_EQ(why_of(MessageType::hello, p),
+              "Hello.client_name: 5000 bytes is over the 4096-byte limit");
+}
+
+TEST(Messages, RefusesAStringThatIsNotUtf8) {
+    EXPECT_EQ(why_of(MessageType::hello, payload_of(Hello{1, 1, "ab\xc0\xaf", ""})),
+              "Hello.client_name: not valid UTF-8 (byte 2)");
+    EXPECT_EQ(why_of(MessageType::hello, payload_of(Hello{1, 1, "x", "\xed\xa0\x80"})),
+              "Hello.token: not valid UTF-8 (byte 0)");
+}
+
+TEST(Messages, RefusesHelloVersionsOutOfOrder) {
+    EXPECT_EQ(why_of(MessageType::hello, payload_of(Hello{3, 2, "c", ""})),
+              "Hello.min_version: 3 is above max_version 2");
+    EXPECT_EQ(why_of(MessageType::hello, payload_of(Hello{0, 2, "c", ""})),
+              "Hello.min_version: 0 is not a protocol version");
+}
+
+TEST(Messages, RefusesWelcomeLimitsOutsideTheProtocol) {
+    EXPECT_EQ(why_of(MessageType::welcome, payload_of(Welcome{1, "s", 100, 10})),
+              "Welcome.max_payload_bytes: 100 is outside [65536, 16777216]");
+    EXPECT_EQ(why_of(MessageType::welcome, payload_of(Welcome{1, "s", 1u << 20, 70000})),
+              "Welcome.max_batch_nodes: 70000 is over the 65536 limit");
+}
+
+TEST(Messages, RefusesNanSpacing) {
+    DatasetList list = sample_dataset_list();
+    list.datasets[1].spacing[1] = std::numeric_limits<double>::quiet_NaN();
+    EXPECT_EQ(why_of(MessageType::dataset_list, payload_of(list)),
+              "DatasetList.datasets[1].spacing: nan is not finite");
+    Opened o = sample_opened();
+    o.spacing[0] = -1;
+    EXPECT_EQ(why_of(MessageType::opened, payload_of(o)), "Opened.spacing: -1 is not positive");
+    o = sample_opened();
+    o.affine[5] = std::numeric_limits<double>::infinity();
+    EXPECT_EQ(why_of(MessageType::opened, payload_of(o)), "Opened.affine: inf is not finite");
+}
+
+TEST(Messages, RefusesZeroAndOversizedDims) {
+    DatasetList list = sample_dataset_list();
+    list.datasets[0].dims = {181, 0, 181};
+    EXPECT_EQ(why_of(MessageType::dataset_list, payload_of(list)),
+              "DatasetList.datasets[0].dims: 0 is outside [1, 16384]");
+    Opened o = sample_opened();
+    o.dims = {16385, 1, 1};
+    EXPECT_EQ(why_of(MessageType::opened, payload_of(o)),
+              "Opened.dims: 16385 is outside [1, 16384]");
+    o.dims = {16384, 16384, 16};
+    EXPECT_EQ(why_of(MessageType::opened, payload_of(o)),
+              "Opened.dims: 4294967296 voxels is over the 2147483648 limit");
+}
+
+TEST(Messages, RefusesUnknownKindsTypesAndEncodings) {
+    Bytes p = payload_of(Open{"ch2", {}, 0, 0, 0});
+    p[5] = 7;
+    EXPECT_EQ(why_of(MessageType::open, p), "Open.fovea.kind: 7 is not a known fovea kind");
+
+    p = payload_of(SetFovea{});
+    p[0] = 2;
+    EXPECT_EQ(why_of(MessageType::set_fovea, p), "SetFovea.fovea.kind: 2 is not a known fovea kind");
+
+    p = payload_of(sample_dataset_list());
+    p[4 + 2 + 3] = 2;  // count, then the first name "ch2", then its kind
+    EXPECT_EQ(why_of(MessageType::dataset_list, p),
+              "DatasetList.datasets[0].kind: 2 is not a known data set kind");
+    p = payload_of(sample_dataset_list());
+    p[4 + 2 + 3 + 1 + 12] = 4;  // the first entry's scalar type
+    EXPECT_EQ(why_of(MessageType::dataset_list, p),
+              "DatasetList.datasets[0].type: 4 is not a known scalar type");
+
+    p = payload_of(NodeBatch{1, 0, 1, BatchEncoding::lossless, 0, {1}});
+    p[12] = 2;
+    EXPECT_EQ(why_of(MessageType::node_batch, p),
+              "NodeBatch.encoding: 2 is not a known batch encoding");
+}
+
+TEST(Messages, RefusesOutOfDomainOpenFields) {
+    Bytes p = payload_of(Open{"ch2", {}, 0, 0, 0});
+    const std::size_t stop_rate_at = 2 + 3 + 1 + 24 + 8;
+    put_f64_at(p, stop_rate_at, -1);
+    EXPECT_EQ(why_of(MessageType::open, p), "Open.stop_rate: -1 is negative");
+    p = payload_of(Open{"ch2", {}, 0, 0, std::numeric_limits<double>::quiet_NaN()});
+    EXPECT_EQ(why_of(MessageType::open, p), "Open.quantization_step: nan is not finite");
+    p = payload_of(Open{"ch2", {FoveaKind::voxel, {1, INFINITY, 2}}, 0, 0, 0});
+    EXPECT_EQ(why_of(MessageType::open, p), "Open.fovea.value: inf is not finite");
+}
+
+TEST(Messages, RefusesNonEmptyPayloadsOfEmptyMessages) {
+    EXPECT_EQ(why_of(MessageType::pause, Bytes{0}), "Pause: payload must be empty, got 1 byte");
+    EXPECT_EQ(why_of(MessageType::close, Bytes{1, 2}), "Close: payload must be empty, got 2 bytes");
+    EXPECT_EQ(why_of(MessageType::list_datasets, Bytes{0}),
+              "ListDatasets: payload must be empty, got 1 byte");
+}
+
+TEST(Messages, RefusesABatchWhoseLengthIsNotTheRest) {
+    Bytes p = payload_of(NodeBatch{1, 0, 1, BatchEncoding::lossless, 0, {1, 2, 3}});
+    p.pop_back();
+    EXPECT_EQ(why_of(MessageType::node_batch, p), "NodeBatch.payload: length 3 but 2 bytes follow");
+    p = payload_of(NodeBatch{1, 0, 1, BatchEncoding::lossless, 0.5, {1}});
+    EXPECT_EQ(why_of(MessageType::node_batch, p),
+              "NodeBatch.quantization_step: 0.5 is not 0 in a lossless batch");
+    p = payload_of(NodeBatch{1, 0, 1, BatchEncoding::quantized, 0, {1}});
+    EXPECT_EQ(why_of(MessageType::node_batch, p),
+              "NodeBatch.quantization_step: 0 is not positive in a quantized batch");
+    p = payload_of(NodeBatch{1, 0, 70000, BatchEncoding::lossless, 0, {1}});
+    EXPECT_EQ(why_of(MessageType::node_batch, p), "NodeBatch.node_count: 70000 is over the 65536 limit");
+}
+
+TEST(Messages, RefusesADatasetCountBeforeReservingIt) {
+    Bytes p;
+    ByteWriter(p).u32(0xffffffffu);
+    EXPECT_EQ(why_of(MessageType::dataset_list, p),
+              "DatasetList.count: 4294967295 is over the 4096 limit");
+    p.clear();
+    ByteWriter(p).u32(4000);
+    p.resize(p.size() + 10);
+    EXPECT_EQ(why_of(MessageType::dataset_list, p),
+              "DatasetList.count: 4000 entries cannot fit in the 10 bytes that follow");
+}
+
+TEST(Messages, RefusesAnOpenedGridThatDoesNotAgreeWithItself) {
+    Opened o = sample_opened();
+    o.padded = {192, 224, 200};
+    EXPECT_EQ(why_of(MessageType::opened, payload_of(o)),
+              "Opened.padded: 200 is not dims 181 rounded up to a multiple of 2^4 (192)");
+    o = sample_opened();
+    o.coefficients = CoefficientType::f32;
+    EXPECT_EQ(why_of(MessageType::opened, payload_of(o)),
+              "Opened.coefficients: f32 does not match scalar type i16");
+    o = sample_opened();
+    o.total_nodes = 1179361;
+    EXPECT_EQ(why_of(MessageType::opened, payload_of(o)),
+              "Opened.total_nodes: 1179361 is more than the 1179360 nodes of the grid");
+    o = sample_opened();
+    o.levels = 15;
+    EXPECT_EQ(why_of(MessageType::opened, payload_of(o)),
+              "Opened.levels: 15 is above the 14-level limit");
+    o = sample_opened();
+    o.levels = 0;
+    o.padded = o.dims;
+    o.total_nodes = 0;
+    EXPECT_EQ(why_of(MessageType::opened, payload_of(o)),
+              "Opened.levels: 0 leaves an approximation of 7109137 cells, over the 4194304 limit");
+    o = sample_opened();
+    o.value_min = 5000;
+    EXPECT_EQ(why_of(MessageType::opened, payload_of(o)),
+              "Opened.value_min: 5000 is above value_max 3071");
+}
+
+TEST(Messages, RefusesAFrameOfAnUnknownTypeHandedToDecode) {
+    Frame f{static_cast<MessageType>(40), {}};
+    Message m;
+    std::string why;
+    EXPECT_EQ(decode_message(f, m, &why), DecodeStatus::unknown_type);
+    EXPECT_EQ(why, "frame: message type 40 is unknown");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Fuzz-style: random bytes and mutated frames never crash any decoder.
+
+/// Runs every decoder the bytes can reach: frames, messages, and a batch's node block.
+void decode_everything(std::span<const std::uint8_t> bytes, const common::WaveletLayout& layout) {
+    FrameDecoder d(1 << 20);
+    d.feed(bytes);
+    Frame f;
+    while (d.next(f) == DecodeStatus::ok) {
+        Message m;
+        std::string why;
+        if (decode_message(f, m, &why) != DecodeStatus::ok) {
+            EXPECT_FALSE(why.empty());
+            continue;
+        }
+        if (const auto* batch = std::get_if<NodeBatch>(&m)) {
+            NodeBlock<std::int32_t> block;
+            if (decode_node_block(batch->payload, batch->node_count, layout,
+                                  batch->quantization_step, block, &why) == DecodeStatus::ok) {
+                EXPECT_EQ(block.keys.size(), batch->node_count);
+            }
+        }
+    }
+}
+
+TEST(Fuzz, RandomBytesAndMutatedFramesNeverCrashTheDecoders) {
+    std::mt19937 rng(12345);
+    const common::WaveletLayout layout({40, 33, 20}, 3);
+
+    // Valid frames to mutate, including NodeBatch frames with real node blocks.
+    std::vector<Bytes> seeds;
+    for (const Message& m : sample_messages()) seeds.push_back(frame_of(m));
+    std::vector<common::NodeKey> keys;
+    std::vector<std::int32_t> coefficients;
+    for (int level = 0; level < 3; ++level) {
+        const common::Dims3 n = layout.nodes(level);
+        for (std::int64_t i = 0; i < std::min<std::int64_t>(n[0] * n[1] * n[2], 40); ++i) {
+            keys.push_back({level, {i % n[0], (i / n[0]) % n[1], i / (n[0] * n[1])}});
+        }
+    }
+    for (std::size_t i = 0; i < 7 * keys.size(); ++i) coefficients.push_back(int(rng() % 64) - 32);
+    const Bytes block =
+        encode_node_block<std::int32_t>(keys, coefficients, 0, 1);
+    seeds.push_back(frame_of(NodeBatch{1, 0, static_cast<std::uint32_t>(keys.size()),
+                                       BatchEncoding::lossless, 0, block}));
+    Bytes raw_block;
+    ASSERT_EQ(zstd_decompress(block, 1 << 20, raw_block), DecodeStatus::ok);
+
+    for (int round = 0; round < 2000; ++round) {
+        // Random bytes, half of them behind a valid magic and version to reach further.
+        Bytes junk(rng() % 300);
+        for (auto& b : junk) b = static_cast<std::uint8_t>(rng());
+        if (round % 2 == 0 && junk.size() >= 6) {
+            std::copy(frame_magic.begin(), frame_magic.end(), junk.begin());
+            junk[4] = 1;
+            junk[5] = 0;
+        }
+        decode_everything(junk, layout);
+        NodeBlock<float> fblock;
+        decode_node_block<float>(junk, 10, layout, 0, fblock);
+    }
+    for (int round = 0; round < 2000; ++round) {
+        const Bytes& seed = seeds[rng() % seeds.size()];
+        Bytes payload(seed.begin() + frame_header_bytes, seed.end());
+        // Flip, overwrite, truncate or extend; then re-frame with a good CRC half the time, so
+        // the payload decoders see the damage too.
+        const int edits = 1 + int(rng() % 4);
+        for (int e = 0; e < edits; ++e) {
+            const unsigned kind = rng() % 4;
+            if (kind == 0 && !payload.empty()) payload[rng() % payload.size()] ^= 1u << (rng() % 8);
+            if (kind == 1 && !payload.empty()) payload[rng() % payload.size()] = std::uint8_t(rng());
+            if (kind == 2 && !payload.empty()) payload.resize(rng() % payload.size());
+            if (kind == 3) payload.insert(payload.begin() + (rng() % (payload.size() + 1)), rng());
+        }
+        Bytes frame;
+        if (round % 2 == 0) {
+            append_frame(frame, static_cast<MessageType>(seed[6] | seed[7] << 8), payload);
+        } else {
+            // The seed's header, CRC and all, over the damaged payload.
+            frame.resize(frame_header_bytes + payload.size());
+            std::copy_n(seed.data(), frame_header_bytes, frame.data());
+            std::copy(payload.begin(), payload.end(), frame.begin() + frame_header_bytes);
+            frame[rng() % frame.size()] ^= std::uint8_t(rng());
+        }
+        decode_everything(frame, layout);
+
+        // The node-block parser behind zstd: mutate the raw block and recompress it.
+        Bytes raw = raw_block;
+        for (int e = 0; e < edits; ++e) {
+            if (rng() % 3 == 0) {
+                raw.resize(rng() % (raw.size() + 1));
+            } else if (!raw.empty()) {
+                raw[rng() % raw.size()] = std::uint8_t(rng());
+            }
+        }
+        NodeBlock<std::int32_t> out;
+        std::string why;
+        const DecodeStatus s = decode_node_block<std::int32_t>(
+            zstd_compress(raw, 1), static_cast<std::uint32_t>(keys.size()), layout, 0, out, &why);
+        if (s != DecodeStatus::ok) {
+            EXPECT_FALSE(why.empty());
+        }
+    }
+}
+
+}  // namespace
+}  // namespace fovea::proto

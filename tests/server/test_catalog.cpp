@@ -1,0 +1,62 @@
+// The catalog: what a data folder offers, and which names a client may send.
+
+#include "server/catalog.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "common/util/errors.hpp"
+#include "tests/support/test_support.hpp"
+
+namespace fovea::server {
+namespace {
+
+TEST(Catalog, ScansTheFetchedDataSetsByName) {
+    test::require_dataset("ch2.nii.gz");
+    const Catalog c = Catalog::scan(test::datasets_dir());
+    ASSERT_NE(c.find("ch2"), nullptr);
+    EXPECT_EQ(c.find("ch2")->source, (test::datasets_dir() / "ch2.nii.gz").string());
+    ASSERT_NE(c.find("brainsmall"), nullptr);
+    EXPECT_EQ(c.find("counties-10m"), nullptr) << "maps come with the map issue";
+    EXPECT_EQ(c.find("ch2.nii.gz"), nullptr);
+}
+
+TEST(Catalog, IgnoresOtherFilesAndWarnsAboutDuplicateNames) {
+    test::TempDir dir;
+    std::ofstream(dir / "a.nrrd") << "x";
+    std::ofstream(dir / "a.nii") << "x";
+    std::ofstream(dir / "readme.txt") << "x";
+    std::filesystem::create_directories(dir / "empty-folder");
+    const Catalog c = Catalog::scan(dir.path());
+    ASSERT_EQ(c.entries().size(), 1u);
+    EXPECT_EQ(c.entries()[0].name, "a");
+    EXPECT_EQ(c.entries()[0].source, (dir / "a.nii").string()) << "first in sorted order";
+    ASSERT_EQ(c.warnings().size(), 1u);
+    EXPECT_NE(c.warnings()[0].find("already taken"), std::string::npos);
+}
+
+TEST(Catalog, RefusesAMissingFolder) {
+    EXPECT_THROW(Catalog::scan("/nonexistent/folder"), common::FormatError);
+}
+
+TEST(Catalog, ServesThePhantomsWithoutAFolder) {
+    const Catalog c = Catalog::phantoms();
+    ASSERT_NE(c.find("shepp-logan"), nullptr);
+    EXPECT_EQ(c.find("shepp-logan")->source, "phantom:shepp-logan:256");
+    ASSERT_NE(c.find("marschner-lobb"), nullptr);
+}
+
+TEST(Catalog, NamesWithPathsOrDotsAreInvalid) {
+    EXPECT_FALSE(invalid_name_reason("ch2"));
+    EXPECT_FALSE(invalid_name_reason("HarvardOxford-cort-maxprob-thr0-1mm"));
+    EXPECT_EQ(invalid_name_reason("../ch2"), "the name contains a path separator");
+    EXPECT_EQ(invalid_name_reason(".."), "the name contains '..'");
+    EXPECT_EQ(invalid_name_reason("a\\b"), "the name contains a path separator");
+    EXPECT_EQ(invalid_name_reason(""), "the name is empty");
+    EXPECT_EQ(invalid_name_reason(std::string("a\0b", 3)), "the name contains a non-printable byte");
+    EXPECT_EQ(invalid_name_reason(std::string(300, 'a')), "the name is longer than 255 bytes");
+}
+
+}  // namespace
+}  // namespace fovea::server

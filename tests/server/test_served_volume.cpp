@@ -1,0 +1,111 @@
+// The preprocessing cache: built once, mapped later, rebuilt when the source changes.
+
+#include "server/served_volume.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "common/volume/volume_io.hpp"
+#include "tests/support/test_support.hpp"
+
+namespace fovea::server {
+namespace {
+
+struct Logged {
+    std::vector<std::string> lines;
+    TransformCache::Log log() {
+        return [this](const std::string& l) { lines.push_back(l); };
+    }
+    bool contains(const std::string& s) const {
+        for (const auto& l : lines)
+            if (l.find(s) != std::string::npos) return true;
+        return false;
+    }
+};
+
+TEST(TransformCache, BuildsOnceThenMapsAndServesTheSameCoefficients) {
+    test::TempDir data, cache;
+    const auto source = test::random_volume({21, 17, 9}, common::ScalarType::u16, 2);
+    common::write_volume(source, data / "v.nrrd");
+    const CatalogEntry entry{"v", proto::DatasetKind::volume, (data / "v.nrrd").string()};
+    Logged first;
+    const auto built = TransformCache(cache.path(), first.log()).load(entry, 2);
+    EXPECT_TRUE(first.contains("preprocessing v"));
+    Logged second;
+    const auto mapped = TransformCache(cache.path(), second.log()).load(entry, 2);
+    EXPECT_TRUE(second.contains("cache: v mapped from"));
+    EXPECT_FALSE(second.contains("preprocessing"));
+
+    const auto wv = common::WaveletVolume<std::int32_t>::forward(source, 2);
+    for (const auto* served : {built.get(), mapped.get()}) {
+        EXPECT_EQ(served->header(), wv.header());
+        EXPECT_EQ(served->value_max(), source.value_range().second);
+        const auto a = served->approximation<std::int32_t>();
+        EXPECT_TRUE(std::equal(a.begin(), a.end(), wv.approximation().begin(),
+                               wv.approximation().end()));
+        for (int level = 0; level < 2; ++level) {
+            const auto d = served->details<std::int32_t>(level);
+            EXPECT_TRUE(std::equal(d.begin(), d.end(), wv.details(level).begin(),
+                                   wv.details(level).end()));
+        }
+    }
+}
+
+TEST(TransformCache, RebuildsWhenTheSourceOrTheLevelsChange) {
+    test::TempDir data, cache;
+    common::write_volume(test::random_volume({8, 8, 8}, common::ScalarType::u8, 1), data / "v.nii");
+    const CatalogEntry entry{"v", proto::DatasetKind::volume, (data / "v.nii").string()};
+    Logged log;
+    TransformCache tc(cache.path(), log.log());
+    const auto a = tc.load(entry, 1);
+    common::write_volume(test::random_volume({8, 8, 8}, common::ScalarType::u8, 2), data / "v.nii");
+    const auto b = tc.load(entry, 1);
+    EXPECT_NE(a->key(), b->key());
+    const auto c = tc.load(entry, 2);
+    EXPECT_NE(b->key(), c->key());
+    // Each build replaced the stale file of the same data set: one .fvc left.
+    int files = 0;
+    for (const auto& f : std::filesystem::directory_iterator(cache.path())) {
+        files += f.path().extension() == ".fvc";
+    }
+    EXPECT_EQ(files, 1);
+}
+
+TEST(TransformCache, ACorruptCacheFileIsRebuiltNotServed) {
+    test::TempDir data, cache;
+    common::write_volume(test::random_volume({8, 8, 8}, common::ScalarType::i16, 1), data / "v.nrrd");
+    const CatalogEntry entry{"v", proto::DatasetKind::volume, (data / "v.nrrd").string()};
+    Logged log;
+    TransformCache(cache.path(), log.log()).load(entry, 1);
+    std::filesystem::path file;
+    for (const auto& f : std::filesystem::directory_iterator(cache.path())) file = f.path();
+    std::filesystem::resize_file(file, std::filesystem::file_size(file) - 8);  // truncated
+    Logged again;
+    const auto served = TransformCache(cache.path(), again.log()).load(entry, 1);
+    EXPECT_TRUE(again.contains("rebuilding"));
+    EXPECT_TRUE(again.contains("preprocessing v"));
+    std::string why;
+    EXPECT_TRUE(ServedVolume::map_file(file, served->key(), &why)) << why;
+}
+
+TEST(TransformCache, WithoutAFolderItServesFromMemory) {
+    Logged log;
+    const auto served = TransformCache({}, log.log())
+                            .load({"p", proto::DatasetKind::volume, "phantom:shepp-logan:32"}, -1);
+    EXPECT_EQ(served->header().layout.levels(), 1);
+    EXPECT_EQ(served->total_nodes(), 16u * 16 * 16);
+}
+
+TEST(ServedVolume, MapFileRefusesWrongFilesWithAReason) {
+    test::TempDir dir;
+    std::ofstream(dir / "junk.fvc") << std::string(600, 'x');
+    std::string why;
+    EXPECT_FALSE(ServedVolume::map_file(dir / "junk.fvc", {}, &why));
+    EXPECT_NE(why.find("bad magic"), std::string::npos) << why;
+    EXPECT_FALSE(ServedVolume::map_file(dir / "missing.fvc", {}, &why));
+    EXPECT_NE(why.find("cannot open"), std::string::npos) << why;
+}
+
+}  // namespace
+}  // namespace fovea::server
