@@ -143,6 +143,7 @@ ZSTD_DCtx* thread_dctx() {
 /// costs no allocation once a thread has seen its largest batch.
 struct Scratch {
     std::vector<std::pair<std::uint64_t, std::uint32_t>> order;  // (level << 60 | code, index)
+    std::vector<std::uint64_t> packed;                           // see sort_packed
     std::vector<std::uint32_t> words;
     std::vector<std::uint8_t> raw;
 };
@@ -154,6 +155,31 @@ Scratch& scratch() {
 constexpr int level_shift = 60;
 constexpr std::uint64_t code_mask = (std::uint64_t{1} << level_shift) - 1;
 constexpr std::int64_t coordinate_limit = std::int64_t{1} << 20;
+
+/// Coordinates of at most this many bits (every grid the volume limits allow: 16384 voxels a
+/// side leave 8192 nodes a side) let level, code and index share one u64 sort key.
+constexpr int packed_coordinate_bits = 14;
+
+/// Sorts s.order like std::sort on the pairs would, through single u64 keys
+/// level << 58 | code << 16 | index: a third less data to move and one compare instead of two,
+/// which makes the sort about twice as fast (the encoder's largest cost on unsorted batches).
+void sort_packed(Scratch& s) {
+    static_assert(max_batch_nodes <= (1u << 16));
+    constexpr int code_bits = 3 * packed_coordinate_bits;
+    s.packed.resize(s.order.size());
+    for (std::size_t i = 0; i < s.order.size(); ++i) {
+        const std::uint64_t level = s.order[i].first >> level_shift;
+        const std::uint64_t code = s.order[i].first & code_mask;
+        s.packed[i] = level << (code_bits + 16) | code << 16 | s.order[i].second;
+    }
+    std::sort(s.packed.begin(), s.packed.end());
+    constexpr std::uint64_t low_code = (std::uint64_t{1} << code_bits) - 1;
+    for (std::size_t i = 0; i < s.order.size(); ++i) {
+        const std::uint64_t k = s.packed[i];
+        s.order[i] = {(k >> (code_bits + 16)) << level_shift | ((k >> 16) & low_code),
+                      static_cast<std::uint32_t>(k & 0xffff)};
+    }
+}
 
 template <common::Coefficient C, bool Quantized>
 void write_group_coefficients(std::span<const C> coefficients,
@@ -252,16 +278,24 @@ std::vector<std::uint8_t> encode_node_block(std::span<const common::NodeKey> key
     Scratch& s = scratch();
 
     // 1. Sort key: level in the top bits, the Morton code below, so one sort groups the levels
-    // and orders each. A scheduler's batch is often sorted already; then the sort is skipped.
+    // and orders each. A batch that is sorted already skips the sort.
     s.order.resize(n);
+    std::int64_t widest = 0;
     for (std::size_t i = 0; i < n; ++i) {
         const common::NodeKey& k = keys[i];
         FOVEA_CHECK(k.level >= 0 && k.level < 16);
         for (std::int64_t c : k.position) FOVEA_CHECK(c >= 0 && c < coordinate_limit);
+        widest |= k.position[0] | k.position[1] | k.position[2];
         s.order[i] = {std::uint64_t(k.level) << level_shift | morton_code(k.position),
                       static_cast<std::uint32_t>(i)};
     }
-    if (!std::is_sorted(s.order.begin(), s.order.end())) std::sort(s.order.begin(), s.order.end());
+    if (!std::is_sorted(s.order.begin(), s.order.end())) {
+        if (std::bit_width(static_cast<std::uint64_t>(widest)) <= packed_coordinate_bits) {
+            sort_packed(s);
+        } else {
+            std::sort(s.order.begin(), s.order.end());
+        }
+    }
 
     // 2. Level groups: header, position deltas, shuffled coefficient words.
     s.raw.resize(max_node_block_bytes(static_cast<std::uint32_t>(n)));

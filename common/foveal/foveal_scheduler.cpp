@@ -147,7 +147,11 @@ void FovealScheduler<D>::load_shell(int shell) {
         std::array<std::int64_t, D> p{};
         auto emit = [&](const std::array<std::int64_t, D>& q) {
             if (is_sent(l, q)) return;
-            const double rho_eff = effective_foveal_distance(m_grid, l, q, m_fovea);
+            // ρ ≥ ½ implies ρ_eff = ρ (header comment), so only the few nodes nearest the
+            // fovea need their ancestors walked.
+            const double rho = foveal_distance(m_grid, l, q, m_fovea);
+            const double rho_eff =
+                rho >= 0.5 ? rho : effective_foveal_distance(m_grid, l, q, m_fovea);
             if (rho_eff < m_stop_rate) m_buffer.push_back({l, q, rho_eff});
         };
         auto walk = [&](auto&& self, int axis, bool all_inner) -> void {

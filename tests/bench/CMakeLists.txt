@@ -1,3 +1,7 @@
 # Benchmarks: run on demand (scripts/bench.sh), never as tests. Medians go in the README.
 add_executable(bench_transform bench_transform.cpp)
 target_link_libraries(bench_transform PRIVATE fovea::common benchmark::benchmark)
+
+add_executable(bench_server bench_server.cpp)
+target_link_libraries(bench_server PRIVATE fovea::server fovea::client)
+target_compile_definitions(bench_server PRIVATE FOVEA_DATASETS_DIR="${PROJECT_SOURCE_DIR}/datasets")
