@@ -15,7 +15,7 @@ namespace fovea::proto {
 
 /// Appends little-endian fields to a byte vector.
 class ByteWriter {
-public:
+  public:
     explicit ByteWriter(std::vector<std::uint8_t>& out) : m_out(out) {}
 
     /// Appends one byte.
@@ -36,7 +36,7 @@ public:
         m_out.insert(m_out.end(), s.begin(), s.end());
     }
 
-private:
+  private:
     void put(std::uint64_t v, int n) {
         for (int i = 0; i < n; ++i) m_out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
     }
@@ -47,7 +47,7 @@ private:
 /// Reads little-endian fields from a span; every read checks the remaining length first and
 /// returns false (consuming nothing) when the bytes run out. Never reads past the end.
 class ByteReader {
-public:
+  public:
     explicit ByteReader(std::span<const std::uint8_t> bytes) : m_bytes(bytes) {}
 
     /// Reads one byte.
@@ -99,7 +99,7 @@ public:
     /// Offset of the next byte to read.
     std::size_t offset() const { return m_pos; }
 
-private:
+  private:
     template <class T>
     bool get(T& v, int n) {
         if (remaining() < static_cast<std::size_t>(n)) return false;

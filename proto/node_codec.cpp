@@ -113,8 +113,15 @@ DecodeStatus refuse(std::string* why, DecodeStatus status, std::string text) {
 }
 
 std::string position_text(const common::Position3& p) {
-    return "(" + std::to_string(p[0]) + ", " + std::to_string(p[1]) + ", " + std::to_string(p[2]) +
-           ")";
+    // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "(" + std::string&&.
+    std::string text = "(";
+    text += std::to_string(p[0]);
+    text += ", ";
+    text += std::to_string(p[1]);
+    text += ", ";
+    text += std::to_string(p[2]);
+    text += ')';
+    return text;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -143,7 +150,7 @@ ZSTD_DCtx* thread_dctx() {
 /// costs no allocation once a thread has seen its largest batch.
 struct Scratch {
     std::vector<std::pair<std::uint64_t, std::uint32_t>> order;  // (level << 60 | code, index)
-    std::vector<std::uint64_t> packed;                           // see sort_packed
+    std::vector<std::uint64_t> packed, packed_spare;             // see radix_sort_order
     std::vector<std::uint32_t> words;
     std::vector<std::uint8_t> raw;
 };
@@ -157,25 +164,46 @@ constexpr std::uint64_t code_mask = (std::uint64_t{1} << level_shift) - 1;
 constexpr std::int64_t coordinate_limit = std::int64_t{1} << 20;
 
 /// Coordinates of at most this many bits (every grid the volume limits allow: 16384 voxels a
-/// side leave 8192 nodes a side) let level, code and index share one u64 sort key.
+/// side leave 8192 nodes a side) let level, code and index share one u64.
 constexpr int packed_coordinate_bits = 14;
 
-/// Sorts s.order like std::sort on the pairs would, through single u64 keys
-/// level << 58 | code << 16 | index: a third less data to move and one compare instead of two,
-/// which makes the sort about twice as fast (the encoder's largest cost on unsorted batches).
-void sort_packed(Scratch& s) {
+/// Sorts s.order by its first member, for coordinates of at most `bits` <= 14 bits, with an LSD
+/// radix sort of 11-bit digits over u64 words (level << 3·bits | code) << 16 | index. Keys are
+/// distinct, so the result is the order std::sort gives (the fallback in encode_node_block).
+/// Why not std::sort: on a 65536-node batch it took 70 % of the encoder's time (about 290 MB/s
+/// of coefficients in all); two to four O(n) passes make the encoder run at zstd's pace.
+void radix_sort_order(Scratch& s, int bits) {
     static_assert(max_batch_nodes <= (1u << 16));
-    constexpr int code_bits = 3 * packed_coordinate_bits;
-    s.packed.resize(s.order.size());
-    for (std::size_t i = 0; i < s.order.size(); ++i) {
+    const std::size_t n = s.order.size();
+    const int code_bits = 3 * bits;
+    s.packed.resize(n);
+    s.packed_spare.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
         const std::uint64_t level = s.order[i].first >> level_shift;
         const std::uint64_t code = s.order[i].first & code_mask;
-        s.packed[i] = level << (code_bits + 16) | code << 16 | s.order[i].second;
+        s.packed[i] = (level << code_bits | code) << 16 | s.order[i].second;
     }
-    std::sort(s.packed.begin(), s.packed.end());
-    constexpr std::uint64_t low_code = (std::uint64_t{1} << code_bits) - 1;
-    for (std::size_t i = 0; i < s.order.size(); ++i) {
-        const std::uint64_t k = s.packed[i];
+    constexpr int digit_bits = 11;
+    constexpr std::size_t buckets = std::size_t{1} << digit_bits;
+    const int key_bits = code_bits + 4;
+    std::uint64_t* from = s.packed.data();
+    std::uint64_t* to = s.packed_spare.data();
+    for (int shift = 16; shift < 16 + key_bits; shift += digit_bits) {
+        std::size_t counts[buckets] = {};
+        for (std::size_t i = 0; i < n; ++i) ++counts[(from[i] >> shift) & (buckets - 1)];
+        std::size_t sum = 0;
+        for (std::size_t& c : counts) {
+            const std::size_t here = c;
+            c = sum;
+            sum += here;
+        }
+        for (std::size_t i = 0; i < n; ++i)
+            to[counts[(from[i] >> shift) & (buckets - 1)]++] = from[i];
+        std::swap(from, to);
+    }
+    const std::uint64_t low_code = (std::uint64_t{1} << code_bits) - 1;
+    for (std::size_t i = 0; i < n; ++i) {
+        const std::uint64_t k = from[i];
         s.order[i] = {(k >> (code_bits + 16)) << level_shift | ((k >> 16) & low_code),
                       static_cast<std::uint32_t>(k & 0xffff)};
     }
@@ -189,18 +217,19 @@ void write_group_coefficients(std::span<const C> coefficients,
     // Subband-major words: like coefficients of neighbouring nodes sit side by side.
     for (std::size_t i = 0; i < count; ++i) {
         const C* c = coefficients.data() + std::size_t{7} * group[i].second;
-        for (std::size_t s = 0; s < 7; ++s) words[s * count + i] = to_word<C, Quantized>(c[s], step);
+        for (std::size_t s = 0; s < 7; ++s)
+            words[s * count + i] = to_word<C, Quantized>(c[s], step);
     }
     shuffle(words, 7 * count, out);
 }
 
 template <common::Coefficient C, bool Quantized>
-void read_group_coefficients(const std::uint8_t* planes, std::size_t count, double step,
-                             C* out) {
+void read_group_coefficients(const std::uint8_t* planes, std::size_t count, double step, C* out) {
     const std::size_t n = 7 * count;
     for (std::size_t s = 0; s < 7; ++s) {
         for (std::size_t i = 0; i < count; ++i) {
-            out[7 * i + s] = from_word<C, Quantized>(unshuffled_word(planes, n, s * count + i), step);
+            out[7 * i + s] =
+                from_word<C, Quantized>(unshuffled_word(planes, n, s * count + i), step);
         }
     }
 }
@@ -214,7 +243,8 @@ std::uint64_t morton_code(const common::Position3& p) {
 }
 
 common::Position3 morton_position(std::uint64_t code) {
-    return {static_cast<std::int64_t>(compact3(code)), static_cast<std::int64_t>(compact3(code >> 1)),
+    return {static_cast<std::int64_t>(compact3(code)),
+            static_cast<std::int64_t>(compact3(code >> 1)),
             static_cast<std::int64_t>(compact3(code >> 2))};
 }
 
@@ -249,9 +279,9 @@ DecodeStatus zstd_decompress(std::span<const std::uint8_t> data, std::size_t max
                       std::string("zstd: ") + ZSTD_getErrorName(frame_bytes));
     }
     if (frame_bytes != data.size()) {
-        return refuse(why, DecodeStatus::malformed,
-                      "zstd: " + std::to_string(data.size() - frame_bytes) +
-                          " bytes after the frame");
+        return refuse(
+            why, DecodeStatus::malformed,
+            "zstd: " + std::to_string(data.size() - frame_bytes) + " bytes after the frame");
     }
     out.resize(static_cast<std::size_t>(size));
     const std::size_t got =
@@ -290,8 +320,9 @@ std::vector<std::uint8_t> encode_node_block(std::span<const common::NodeKey> key
                       static_cast<std::uint32_t>(i)};
     }
     if (!std::is_sorted(s.order.begin(), s.order.end())) {
-        if (std::bit_width(static_cast<std::uint64_t>(widest)) <= packed_coordinate_bits) {
-            sort_packed(s);
+        const int bits = static_cast<int>(std::bit_width(static_cast<std::uint64_t>(widest)));
+        if (bits <= packed_coordinate_bits) {
+            radix_sort_order(s, bits);
         } else {
             std::sort(s.order.begin(), s.order.end());
         }
@@ -358,9 +389,9 @@ DecodeStatus decode_node_block(std::span<const std::uint8_t> payload, std::uint3
         r.u8(level);
         const std::string where = "node block: level " + std::to_string(level);
         if (level >= layout.levels()) {
-            return refuse(why, DecodeStatus::malformed,
-                          where + " is not below the grid's " + std::to_string(layout.levels()) +
-                              " levels");
+            return refuse(
+                why, DecodeStatus::malformed,
+                where + " is not below the grid's " + std::to_string(layout.levels()) + " levels");
         }
         if (level <= previous_level) {
             return refuse(why, DecodeStatus::malformed,
@@ -385,14 +416,14 @@ DecodeStatus decode_node_block(std::span<const std::uint8_t> payload, std::uint3
         for (std::size_t i = 0; i < count; ++i) {
             std::uint64_t delta = 0;
             if (!r.varint(delta)) {
-                return refuse(why, DecodeStatus::malformed,
-                              where + ": the position of node " + std::to_string(i) +
-                                  " is cut off");
+                return refuse(
+                    why, DecodeStatus::malformed,
+                    where + ": the position of node " + std::to_string(i) + " is cut off");
             }
             if (i > 0 && delta == 0) {
-                return refuse(why, DecodeStatus::malformed,
-                              where + ": node " + position_text(morton_position(code)) +
-                                  " appears twice");
+                return refuse(
+                    why, DecodeStatus::malformed,
+                    where + ": node " + position_text(morton_position(code)) + " appears twice");
             }
             constexpr std::uint64_t code_limit = std::uint64_t{1} << 63;
             if (delta >= code_limit - code) {
@@ -448,9 +479,8 @@ DecodeStatus decode_coefficients(std::span<const std::uint8_t> payload, std::siz
                                  std::vector<C>& out, std::string* why) {
     if (expected_count > max_approximation_cells) {
         return refuse(why, DecodeStatus::too_large,
-                      "approximation: " + std::to_string(expected_count) +
-                          " cells is over the " + std::to_string(max_approximation_cells) +
-                          " limit");
+                      "approximation: " + std::to_string(expected_count) + " cells is over the " +
+                          std::to_string(max_approximation_cells) + " limit");
     }
     Scratch& s = scratch();
     const DecodeStatus unpacked = zstd_decompress(payload, 4 * expected_count, s.raw, why);
@@ -467,14 +497,14 @@ DecodeStatus decode_coefficients(std::span<const std::uint8_t> payload, std::siz
     return DecodeStatus::ok;
 }
 
-#define FOVEA_PROTO_INSTANTIATE(C)                                                              \
-    template std::vector<std::uint8_t> encode_node_block<C>(                                    \
-        std::span<const common::NodeKey>, std::span<const C>, double, int);                     \
-    template DecodeStatus decode_node_block<C>(std::span<const std::uint8_t>, std::uint32_t,    \
-                                               const common::WaveletLayout&, double,            \
-                                               NodeBlock<C>&, std::string*);                    \
-    template std::vector<std::uint8_t> encode_coefficients<C>(std::span<const C>, int);         \
-    template DecodeStatus decode_coefficients<C>(std::span<const std::uint8_t>, std::size_t,    \
+#define FOVEA_PROTO_INSTANTIATE(C)                                                            \
+    template std::vector<std::uint8_t> encode_node_block<C>(std::span<const common::NodeKey>, \
+                                                            std::span<const C>, double, int); \
+    template DecodeStatus decode_node_block<C>(std::span<const std::uint8_t>, std::uint32_t,  \
+                                               const common::WaveletLayout&, double,          \
+                                               NodeBlock<C>&, std::string*);                  \
+    template std::vector<std::uint8_t> encode_coefficients<C>(std::span<const C>, int);       \
+    template DecodeStatus decode_coefficients<C>(std::span<const std::uint8_t>, std::size_t,  \
                                                  std::vector<C>&, std::string*);
 
 FOVEA_PROTO_INSTANTIATE(std::int32_t)

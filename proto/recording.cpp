@@ -93,7 +93,8 @@ std::string RecordingReader::stop_reason() const {
     const std::string at = " at byte " + std::to_string(m_offset);
     const std::string record = "record " + std::to_string(m_records + 1) + at;
     switch (m_status) {
-        case DecodeStatus::ok: return "";
+        case DecodeStatus::ok:
+            return "";
         case DecodeStatus::need_more:
             if (m_offset == 0) {
                 return "recording is " + std::to_string(m_bytes.size()) +
@@ -108,15 +109,16 @@ std::string RecordingReader::stop_reason() const {
             if (m_offset == 0) {
                 const unsigned version = unsigned(m_bytes[4]) | unsigned(m_bytes[5]) << 8;
                 return "recording version " + std::to_string(version) +
-                       " is not supported (this reader knows " +
-                       std::to_string(recording_version) + ")";
+                       " is not supported (this reader knows " + std::to_string(recording_version) +
+                       ")";
             }
             return record + ": the frame's protocol version is not " +
                    std::to_string(protocol_version) + " (bad_version)";
         case DecodeStatus::malformed:
             if (m_offset == 0) return "recording header: the reserved field is not 0 (malformed)";
             break;
-        default: break;
+        default:
+            break;
     }
     return record + ": " + to_string(m_status);
 }

@@ -17,15 +17,20 @@
 
 namespace fovea::proto {
 
+/// The first four bytes of a recording, "FVSR".
 constexpr std::array<std::uint8_t, 4> recording_magic{'F', 'V', 'S', 'R'};
+/// The recording version this build writes and reads.
 constexpr std::uint16_t recording_version = 1;
+/// Bytes of the recording header.
 constexpr std::size_t recording_header_bytes = 16;
 
+/// Appends the 16-byte header; `start_unix_us` is the wall-clock start, µs since the epoch.
 void append_recording_header(std::vector<std::uint8_t>& out, std::uint64_t start_unix_us);
-/// Appends one record; `frame` is a complete frame (header + payload).
+/// Appends one record; `frame` is a complete frame (header + payload; its length is checked).
 void append_recording_record(std::vector<std::uint8_t>& out, std::uint64_t arrival_us,
                              std::span<const std::uint8_t> frame);
 
+/// One record: a frame and when it arrived, µs after the recording's start.
 struct RecordedFrame {
     std::uint64_t arrival_us = 0;
     Frame frame;
@@ -33,12 +38,13 @@ struct RecordedFrame {
 
 /// Reads a recording from its bytes, record by record.
 class RecordingReader {
-public:
+  public:
     /// Checks the header; on failure status() says why and next() returns false.
     explicit RecordingReader(std::span<const std::uint8_t> bytes,
                              std::uint32_t max_payload = max_payload_bytes);
     /// ok after a good header; bad_magic / bad_version / need_more (shorter than a header).
     DecodeStatus status() const { return m_status; }
+    /// The header's wall-clock start, µs since the Unix epoch.
     std::uint64_t start_unix_us() const { return m_start_us; }
     /// The next record, or false at the end or on damage: then status() is ok at a clean end,
     /// need_more for a truncated last record, or the frame's failure; offset() tells where.
@@ -48,7 +54,7 @@ public:
     /// One-line description of where and why reading stopped ("" at a clean end).
     std::string stop_reason() const;
 
-private:
+  private:
     std::span<const std::uint8_t> m_bytes;
     std::uint32_t m_max_payload;
     DecodeStatus m_status = DecodeStatus::ok;

@@ -42,9 +42,7 @@ std::string number_text(double v) {
 }
 
 /// "1 byte", "5 bytes".
-std::string bytes_text(std::size_t n) {
-    return std::to_string(n) + (n == 1 ? " byte" : " bytes");
-}
+std::string bytes_text(std::size_t n) { return std::to_string(n) + (n == 1 ? " byte" : " bytes"); }
 
 /// Length of the valid UTF-8 prefix of `s` (RFC 3629: no overlongs, no surrogates, <= U+10FFFF).
 std::size_t valid_utf8_prefix(std::string_view s) {
@@ -85,7 +83,7 @@ std::size_t valid_utf8_prefix(std::string_view s) {
 /// Reads a message's fields in order; the first failure writes "Message.field: reason" to
 /// `why` and every later read fails too, so a decoder can chain reads and test once.
 class PayloadReader {
-public:
+  public:
     PayloadReader(std::span<const std::uint8_t> bytes, const char* message, std::string* why)
         : m_in(bytes), m_message(message), m_why(why) {}
 
@@ -248,7 +246,7 @@ public:
 
     std::size_t remaining() const { return m_in.remaining(); }
 
-private:
+  private:
     bool short_of(std::string_view field, std::size_t need) {
         return fail(field, "payload ends early: " + bytes_text(need) + " needed at byte " +
                                std::to_string(m_in.offset()) + ", " +
@@ -392,9 +390,9 @@ bool decode_payload(PayloadReader& r, Welcome& m) {
     if (!r.str("server_name", m.server_name)) return false;
     if (!r.read("max_payload_bytes", m.max_payload_bytes)) return false;
     if (m.max_payload_bytes < min_payload_limit || m.max_payload_bytes > max_payload_bytes) {
-        return r.fail("max_payload_bytes", std::to_string(m.max_payload_bytes) +
-                                               " is outside [" + std::to_string(min_payload_limit) +
-                                               ", " + std::to_string(max_payload_bytes) + "]");
+        return r.fail("max_payload_bytes", std::to_string(m.max_payload_bytes) + " is outside [" +
+                                               std::to_string(min_payload_limit) + ", " +
+                                               std::to_string(max_payload_bytes) + "]");
     }
     if (!r.read("max_batch_nodes", m.max_batch_nodes)) return false;
     if (m.max_batch_nodes > max_batch_nodes) {
@@ -469,10 +467,10 @@ bool decode_payload(PayloadReader& r, Opened& m) {
     for (int i = 0; i < 3; ++i) {
         const std::int64_t expected = (m.dims[i] + unit - 1) / unit * unit;
         if (padded[i] != expected) {
-            return r.fail("padded", std::to_string(padded[i]) + " is not dims " +
-                                        std::to_string(m.dims[i]) + " rounded up to a multiple of 2^" +
-                                        std::to_string(m.levels) + " (" + std::to_string(expected) +
-                                        ")");
+            return r.fail("padded",
+                          std::to_string(padded[i]) + " is not dims " + std::to_string(m.dims[i]) +
+                              " rounded up to a multiple of 2^" + std::to_string(m.levels) + " (" +
+                              std::to_string(expected) + ")");
         }
     }
     m.padded = padded;
@@ -496,19 +494,17 @@ bool decode_payload(PayloadReader& r, Opened& m) {
                       std::to_string(coefficients) + " is not a known coefficient type");
     }
     m.coefficients = static_cast<CoefficientType>(coefficients);
-    const CoefficientType implied = common::is_integer(m.type) ? CoefficientType::i32
-                                                               : CoefficientType::f32;
+    const CoefficientType implied =
+        common::is_integer(m.type) ? CoefficientType::i32 : CoefficientType::f32;
     if (m.coefficients != implied) {
-        return r.fail("coefficients", std::string(m.coefficients == CoefficientType::i32
-                                                      ? "i32"
-                                                      : "f32") +
-                                          " does not match scalar type " +
-                                          std::string(common::to_string(m.type)));
+        return r.fail("coefficients",
+                      std::string(m.coefficients == CoefficientType::i32 ? "i32" : "f32") +
+                          " does not match scalar type " + std::string(common::to_string(m.type)));
     }
     if (!r.finite("value_min", m.value_min) || !r.finite("value_max", m.value_max)) return false;
     if (m.value_min > m.value_max) {
-        return r.fail("value_min", number_text(m.value_min) + " is above value_max " +
-                                       number_text(m.value_max));
+        return r.fail("value_min",
+                      number_text(m.value_min) + " is above value_max " + number_text(m.value_max));
     }
     if (!r.read("total_nodes", m.total_nodes)) return false;
     std::uint64_t all_nodes = 0;
@@ -592,47 +588,74 @@ bool is_known_message_type(std::uint16_t type) {
 
 const char* message_type_name(MessageType type) {
     switch (type) {
-        case MessageType::hello: return "Hello";
-        case MessageType::welcome: return "Welcome";
-        case MessageType::list_datasets: return "ListDatasets";
-        case MessageType::dataset_list: return "DatasetList";
-        case MessageType::open: return "Open";
-        case MessageType::opened: return "Opened";
-        case MessageType::node_batch: return "NodeBatch";
-        case MessageType::set_fovea: return "SetFovea";
-        case MessageType::pause: return "Pause";
-        case MessageType::resume: return "Resume";
-        case MessageType::close: return "Close";
-        case MessageType::done: return "Done";
-        case MessageType::error: return "Error";
+        case MessageType::hello:
+            return "Hello";
+        case MessageType::welcome:
+            return "Welcome";
+        case MessageType::list_datasets:
+            return "ListDatasets";
+        case MessageType::dataset_list:
+            return "DatasetList";
+        case MessageType::open:
+            return "Open";
+        case MessageType::opened:
+            return "Opened";
+        case MessageType::node_batch:
+            return "NodeBatch";
+        case MessageType::set_fovea:
+            return "SetFovea";
+        case MessageType::pause:
+            return "Pause";
+        case MessageType::resume:
+            return "Resume";
+        case MessageType::close:
+            return "Close";
+        case MessageType::done:
+            return "Done";
+        case MessageType::error:
+            return "Error";
     }
     return "unknown";
 }
 
 const char* to_string(DecodeStatus status) {
     switch (status) {
-        case DecodeStatus::ok: return "ok";
-        case DecodeStatus::need_more: return "need_more";
-        case DecodeStatus::bad_magic: return "bad_magic";
-        case DecodeStatus::bad_version: return "bad_version";
-        case DecodeStatus::too_large: return "too_large";
-        case DecodeStatus::bad_checksum: return "bad_checksum";
-        case DecodeStatus::unknown_type: return "unknown_type";
-        case DecodeStatus::malformed: return "malformed";
+        case DecodeStatus::ok:
+            return "ok";
+        case DecodeStatus::need_more:
+            return "need_more";
+        case DecodeStatus::bad_magic:
+            return "bad_magic";
+        case DecodeStatus::bad_version:
+            return "bad_version";
+        case DecodeStatus::too_large:
+            return "too_large";
+        case DecodeStatus::bad_checksum:
+            return "bad_checksum";
+        case DecodeStatus::unknown_type:
+            return "unknown_type";
+        case DecodeStatus::malformed:
+            return "malformed";
     }
     return "unknown";
 }
 
 ErrorCode error_code_for(DecodeStatus status) {
     switch (status) {
-        case DecodeStatus::bad_version: return ErrorCode::unsupported_version;
-        case DecodeStatus::too_large: return ErrorCode::frame_too_large;
-        case DecodeStatus::bad_checksum: return ErrorCode::bad_checksum;
-        case DecodeStatus::unknown_type: return ErrorCode::unknown_message;
+        case DecodeStatus::bad_version:
+            return ErrorCode::unsupported_version;
+        case DecodeStatus::too_large:
+            return ErrorCode::frame_too_large;
+        case DecodeStatus::bad_checksum:
+            return ErrorCode::bad_checksum;
+        case DecodeStatus::unknown_type:
+            return ErrorCode::unknown_message;
         case DecodeStatus::need_more:  // a peer that stops mid-frame sent a broken frame
         case DecodeStatus::bad_magic:
-        case DecodeStatus::malformed: return ErrorCode::malformed_frame;
-        case DecodeStatus::ok: break;
+        case DecodeStatus::malformed:
+            return ErrorCode::malformed_frame;
+        case DecodeStatus::ok:
+            break;
     }
     return ErrorCode::internal;
 }
@@ -742,19 +765,32 @@ void append_message(std::vector<std::uint8_t>& out, const Message& message) {
 
 DecodeStatus decode_message(const Frame& frame, Message& message, std::string* why) {
     switch (frame.type) {
-        case MessageType::hello: return decode_as<Hello>(frame, message, why);
-        case MessageType::welcome: return decode_as<Welcome>(frame, message, why);
-        case MessageType::list_datasets: return decode_as<ListDatasets>(frame, message, why);
-        case MessageType::dataset_list: return decode_as<DatasetList>(frame, message, why);
-        case MessageType::open: return decode_as<Open>(frame, message, why);
-        case MessageType::opened: return decode_as<Opened>(frame, message, why);
-        case MessageType::node_batch: return decode_as<NodeBatch>(frame, message, why);
-        case MessageType::set_fovea: return decode_as<SetFovea>(frame, message, why);
-        case MessageType::pause: return decode_as<Pause>(frame, message, why);
-        case MessageType::resume: return decode_as<Resume>(frame, message, why);
-        case MessageType::close: return decode_as<Close>(frame, message, why);
-        case MessageType::done: return decode_as<Done>(frame, message, why);
-        case MessageType::error: return decode_as<Error>(frame, message, why);
+        case MessageType::hello:
+            return decode_as<Hello>(frame, message, why);
+        case MessageType::welcome:
+            return decode_as<Welcome>(frame, message, why);
+        case MessageType::list_datasets:
+            return decode_as<ListDatasets>(frame, message, why);
+        case MessageType::dataset_list:
+            return decode_as<DatasetList>(frame, message, why);
+        case MessageType::open:
+            return decode_as<Open>(frame, message, why);
+        case MessageType::opened:
+            return decode_as<Opened>(frame, message, why);
+        case MessageType::node_batch:
+            return decode_as<NodeBatch>(frame, message, why);
+        case MessageType::set_fovea:
+            return decode_as<SetFovea>(frame, message, why);
+        case MessageType::pause:
+            return decode_as<Pause>(frame, message, why);
+        case MessageType::resume:
+            return decode_as<Resume>(frame, message, why);
+        case MessageType::close:
+            return decode_as<Close>(frame, message, why);
+        case MessageType::done:
+            return decode_as<Done>(frame, message, why);
+        case MessageType::error:
+            return decode_as<Error>(frame, message, why);
     }
     if (why) *why = "frame: message type " + std::to_string(unsigned(frame.type)) + " is unknown";
     return DecodeStatus::unknown_type;

@@ -27,8 +27,11 @@
 
 namespace fovea::proto {
 
+/// The first four bytes of every frame, "FVEA".
 constexpr std::array<std::uint8_t, 4> frame_magic{'F', 'V', 'E', 'A'};
+/// The frame version and the protocol version this build speaks (PROTOCOL.md §7.2).
 constexpr std::uint16_t protocol_version = 1;
+/// Bytes of a frame header (PROTOCOL.md §2).
 constexpr std::size_t frame_header_bytes = 16;
 /// Default and hard upper bound of a frame's payload: 16 MiB.
 constexpr std::uint32_t max_payload_bytes = 16u << 20;
@@ -88,13 +91,13 @@ enum class ErrorCode : std::uint16_t {
 /// What a decoder says about the bytes it was given.
 enum class DecodeStatus {
     ok,
-    need_more,       ///< a prefix of a valid frame: feed more bytes
+    need_more,  ///< a prefix of a valid frame: feed more bytes
     bad_magic,
     bad_version,
-    too_large,       ///< payload length above the limit
+    too_large,  ///< payload length above the limit
     bad_checksum,
     unknown_type,
-    malformed,       ///< a payload that does not parse as its message
+    malformed,  ///< a payload that does not parse as its message
 };
 /// "ok", "need_more", "bad_magic", …
 const char* to_string(DecodeStatus status);
@@ -120,17 +123,18 @@ DecodeStatus decode_frame(std::span<const std::uint8_t> bytes, std::uint32_t max
 /// Incremental frame decoder: the parser knows nothing of the socket. Feed it bytes as they
 /// arrive; next() yields complete frames. After a failure status the decoder stays failed.
 class FrameDecoder {
-public:
+  public:
     /// `max_payload` is clamped to max_payload_bytes.
     explicit FrameDecoder(std::uint32_t max_payload = max_payload_bytes);
-    /// Appends received bytes to the decoder's buffer.
+    /// Appends received bytes to the decoder's buffer (dropping what next() has consumed);
+    /// ignored once the decoder has failed.
     void feed(std::span<const std::uint8_t> bytes);
     /// Takes the next frame: ok (frame filled), need_more, or a failure.
     DecodeStatus next(Frame& frame);
     /// Bytes buffered but not yet returned as frames.
     std::size_t buffered() const { return m_buffer.size() - m_start; }
 
-private:
+  private:
     std::uint32_t m_max_payload;
     std::vector<std::uint8_t> m_buffer;
     std::size_t m_start = 0;
@@ -231,7 +235,7 @@ enum class BatchEncoding : std::uint8_t { lossless = 0, quantized = 1 };
 
 /// NodeBatch: a block of nodes of one shell (PROTOCOL.md §3.7).
 struct NodeBatch {
-    std::uint32_t shell = 0;       ///< the shell these nodes belong to (1-based)
+    std::uint32_t shell = 0;          ///< the shell these nodes belong to (1-based)
     std::uint32_t complete_rate = 0;  ///< shells complete after this batch
     std::uint32_t node_count = 0;
     BatchEncoding encoding = BatchEncoding::lossless;

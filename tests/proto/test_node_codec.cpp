@@ -148,6 +148,63 @@ TEST(NodeBlock, RoundTripsFloatBitsExactly) {
     EXPECT_EQ(bits(out.keys, out.coefficients), bits(keys, coefficients));
 }
 
+TEST(NodeBlock, EncodingDoesNotDependOnTheInputOrder) {
+    std::mt19937 rng(8);
+    const common::WaveletLayout layout({100, 90, 70}, 4);
+    auto keys = random_nodes(layout, 2000, rng);
+    std::vector<std::int32_t> coefficients(7 * keys.size());
+    for (std::size_t i = 0; i < coefficients.size(); ++i) coefficients[i] = int(i % 97) - 48;
+    const Bytes first = encode_node_block<std::int32_t>(keys, coefficients);
+    // The same nodes with their coefficients, reversed.
+    std::reverse(keys.begin(), keys.end());
+    std::vector<std::int32_t> reversed(coefficients.size());
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+        std::copy_n(coefficients.begin() + 7 * (keys.size() - 1 - i), 7, reversed.begin() + 7 * i);
+    }
+    EXPECT_EQ(encode_node_block<std::int32_t>(keys, reversed), first);
+}
+
+TEST(NodeBlock, SortsCoordinatesWiderThanAnyGridToo) {
+    // Coordinates above 2^14 take the encoder's std::sort path; the block is still in order.
+    const std::vector<common::NodeKey> keys{
+        {0, {1 << 19, 0, 0}}, {0, {1, 0, 0}}, {0, {1 << 15, 3, 0}}, {0, {0, 0, 0}}};
+    const std::vector<std::int32_t> coefficients(28, 1);
+    Bytes raw;
+    ASSERT_EQ(zstd_decompress(encode_node_block<std::int32_t>(keys, coefficients), 1 << 16, raw),
+              DecodeStatus::ok);
+    ByteReader r(raw);
+    std::uint8_t level = 9;
+    std::uint64_t count = 0;
+    ASSERT_TRUE(r.u8(level) && r.varint(count));
+    EXPECT_EQ(level, 0);
+    ASSERT_EQ(count, 4u);
+    std::vector<std::uint64_t> codes;
+    std::uint64_t code = 0;
+    for (int i = 0; i < 4; ++i) {
+        std::uint64_t delta = 0;
+        ASSERT_TRUE(r.varint(delta));
+        codes.push_back(code += delta);
+    }
+    EXPECT_EQ(codes,
+              (std::vector<std::uint64_t>{0, morton_code({1, 0, 0}), morton_code({1 << 15, 3, 0}),
+                                          morton_code({1 << 19, 0, 0})}));
+    EXPECT_EQ(r.remaining(), 4u * 28);
+}
+
+TEST(NodeBlock, MatchesTheWorkedExampleOfProtocolMd) {
+    // PROTOCOL.md §4.1: level 1, nodes (1, 0, 0) and (0, 1, 0), subband 0 of the second = -1.
+    const std::vector<common::NodeKey> keys{{1, {0, 1, 0}}, {1, {1, 0, 0}}};
+    std::vector<std::int32_t> coefficients(14, 0);
+    coefficients[0] = -1;  // keys[0] is (0, 1, 0)
+    Bytes raw;
+    ASSERT_EQ(zstd_decompress(encode_node_block<std::int32_t>(keys, coefficients), 4096, raw),
+              DecodeStatus::ok);
+    Bytes expected{0x01, 0x02, 0x01, 0x01};
+    expected.resize(4 + 56, 0);
+    expected[4 + 1] = 0x01;
+    EXPECT_EQ(raw, expected);
+}
+
 TEST(NodeBlock, RoundTripsAnEmptyBlock) {
     const Bytes payload = encode_node_block<std::int32_t>({}, {});
     NodeBlock<std::int32_t> out;
@@ -352,12 +409,13 @@ TEST(Approximation, RoundTripsInt32AndFloatExactly) {
     EXPECT_EQ(ints_back, ints);
 
     std::vector<float> floats(1000);
-    for (auto& v : floats) v = std::bit_cast<float>(static_cast<std::uint32_t>(rng()) & 0x7f7fffffu);
+    for (auto& v : floats)
+        v = std::bit_cast<float>(static_cast<std::uint32_t>(rng()) & 0x7f7fffffu);
     floats[3] = -0.0f;
     std::vector<float> floats_back;
-    ASSERT_EQ(decode_coefficients<float>(encode_coefficients<float>(floats), floats.size(),
-                                         floats_back),
-              DecodeStatus::ok);
+    ASSERT_EQ(
+        decode_coefficients<float>(encode_coefficients<float>(floats), floats.size(), floats_back),
+        DecodeStatus::ok);
     ASSERT_EQ(floats_back.size(), floats.size());
     for (std::size_t i = 0; i < floats.size(); ++i) {
         ASSERT_EQ(std::bit_cast<std::uint32_t>(floats_back[i]),

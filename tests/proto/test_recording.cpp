@@ -23,8 +23,7 @@ struct Sample {
 Sample sample_recording() {
     Sample s;
     s.messages = {Welcome{1, "fovea-server", 1u << 20, 4096},
-                  NodeBatch{1, 0, 3, BatchEncoding::lossless, 0, Bytes(300, 7)},
-                  Done{3, 1}};
+                  NodeBatch{1, 0, 3, BatchEncoding::lossless, 0, Bytes(300, 7)}, Done{3, 1}};
     append_recording_header(s.bytes, 1'700'000'000'000'000ULL);
     std::uint64_t t = 0;
     for (const Message& m : s.messages) {
@@ -81,8 +80,8 @@ TEST(Recording, TruncatedLastRecordReportsNeedMoreAtItsStart) {
         EXPECT_FALSE(reader.next(r));
         EXPECT_EQ(reader.status(), DecodeStatus::need_more) << cut;
         EXPECT_EQ(reader.offset(), last);
-        EXPECT_EQ(reader.stop_reason(),
-                  "recording ends inside record 3 at byte " + std::to_string(last) + " (truncated)");
+        EXPECT_EQ(reader.stop_reason(), "recording ends inside record 3 at byte " +
+                                            std::to_string(last) + " (truncated)");
         EXPECT_FALSE(reader.next(r));  // stays stopped
     }
 }

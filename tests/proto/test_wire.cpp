@@ -52,10 +52,16 @@ void put_f64_at(Bytes& b, std::size_t at, double v) {
 
 DatasetList sample_dataset_list() {
     DatasetList list;
-    list.datasets.push_back(DatasetInfo{"ch2", DatasetKind::volume, {181, 217, 181},
-                                        common::ScalarType::u8, {1, 1, 1}, 4, 0, 255});
-    list.datasets.push_back(DatasetInfo{"brain \xc3\xbc", DatasetKind::map, {4096, 2048, 1},
-                                        common::ScalarType::f32, {0.5, 0.25, 2}, 8, -3.5, 1e6});
+    list.datasets.push_back(DatasetInfo{
+        "ch2", DatasetKind::volume, {181, 217, 181}, common::ScalarType::u8, {1, 1, 1}, 4, 0, 255});
+    list.datasets.push_back(DatasetInfo{"brain \xc3\xbc",
+                                        DatasetKind::map,
+                                        {4096, 2048, 1},
+                                        common::ScalarType::f32,
+                                        {0.5, 0.25, 2},
+                                        8,
+                                        -3.5,
+                                        1e6});
     return list;
 }
 
@@ -406,7 +412,8 @@ TEST(Messages, RefusesUnknownKindsTypesAndEncodings) {
 
     p = payload_of(SetFovea{});
     p[0] = 2;
-    EXPECT_EQ(why_of(MessageType::set_fovea, p), "SetFovea.fovea.kind: 2 is not a known fovea kind");
+    EXPECT_EQ(why_of(MessageType::set_fovea, p),
+              "SetFovea.fovea.kind: 2 is not a known fovea kind");
 
     p = payload_of(sample_dataset_list());
     p[4 + 2 + 3] = 2;  // count, then the first name "ch2", then its kind
@@ -452,7 +459,8 @@ TEST(Messages, RefusesABatchWhoseLengthIsNotTheRest) {
     EXPECT_EQ(why_of(MessageType::node_batch, p),
               "NodeBatch.quantization_step: 0 is not positive in a quantized batch");
     p = payload_of(NodeBatch{1, 0, 70000, BatchEncoding::lossless, 0, {1}});
-    EXPECT_EQ(why_of(MessageType::node_batch, p), "NodeBatch.node_count: 70000 is over the 65536 limit");
+    EXPECT_EQ(why_of(MessageType::node_batch, p),
+              "NodeBatch.node_count: 70000 is over the 65536 limit");
 }
 
 TEST(Messages, RefusesADatasetCountBeforeReservingIt) {
@@ -545,8 +553,7 @@ TEST(Fuzz, RandomBytesAndMutatedFramesNeverCrashTheDecoders) {
         }
     }
     for (std::size_t i = 0; i < 7 * keys.size(); ++i) coefficients.push_back(int(rng() % 64) - 32);
-    const Bytes block =
-        encode_node_block<std::int32_t>(keys, coefficients, 0, 1);
+    const Bytes block = encode_node_block<std::int32_t>(keys, coefficients, 0, 1);
     seeds.push_back(frame_of(NodeBatch{1, 0, static_cast<std::uint32_t>(keys.size()),
                                        BatchEncoding::lossless, 0, block}));
     Bytes raw_block;
@@ -574,7 +581,8 @@ TEST(Fuzz, RandomBytesAndMutatedFramesNeverCrashTheDecoders) {
         for (int e = 0; e < edits; ++e) {
             const unsigned kind = rng() % 4;
             if (kind == 0 && !payload.empty()) payload[rng() % payload.size()] ^= 1u << (rng() % 8);
-            if (kind == 1 && !payload.empty()) payload[rng() % payload.size()] = std::uint8_t(rng());
+            if (kind == 1 && !payload.empty())
+                payload[rng() % payload.size()] = std::uint8_t(rng());
             if (kind == 2 && !payload.empty()) payload.resize(rng() % payload.size());
             if (kind == 3) payload.insert(payload.begin() + (rng() % (payload.size() + 1)), rng());
         }
