@@ -1,8 +1,18 @@
-# fovea::client — the coefficient store (store/) and the connection to the server (net/,
-# the only place besides server/ that sees Asio).
+# fovea::client — what a client does with a stream: store/ (coefficients held and the
+# super-voxel octree), render/ (thick rays, references, transfer functions; no sockets, no
+# files), net/ (the connection: Asio only here), io/ (image files: OpenImageIO only here).
 add_library(fovea_client
   store/coefficient_store.cpp
+  store/super_voxel_octree.cpp
+  render/image.cpp
+  render/transfer_function.cpp
+  render/view.cpp
+  render/thick_ray_renderer.cpp
+  render/reference_renderers.cpp
   net/connection.cpp
+  io/image_io.cpp
 )
 add_library(fovea::client ALIAS fovea_client)
-target_link_libraries(fovea_client PUBLIC fovea::proto PRIVATE Boost::headers Threads::Threads)
+target_link_libraries(fovea_client PUBLIC fovea::proto
+                      PRIVATE Boost::headers Threads::Threads OpenImageIO::OpenImageIO
+                              nlohmann_json::nlohmann_json)

@@ -24,7 +24,7 @@ struct CatalogEntry {
 };
 
 class Catalog {
-public:
+  public:
     /// Scans `data_dir` (throws common::FormatError when it is not a readable folder). Files
     /// of unknown kinds are ignored; two files with the same name keep the first in sorted
     /// order and `warnings()` says which was dropped.
@@ -38,7 +38,7 @@ public:
     /// The entry named `name`, or nullopt.
     const CatalogEntry* find(const std::string& name) const;
 
-private:
+  private:
     std::vector<CatalogEntry> m_entries;
     std::vector<std::string> m_warnings;
 };

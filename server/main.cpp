@@ -20,7 +20,8 @@ int main(int argc, char** argv) {
     app.add_option("--port", config.port, "TCP port (default 7700; 0 = any free port)");
     app.add_option("--port-file", config.port_file, "write the bound port to this file");
     app.add_option("--cache", cache_dir, "preprocessing cache folder (default DATA/.fovea-cache)");
-    app.add_option("--threads", config.threads, "I/O threads (default 2)")->check(CLI::Range(1, 256));
+    app.add_option("--threads", config.threads, "I/O threads (default 2)")
+        ->check(CLI::Range(1, 256));
     app.add_option("--levels", levels, "wavelet levels L (default: per data set)")
         ->check(CLI::Range(0, 14));
     app.add_option("--bandwidth", bandwidth, "per-session cap, e.g. 100M (bit/s) or 10MB/s");
@@ -31,7 +32,8 @@ int main(int argc, char** argv) {
     int idle_s = 120, stall_s = 30;
     app.add_option("--idle-timeout", idle_s, "seconds a silent, idle client may stay (default 120)")
         ->check(CLI::Range(1, 86400));
-    app.add_option("--stall-timeout", stall_s, "seconds one write may wait on a client (default 30)")
+    app.add_option("--stall-timeout", stall_s,
+                   "seconds one write may wait on a client (default 30)")
         ->check(CLI::Range(1, 86400));
     CLI11_PARSE(app, argc, argv);
 
@@ -49,7 +51,8 @@ int main(int argc, char** argv) {
         if (!bandwidth.empty()) config.bandwidth_bps = parse_bandwidth_bps(bandwidth);
         if (!token_file.empty()) {
             std::ifstream in(token_file);
-            if (!in) throw fovea::common::UsageError("--token-file " + token_file + ": cannot read");
+            if (!in)
+                throw fovea::common::UsageError("--token-file " + token_file + ": cannot read");
             std::getline(in, config.token);
             if (config.token.empty()) {
                 throw fovea::common::UsageError("--token-file " + token_file + ": empty token");

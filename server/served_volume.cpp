@@ -41,8 +41,9 @@ struct ArrayPlan {
 
 ArrayPlan plan_for(const WaveletLayout& layout) {
     ArrayPlan plan;
-    std::size_t at = align64(plan.approximation +
-                             4 * static_cast<std::size_t>(voxel_count(layout.approximation_dims())));
+    std::size_t at =
+        align64(plan.approximation +
+                4 * static_cast<std::size_t>(voxel_count(layout.approximation_dims())));
     for (int level = 0; level < layout.levels(); ++level) {
         plan.levels.push_back(at);
         at = align64(at + 4 * 7 * static_cast<std::size_t>(voxel_count(layout.nodes(level))));
@@ -79,35 +80,39 @@ std::shared_ptr<const ServedVolume> ServedVolume::from_transform(const AnyWavele
                                                                  std::pair<double, double> range,
                                                                  const CacheKey& key) {
     std::shared_ptr<ServedVolume> served(new ServedVolume());
-    std::visit([&](const auto& wv) {
-        using C = std::decay_t<decltype(wv.approximation()[0])>;
-        const WaveletHeader& h = wv.header();
-        const ArrayPlan plan = plan_for(h.layout);
-        served->m_owned = LargeVector<std::byte>(plan.total);
-        std::byte* base = served->m_owned.data();
-        std::memcpy(base, cache_magic.data(), 8);
-        put<std::uint32_t>(base, 8, cache_format_version);
-        put<std::uint32_t>(base, 12, cache_header_bytes);
-        put(base, 16, key.words[0]);
-        put(base, 24, key.words[1]);
-        for (int i = 0; i < 3; ++i) put<std::uint32_t>(base, 32 + 4 * i, std::uint32_t(h.layout.dims()[i]));
-        put<std::uint8_t>(base, 44, std::uint8_t(h.layout.levels()));
-        put<std::uint8_t>(base, 45, std::uint8_t(h.type));
-        put<std::uint8_t>(base, 46, std::uint8_t(std::is_same_v<C, float> ? proto::CoefficientType::f32
-                                                                         : proto::CoefficientType::i32));
-        for (int i = 0; i < 3; ++i) put(base, 48 + 8 * i, h.spacing[i]);
-        for (int i = 0; i < 12; ++i) put(base, 72 + 8 * i, h.affine.m[i]);
-        put(base, 168, range.first);
-        put(base, 176, range.second);
-        std::memcpy(base + plan.approximation, wv.approximation().data(),
-                    wv.approximation().size_bytes());
-        for (int level = 0; level < h.layout.levels(); ++level) {
-            std::memcpy(base + plan.levels[level], wv.details(level).data(),
-                        wv.details(level).size_bytes());
-        }
-        served->m_data = base;
-        served->m_size = plan.total;
-    }, any);
+    std::visit(
+        [&](const auto& wv) {
+            using C = std::decay_t<decltype(wv.approximation()[0])>;
+            const WaveletHeader& h = wv.header();
+            const ArrayPlan plan = plan_for(h.layout);
+            served->m_owned = LargeVector<std::byte>(plan.total);
+            std::byte* base = served->m_owned.data();
+            std::memcpy(base, cache_magic.data(), 8);
+            put<std::uint32_t>(base, 8, cache_format_version);
+            put<std::uint32_t>(base, 12, cache_header_bytes);
+            put(base, 16, key.words[0]);
+            put(base, 24, key.words[1]);
+            for (int i = 0; i < 3; ++i)
+                put<std::uint32_t>(base, 32 + 4 * i, std::uint32_t(h.layout.dims()[i]));
+            put<std::uint8_t>(base, 44, std::uint8_t(h.layout.levels()));
+            put<std::uint8_t>(base, 45, std::uint8_t(h.type));
+            put<std::uint8_t>(base, 46,
+                              std::uint8_t(std::is_same_v<C, float> ? proto::CoefficientType::f32
+                                                                    : proto::CoefficientType::i32));
+            for (int i = 0; i < 3; ++i) put(base, 48 + 8 * i, h.spacing[i]);
+            for (int i = 0; i < 12; ++i) put(base, 72 + 8 * i, h.affine.m[i]);
+            put(base, 168, range.first);
+            put(base, 176, range.second);
+            std::memcpy(base + plan.approximation, wv.approximation().data(),
+                        wv.approximation().size_bytes());
+            for (int level = 0; level < h.layout.levels(); ++level) {
+                std::memcpy(base + plan.levels[level], wv.details(level).data(),
+                            wv.details(level).size_bytes());
+            }
+            served->m_data = base;
+            served->m_size = plan.total;
+        },
+        any);
     std::string why;
     FOVEA_CHECK(served->parse(&why));
     return served;
@@ -212,7 +217,9 @@ CacheKey TransformCache::key_for(const std::string& source, int levels) {
                                                                          &XXH3_freeState);
     FOVEA_CHECK(state != nullptr);
     XXH3_128bits_reset(state.get());
-    auto update = [&](const void* data, std::size_t n) { XXH3_128bits_update(state.get(), data, n); };
+    auto update = [&](const void* data, std::size_t n) {
+        XXH3_128bits_update(state.get(), data, n);
+    };
     const std::string params =
         "fovea-cache/" + std::to_string(cache_format_version) + "/levels=" + std::to_string(levels);
     update(params.data(), params.size());
@@ -279,8 +286,8 @@ std::shared_ptr<const ServedVolume> TransformCache::load(const CatalogEntry& ent
         std::error_code ec;
         fs::create_directories(m_folder, ec);
         std::random_device rd;
-        const fs::path tmp = file.string() + ".tmp." + std::to_string(::getpid()) + "." +
-                             std::to_string(rd());
+        const fs::path tmp =
+            file.string() + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(rd());
         {
             std::ofstream out(tmp, std::ios::binary);
             if (out) {

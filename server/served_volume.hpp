@@ -52,7 +52,7 @@ struct CacheKey {
 /// Read-only transform of one data set. Thread safety: immutable after construction; share it
 /// across sessions through shared_ptr<const ServedVolume>.
 class ServedVolume {
-public:
+  public:
     /// Serialises a transform into the cache layout, in memory.
     static std::shared_ptr<const ServedVolume> from_transform(const common::AnyWaveletVolume& wv,
                                                               std::pair<double, double> range,
@@ -88,7 +88,7 @@ public:
                         common::voxel_count(m_header.layout.nodes(level)) * 7);
     }
 
-private:
+  private:
     ServedVolume() = default;
     template <common::Coefficient C>
     std::span<const C> typed(std::size_t offset, std::int64_t count) const {
@@ -113,7 +113,7 @@ private:
 
 /// Finds or builds the transforms of catalog entries.
 class TransformCache {
-public:
+  public:
     using Log = std::function<void(const std::string&)>;
     /// `folder` empty: no cache, every start transforms anew in memory.
     TransformCache(std::filesystem::path folder, Log log);
@@ -126,7 +126,7 @@ public:
     /// The content key of a source (file bytes, slice folder, or phantom spec) and parameters.
     static CacheKey key_for(const std::string& source, int levels);
 
-private:
+  private:
     std::filesystem::path m_folder;
     Log m_log;
 };

@@ -14,7 +14,7 @@ namespace asio = boost::asio;
 using asio::ip::tcp;
 
 class ServerImpl {
-public:
+  public:
     explicit ServerImpl(std::shared_ptr<ServerContext> context)
         : m_context(std::move(context)),
           m_acceptor(m_io),
@@ -47,20 +47,20 @@ public:
     }
 
     void accept() {
-        m_acceptor.async_accept(asio::make_strand(m_io), [this](boost::system::error_code ec,
-                                                                tcp::socket socket) {
-            if (ec) {
-                if (m_acceptor.is_open()) {
-                    m_context->log(std::string("accept failed: ") + ec.message());
-                    accept();
+        m_acceptor.async_accept(
+            asio::make_strand(m_io), [this](boost::system::error_code ec, tcp::socket socket) {
+                if (ec) {
+                    if (m_acceptor.is_open()) {
+                        m_context->log(std::string("accept failed: ") + ec.message());
+                        accept();
+                    }
+                    return;
                 }
-                return;
-            }
-            boost::system::error_code nodelay_ec;
-            socket.set_option(tcp::no_delay(true), nodelay_ec);
-            start_session(std::move(socket), m_context, m_registry);
-            accept();
-        });
+                boost::system::error_code nodelay_ec;
+                socket.set_option(tcp::no_delay(true), nodelay_ec);
+                start_session(std::move(socket), m_context, m_registry);
+                accept();
+            });
     }
 
     void run(bool handle_signals) {
@@ -96,16 +96,15 @@ public:
 
     std::uint16_t port() const { return m_port; }
 
-private:
+  private:
     void wait_for_sessions(std::chrono::steady_clock::time_point deadline) {
         if (m_registry->size() == 0 || std::chrono::steady_clock::now() > deadline) {
             m_io.stop();
             return;
         }
         auto poll = std::make_shared<asio::steady_timer>(m_io, std::chrono::milliseconds(20));
-        poll->async_wait([this, poll, deadline](boost::system::error_code) {
-            wait_for_sessions(deadline);
-        });
+        poll->async_wait(
+            [this, poll, deadline](boost::system::error_code) { wait_for_sessions(deadline); });
     }
 
     std::shared_ptr<ServerContext> m_context;

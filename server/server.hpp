@@ -18,13 +18,13 @@
 namespace fovea::server {
 
 struct ServerConfig {
-    std::string bind = "127.0.0.1";  ///< listen address; loopback unless told otherwise
-    std::uint16_t port = 7700;       ///< 0: any free port (see port_file)
+    std::string bind = "127.0.0.1";   ///< listen address; loopback unless told otherwise
+    std::uint16_t port = 7700;        ///< 0: any free port (see port_file)
     std::filesystem::path port_file;  ///< when set, the bound port is written here
     int threads = 2;                  ///< I/O threads
     std::uint64_t bandwidth_bps = 0;  ///< per-session cap in bits/s; 0 = uncapped
     int max_clients = 64;
-    std::string token;                ///< required in Hello when non-empty
+    std::string token;  ///< required in Hello when non-empty
     std::string name = "fovea-server";
     std::uint32_t batch_nodes = 4096;  ///< largest NodeBatch, nodes
     int zstd_level = 1;
@@ -58,7 +58,7 @@ class ServerImpl;
 /// The listening server. Thread safety: stop() may be called from any thread or a signal
 /// handler's io context; everything else from the owning thread.
 class Server {
-public:
+  public:
     explicit Server(std::shared_ptr<ServerContext> context);
     ~Server();
     /// Binds and listens; throws std::runtime_error naming the address when that fails.
@@ -70,7 +70,7 @@ public:
     /// Stops accepting, ends every session with Error(shutting_down), and makes run() return.
     void stop();
 
-private:
+  private:
     std::unique_ptr<ServerImpl> m_impl;
 };
 

@@ -74,9 +74,8 @@ struct Stream {
     bool done_sent = false;
 };
 
-class Session final : public SessionRegistry::Handle,
-                      public std::enable_shared_from_this<Session> {
-public:
+class Session final : public SessionRegistry::Handle, public std::enable_shared_from_this<Session> {
+  public:
     Session(tcp::socket socket, std::shared_ptr<ServerContext> context,
             std::shared_ptr<SessionRegistry> registry)
         : m_socket(std::move(socket)),
@@ -99,16 +98,16 @@ public:
         log("session " + std::to_string(m_id) + " from " + m_peer + " opened (" +
             std::to_string(active) + " active)");
         if (active > m_context->config.max_clients) {
-            fail(proto::ErrorCode::server_busy,
-                 "the server already serves " + std::to_string(m_context->config.max_clients) +
-                     " clients (--max-clients); try again later");
+            fail(proto::ErrorCode::server_busy, "the server already serves " +
+                                                    std::to_string(m_context->config.max_clients) +
+                                                    " clients (--max-clients); try again later");
         }
-        asio::co_spawn(m_socket.get_executor(), [self]() { return self->reader(); },
-                       asio::detached);
-        asio::co_spawn(m_socket.get_executor(), [self]() { return self->writer(); },
-                       asio::detached);
-        asio::co_spawn(m_socket.get_executor(), [self]() { return self->watchdog(); },
-                       asio::detached);
+        asio::co_spawn(
+            m_socket.get_executor(), [self]() { return self->reader(); }, asio::detached);
+        asio::co_spawn(
+            m_socket.get_executor(), [self]() { return self->writer(); }, asio::detached);
+        asio::co_spawn(
+            m_socket.get_executor(), [self]() { return self->watchdog(); }, asio::detached);
     }
 
     void shut_down() override {
@@ -122,7 +121,7 @@ public:
         if (m_counted) --m_context->active_sessions;
     }
 
-private:
+  private:
     void log(const std::string& line) { m_context->log(line); }
 
     // Queues a control message ahead of any node batch and wakes the writer.
@@ -237,8 +236,8 @@ private:
         }
         m_hello = true;
         m_client = hello.client_name;
-        send(proto::Welcome{proto::protocol_version, m_context->config.name,
-                            max_client_payload, m_context->config.batch_nodes});
+        send(proto::Welcome{proto::protocol_version, m_context->config.name, max_client_payload,
+                            m_context->config.batch_nodes});
     }
 
     bool token_matches(const std::string& given) const {
@@ -323,10 +322,9 @@ private:
         stream.volume = it->second;
         stream.quantization_step = open.quantization_step;
         const std::uint64_t server_cap = m_context->config.bandwidth_bps;
-        stream.bandwidth_bps = server_cap == 0 ? open.bandwidth_bps
-                               : open.bandwidth_bps == 0
-                                   ? server_cap
-                                   : std::min(server_cap, open.bandwidth_bps);
+        stream.bandwidth_bps = server_cap == 0           ? open.bandwidth_bps
+                               : open.bandwidth_bps == 0 ? server_cap
+                                                         : std::min(server_cap, open.bandwidth_bps);
         // A capped batch takes about 20 ms on the wire (~12 bytes a node compressed), so a fovea
         // move takes effect within one batch.
         stream.batch_nodes = m_context->config.batch_nodes;
@@ -335,8 +333,8 @@ private:
             stream.batch_nodes = static_cast<std::uint32_t>(
                 std::clamp(nodes, 32.0, double(m_context->config.batch_nodes)));
         }
-        const double stop = open.stop_rate > 0 ? open.stop_rate
-                                               : std::numeric_limits<double>::infinity();
+        const double stop =
+            open.stop_rate > 0 ? open.stop_rate : std::numeric_limits<double>::infinity();
         stream.scheduler.emplace(volume_level_grid(header.layout), *fovea, stop);
 
         proto::Opened opened;
@@ -362,9 +360,9 @@ private:
             " at fovea " + std::to_string(int(open.fovea.value[0])) + "," +
             std::to_string(int(open.fovea.value[1])) + "," +
             std::to_string(int(open.fovea.value[2])) +
-            (m_stream->bandwidth_bps ? ", capped at " + std::to_string(m_stream->bandwidth_bps) +
-                                           " bit/s"
-                                     : ""));
+            (m_stream->bandwidth_bps
+                 ? ", capped at " + std::to_string(m_stream->bandwidth_bps) + " bit/s"
+                 : ""));
         send(opened);
     }
 
@@ -460,9 +458,9 @@ private:
         const double capacity = std::max(double(bytes), rate * 0.05);
         auto refill = [&] {
             const auto now = Clock::now();
-            s.tokens = std::min(capacity, s.tokens + rate * std::chrono::duration<double>(
-                                                                 now - s.refilled)
-                                                                 .count());
+            s.tokens =
+                std::min(capacity,
+                         s.tokens + rate * std::chrono::duration<double>(now - s.refilled).count());
             s.refilled = now;
         };
         refill();

@@ -6,11 +6,10 @@
 // queues need no locks. Any error ends this session only.
 
 // Boost 1.74's awaitable.hpp uses std::exchange without including <utility>.
-#include <utility>
-
 #include <boost/asio.hpp>
 #include <memory>
 #include <mutex>
+#include <utility>
 #include <vector>
 
 #include "server/server.hpp"
@@ -25,9 +24,9 @@ void start_session(boost::asio::ip::tcp::socket socket, std::shared_ptr<ServerCo
 
 /// The live sessions, so a shutdown can reach them. Thread safety: all members lock.
 class SessionRegistry {
-public:
+  public:
     class Handle {
-    public:
+      public:
         virtual ~Handle() = default;
         /// Ends the session with Error(shutting_down); safe from any thread.
         virtual void shut_down() = 0;
@@ -37,7 +36,7 @@ public:
     void shut_down_all();
     std::size_t size();
 
-private:
+  private:
     std::mutex m_mutex;
     std::vector<std::weak_ptr<Handle>> m_sessions;
 };

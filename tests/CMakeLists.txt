@@ -45,6 +45,15 @@ fovea_add_test(test_catalog       server/test_catalog.cpp       LABELS unit LIBS
 fovea_add_test(test_served_volume server/test_served_volume.cpp LABELS unit LIBS fovea::server)
 fovea_add_test(test_bandwidth     server/test_bandwidth.cpp     LABELS unit LIBS fovea::server)
 
+fovea_add_test(test_thick_rays    client/test_thick_rays.cpp    LABELS unit LIBS fovea::client)
+fovea_add_test(test_view          client/test_view.cpp          LABELS unit LIBS fovea::client)
+fovea_add_test(test_super_voxel_octree client/test_super_voxel_octree.cpp LABELS unit
+               LIBS fovea::client)
+fovea_add_test(test_transfer_function client/test_transfer_function.cpp LABELS unit
+               LIBS fovea::client nlohmann_json::nlohmann_json)
+fovea_add_test(test_image_io      client/test_image_io.cpp      LABELS unit
+               LIBS fovea::client OpenImageIO::OpenImageIO)
+
 # A real fovea-server child process on loopback.
 fovea_add_test(test_streaming     integration/test_streaming.cpp LABELS integration
                LIBS fovea::client)

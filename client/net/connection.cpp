@@ -14,7 +14,7 @@ namespace {
 // Blocking calls with timeouts: each operation is started asynchronously and the private
 // io_context is run for at most the timeout (the pattern of Asio's blocking_tcp_client).
 class AsioConnection final : public Connection {
-public:
+  public:
     AsioConnection() : m_socket(m_io) {}
 
     void open(const std::string& host, std::uint16_t port, std::chrono::milliseconds timeout) {
@@ -24,13 +24,13 @@ public:
         const auto endpoints = resolver.resolve(host, std::to_string(port), ec);
         if (ec) throw NetError("cannot resolve " + m_where + ": " + ec.message());
         boost::system::error_code result = asio::error::would_block;
-        asio::async_connect(m_socket, endpoints,
-                            [&](const boost::system::error_code& e, const tcp::endpoint&) {
-                                result = e;
-                            });
+        asio::async_connect(
+            m_socket, endpoints,
+            [&](const boost::system::error_code& e, const tcp::endpoint&) { result = e; });
         run_for(timeout, result);
-        if (result) throw NetError("cannot connect to fovea-server at " + m_where + ": " +
-                                   result.message());
+        if (result)
+            throw NetError("cannot connect to fovea-server at " + m_where + ": " +
+                           result.message());
         m_socket.set_option(tcp::no_delay(true), ec);
     }
 
@@ -70,8 +70,7 @@ public:
                 throw NetError("timed out waiting for " + m_where);
             }
             if (result) {
-                throw NetError("the connection to " + m_where + " was closed: " +
-                               result.message());
+                throw NetError("the connection to " + m_where + " was closed: " + result.message());
             }
             m_received += n;
             m_decoder.feed({m_buffer.data(), n});
@@ -97,7 +96,7 @@ public:
         m_socket.close(ec);
     }
 
-private:
+  private:
     void run_for(std::chrono::milliseconds timeout, boost::system::error_code& result) {
         m_io.restart();
         m_io.run_for(timeout);

@@ -17,17 +17,17 @@ namespace fovea::client {
 /// A connection failure: unreachable server, timeout, dropped connection, a bad frame, or an
 /// Error message from the server (then code() is its wire code).
 class NetError : public std::runtime_error {
-public:
+  public:
     NetError(const std::string& what, std::optional<proto::ErrorCode> code = std::nullopt)
         : std::runtime_error(what), m_code(code) {}
     std::optional<proto::ErrorCode> code() const { return m_code; }
 
-private:
+  private:
     std::optional<proto::ErrorCode> m_code;
 };
 
 class Connection {
-public:
+  public:
     /// Connects to host:port within `timeout`; throws NetError naming the address.
     static std::unique_ptr<Connection> connect(const std::string& host, std::uint16_t port,
                                                std::chrono::milliseconds timeout);

@@ -30,6 +30,7 @@ void CoefficientStore::open(const proto::Opened& opened) {
             proto::DecodeStatus::ok) {
             throw FormatError("Opened.approximation: " + why);
         }
+        held.octree = SuperVoxelOctree<C>(m_header, held.approximation);
     };
     if (float_coefficients) {
         Held<float> held;
@@ -48,29 +49,33 @@ void CoefficientStore::open(const proto::Opened& opened) {
 
 std::size_t CoefficientStore::apply(const proto::NodeBatch& batch) {
     if (!m_open) throw FormatError("NodeBatch before Opened");
-    return std::visit([&](auto& held) -> std::size_t {
-        using C = typename std::decay_t<decltype(held.approximation)>::value_type;
-        proto::NodeBlock<C> block;
-        std::string why;
-        if (proto::decode_node_block<C>(batch.payload, batch.node_count, m_header.layout,
-                                        batch.quantization_step, block, &why) !=
-            proto::DecodeStatus::ok) {
-            throw FormatError("NodeBatch (shell " + std::to_string(batch.shell) + "): " + why);
-        }
-        for (std::size_t i = 0; i < block.keys.size(); ++i) {
-            std::array<C, details_per_node> d;
-            std::copy_n(block.coefficients.begin() + 7 * i, 7, d.begin());
-            if (!held.nodes.insert(block.keys[i], d)) {
-                const auto& k = block.keys[i];
-                throw FormatError("NodeBatch (shell " + std::to_string(batch.shell) + "): node (" +
-                                  std::to_string(k.level) + "; " + std::to_string(k.position[0]) +
-                                  "," + std::to_string(k.position[1]) + "," +
-                                  std::to_string(k.position[2]) + ") received twice");
+    return std::visit(
+        [&](auto& held) -> std::size_t {
+            using C = typename std::decay_t<decltype(held.approximation)>::value_type;
+            proto::NodeBlock<C> block;
+            std::string why;
+            if (proto::decode_node_block<C>(batch.payload, batch.node_count, m_header.layout,
+                                            batch.quantization_step, block,
+                                            &why) != proto::DecodeStatus::ok) {
+                throw FormatError("NodeBatch (shell " + std::to_string(batch.shell) + "): " + why);
             }
-        }
-        m_complete_rate = std::max(m_complete_rate, batch.complete_rate);
-        return block.keys.size();
-    }, m_held);
+            // Blocks list each level's nodes together, coarser levels first, so a parent in the
+            // same batch is applied before its children.
+            for (std::size_t i = 0; i < block.keys.size(); ++i) {
+                std::array<C, details_per_node> d;
+                std::copy_n(block.coefficients.begin() + 7 * i, 7, d.begin());
+                try {
+                    held.octree.apply(block.keys[i], d);
+                } catch (const FormatError& e) {
+                    throw FormatError("NodeBatch (shell " + std::to_string(batch.shell) +
+                                      "): " + e.what());
+                }
+                held.nodes.insert(block.keys[i], d);
+            }
+            m_complete_rate = std::max(m_complete_rate, batch.complete_rate);
+            return block.keys.size();
+        },
+        m_held);
 }
 
 std::size_t CoefficientStore::node_count() const {
@@ -79,10 +84,7 @@ std::size_t CoefficientStore::node_count() const {
 
 Volume CoefficientStore::foveated_volume() const {
     FOVEA_CHECK(m_open);
-    return std::visit([&](const auto& held) {
-        using C = typename std::decay_t<decltype(held.approximation)>::value_type;
-        return FoveatedOctree<C>::build(m_header, held.approximation, held.nodes).rasterize();
-    }, m_held);
+    return std::visit([&](const auto& held) { return held.octree.rasterize(); }, m_held);
 }
 
 }  // namespace fovea::client

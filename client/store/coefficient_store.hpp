@@ -1,13 +1,14 @@
 #pragma once
 // CoefficientStore: what a client holds of a stream — the Opened header, the level-0
-// approximation and every node received so far (memory O(m), never O(n³)). Fed from Opened
-// and NodeBatch messages; a node received twice, or outside the volume's grids, is an error.
+// approximation, every node received so far, and the super-voxel octree they define, updated
+// node by node (memory O(m), never O(n³)). Fed from Opened and NodeBatch messages; a node
+// received twice, before its parent, or outside the volume's grids is an error.
 
 #include <cstdint>
 #include <span>
 #include <variant>
 
-#include "common/wavelet/foveated_octree.hpp"
+#include "client/store/super_voxel_octree.hpp"
 #include "common/wavelet/node_set.hpp"
 #include "common/wavelet/wavelet_volume.hpp"
 #include "proto/wire.hpp"
@@ -15,7 +16,7 @@
 namespace fovea::client {
 
 class CoefficientStore {
-public:
+  public:
     /// Starts a stream from its Opened message. Throws common::FormatError naming the field
     /// when the header is inconsistent (dims, padding, levels, approximation size).
     void open(const proto::Opened& opened);
@@ -32,12 +33,12 @@ public:
     /// The highest shell the server reported complete.
     std::uint32_t complete_rate() const { return m_complete_rate; }
 
-    /// Calls f(approximation span, node set) with the stream's coefficient type.
+    /// Calls f(approximation span, node set, octree) with the stream's coefficient type.
     template <class F>
     decltype(auto) visit(F&& f) const {
         return std::visit(
             [&](const auto& held) -> decltype(auto) {
-                return f(std::span(held.approximation), held.nodes);
+                return f(std::span(held.approximation), held.nodes, held.octree);
             },
             m_held);
     }
@@ -45,11 +46,12 @@ public:
     /// The foveated volume the held coefficients define, through the super-voxel octree.
     common::Volume foveated_volume() const;
 
-private:
+  private:
     template <common::Coefficient C>
     struct Held {
         std::vector<C> approximation;
         common::NodeSet<C> nodes;
+        SuperVoxelOctree<C> octree;
     };
 
     bool m_open = false;

@@ -47,14 +47,15 @@ std::vector<Named> data_sets() {
 
 void codec_table() {
     std::printf("\n## NodeBatch payloads: whole stream in 4096-node batches, scheduler order\n\n");
-    std::printf("| data set | nodes | zstd level | bytes/node | ratio vs 28 B/node | encode MB/s |\n");
+    std::printf(
+        "| data set | nodes | zstd level | bytes/node | ratio vs 28 B/node | encode MB/s |\n");
     std::printf("|---|---|---|---|---|---|\n");
     for (const auto& d : data_sets()) {
         const common::Volume v = common::load_volume(d.source);
         const auto wv = common::WaveletVolume<std::int32_t>::forward(v);
-        common::FovealScheduler<3> s(common::volume_level_grid(wv.layout()),
-                                     common::fovea_from_voxel({v.dims()[0] / 2, v.dims()[1] / 2,
-                                                               v.dims()[2] / 2}));
+        common::FovealScheduler<3> s(
+            common::volume_level_grid(wv.layout()),
+            common::fovea_from_voxel({v.dims()[0] / 2, v.dims()[1] / 2, v.dims()[2] / 2}));
         std::vector<std::vector<common::NodeKey>> batches;
         std::vector<common::ScheduledNode<3>> out;
         while (s.next(out, 4096) > 0) {
@@ -73,7 +74,8 @@ void codec_table() {
                     const auto d7 = wv.node(k);
                     coefficients.insert(coefficients.end(), d7.begin(), d7.end());
                 }
-                bytes += proto::encode_node_block<std::int32_t>(keys, coefficients, 0, level).size();
+                bytes +=
+                    proto::encode_node_block<std::int32_t>(keys, coefficients, 0, level).size();
                 nodes += keys.size();
             }
             const double s_enc = seconds_since(t0);
@@ -109,8 +111,10 @@ void open_stream(client::Connection& c, const std::string& dataset, common::Posi
 }
 
 void throughput_table(std::uint16_t port, int repetitions) {
-    std::printf("\n## Loopback throughput, every client streams ch2 to the end (1,035,837 nodes)\n\n");
-    std::printf("| clients | coefficient MB/s (4 B each) | nodes/s | wall s |\n|---|---|---|---|\n");
+    std::printf(
+        "\n## Loopback throughput, every client streams ch2 to the end (1,035,837 nodes)\n\n");
+    std::printf(
+        "| clients | coefficient MB/s (4 B each) | nodes/s | wall s |\n|---|---|---|---|\n");
     for (int clients : {1, 8, 32}) {
         std::vector<double> rates, walls;
         std::uint64_t nodes_total = 0;

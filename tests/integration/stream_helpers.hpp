@@ -61,7 +61,7 @@ inline StreamResult stream_dataset(
         auto& batch = std::get<proto::NodeBatch>(m);
         r.store.apply(batch);
         // Keys in arrival order, decoded again independently of the store.
-        r.store.visit([&](auto approximation, const auto&) {
+        r.store.visit([&](auto approximation, const auto&, const auto&) {
             using C = std::decay_t<decltype(approximation[0])>;
             proto::NodeBlock<C> block;
             EXPECT_EQ(proto::decode_node_block<C>(batch.payload, batch.node_count,
@@ -90,7 +90,8 @@ inline ::testing::AssertionResult volumes_match(const common::Volume& got,
     const auto a = got.samples<float>();
     const auto b = want.samples<float>();
     double worst = 0;
-    for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, double(std::abs(a[i] - b[i])));
+    for (std::size_t i = 0; i < a.size(); ++i)
+        worst = std::max(worst, double(std::abs(a[i] - b[i])));
     if (worst <= 1e-5 * (hi - lo)) return ::testing::AssertionSuccess();
     return ::testing::AssertionFailure() << "max error " << worst << " over range " << hi - lo;
 }

@@ -27,15 +27,15 @@ using common::Volume;
 
 // A data folder with the real data sets (linked) and small written volumes of every type.
 class DataFolder {
-public:
+  public:
     DataFolder() {
         namespace fs = std::filesystem;
         for (const char* f : {"ch2.nii.gz", "brainsmall.den"}) {
             fs::create_symlink(require_dataset(f), m_dir / f);
         }
-        common::write_volume(common::make_phantom(common::parse_phantom_spec(
-                                 "phantom:shepp-logan:64")),
-                             m_dir / "sl64.nrrd");
+        common::write_volume(
+            common::make_phantom(common::parse_phantom_spec("phantom:shepp-logan:64")),
+            m_dir / "sl64.nrrd");
         common::write_volume(random_volume({37, 29, 23}, common::ScalarType::f32, 3),
                              m_dir / "noise-f32.nrrd");
         common::write_volume(random_volume({30, 31, 17}, common::ScalarType::i16, 4),
@@ -45,14 +45,16 @@ public:
         std::ofstream(m_dir / "notes.txt") << "not a volume\n";
     }
     std::filesystem::path path() const { return m_dir.path(); }
-    Volume load(const std::string& file) const { return common::load_volume((m_dir / file).string()); }
+    Volume load(const std::string& file) const {
+        return common::load_volume((m_dir / file).string());
+    }
 
-private:
+  private:
     TempDir m_dir;
 };
 
 class Streaming : public ::testing::Test {
-protected:
+  protected:
     static void SetUpTestSuite() {
         s_data = new DataFolder();
         s_cache = new TempDir();
@@ -76,15 +78,15 @@ void expect_parents_first(const std::vector<common::NodeKey>& order) {
     std::map<std::tuple<int, std::int64_t, std::int64_t, std::int64_t>, std::size_t> at;
     for (std::size_t i = 0; i < order.size(); ++i) {
         const auto& k = order[i];
-        ASSERT_TRUE(at.emplace(std::tuple{k.level, k.position[0], k.position[1], k.position[2]}, i)
-                        .second)
+        ASSERT_TRUE(
+            at.emplace(std::tuple{k.level, k.position[0], k.position[1], k.position[2]}, i).second)
             << "node arrived twice";
     }
     for (std::size_t i = 0; i < order.size(); ++i) {
         const auto& k = order[i];
         if (k.level == 0) continue;
-        const auto parent = at.find({k.level - 1, k.position[0] / 2, k.position[1] / 2,
-                                     k.position[2] / 2});
+        const auto parent =
+            at.find({k.level - 1, k.position[0] / 2, k.position[1] / 2, k.position[2] / 2});
         ASSERT_NE(parent, at.end()) << "a node arrived without its parent";
         ASSERT_LT(parent->second, i) << "a node arrived before its parent";
     }
@@ -125,13 +127,12 @@ TEST_F(Streaming, EveryScalarTypeStreamsExactly) {
 
 TEST_F(Streaming, FoveaMoveMidStreamNeverRepeatsAndStillCompletesExactly) {
     auto c = connect_and_hello(s_server->port());
-    auto r = stream_dataset(*c, open_request("brainsmall", {10, 10, 10}),
-                            [](std::size_t i, client::Connection& conn) {
-                                if (i == 3) {
-                                    conn.send(proto::SetFovea{
-                                        {proto::FoveaKind::voxel, {120, 100, 70}}});
-                                }
-                            });
+    auto r = stream_dataset(
+        *c, open_request("brainsmall", {10, 10, 10}), [](std::size_t i, client::Connection& conn) {
+            if (i == 3) {
+                conn.send(proto::SetFovea{{proto::FoveaKind::voxel, {120, 100, 70}}});
+            }
+        });
     EXPECT_GT(r.batches, 10u);
     expect_parents_first(r.order);
     EXPECT_EQ(r.store.foveated_volume(), s_data->load("brainsmall.den"));
@@ -160,10 +161,11 @@ TEST_F(Streaming, StopRateGivesExactlyTheRateRVolume) {
 }
 
 TEST_F(Streaming, ThirtyTwoConcurrentClientsAllCompleteExactly) {
-    const std::vector<std::pair<std::string, std::string>> sets = {
-        {"brainsmall", "brainsmall.den"}, {"sl64", "sl64.nrrd"},
-        {"noise-f32", "noise-f32.nrrd"},  {"noise-i16", "noise-i16.nii"},
-        {"noise-u16", "noise-u16.nhdr"}};
+    const std::vector<std::pair<std::string, std::string>> sets = {{"brainsmall", "brainsmall.den"},
+                                                                   {"sl64", "sl64.nrrd"},
+                                                                   {"noise-f32", "noise-f32.nrrd"},
+                                                                   {"noise-i16", "noise-i16.nii"},
+                                                                   {"noise-u16", "noise-u16.nhdr"}};
     std::map<std::string, Volume> expected;
     for (const auto& [name, file] : sets) expected[name] = s_data->load(file);
     std::vector<std::thread> clients;
@@ -174,8 +176,8 @@ TEST_F(Streaming, ThirtyTwoConcurrentClientsAllCompleteExactly) {
                 const auto& [name, file] = sets[i % sets.size()];
                 const auto& d = expected[name].dims();
                 auto c = connect_and_hello(s_server->port());
-                auto r = stream_dataset(*c, open_request(name, {(i * 7) % d[0], (i * 5) % d[1],
-                                                                (i * 3) % d[2]}));
+                auto r = stream_dataset(
+                    *c, open_request(name, {(i * 7) % d[0], (i * 5) % d[1], (i * 3) % d[2]}));
                 if (!volumes_match(r.store.foveated_volume(), expected[name])) {
                     failures[i] = "client " + std::to_string(i) + " on " + name + ": not exact";
                 }
@@ -190,7 +192,7 @@ TEST_F(Streaming, ThirtyTwoConcurrentClientsAllCompleteExactly) {
 
 // A plain socket, to send what no well-behaved client would.
 class RawPeer {
-public:
+  public:
     explicit RawPeer(std::uint16_t port) {
         m_fd = ::socket(AF_INET, SOCK_STREAM, 0);
         sockaddr_in addr{};
@@ -217,7 +219,7 @@ public:
         return all;
     }
 
-private:
+  private:
     int m_fd = -1;
 };
 
@@ -248,24 +250,24 @@ TEST_F(Streaming, BadPeersGetAnErrorAndOthersAreUnaffected) {
         try {
             auto c = connect_and_hello(s_server->port());
             auto r = stream_dataset(*c, open_request("ch2", {100, 80, 60}));
-            good_result = r.store.foveated_volume() == s_data->load("ch2.nii.gz") ? "exact"
-                                                                                   : "not exact";
+            good_result =
+                r.store.foveated_volume() == s_data->load("ch2.nii.gz") ? "exact" : "not exact";
         } catch (const std::exception& e) {
             good_result = e.what();
         }
     });
     {
         RawPeer garbage(s_server->port());
-        garbage.send({'G', 'E', 'T', ' ', '/', ' ', 'H', 'T', 'T', 'P', '/', '1', '.', '1', '\r',
-                      '\n', '\r', '\n', 0, 0});
+        garbage.send({'G', 'E', 'T', ' ', '/',  ' ',  'H',  'T',  'T', 'P',
+                      '/', '1', '.', '1', '\r', '\n', '\r', '\n', 0,   0});
         const auto e = first_error(garbage.read_until_closed());
         ASSERT_TRUE(e);
         EXPECT_EQ(e->code, proto::ErrorCode::malformed_frame);
     }
     {
         RawPeer huge(s_server->port());
-        std::vector<std::uint8_t> header{'F', 'V', 'E', 'A', 1, 0, 1, 0, 0xff, 0xff, 0xff, 0x7f,
-                                         0, 0, 0, 0};
+        std::vector<std::uint8_t> header{'F',  'V',  'E',  'A',  1, 0, 1, 0,
+                                         0xff, 0xff, 0xff, 0x7f, 0, 0, 0, 0};
         huge.send(header);
         const auto e = first_error(huge.read_until_closed());
         ASSERT_TRUE(e);
@@ -335,27 +337,31 @@ TEST_F(Streaming, AFoveaOutsideTheVolumeIsRefused) {
 
 TEST_F(Streaming, PauseStopsTheStreamAndResumeFinishesIt) {
     auto c = connect_and_hello(s_server->port());
+    expect_message<proto::Welcome>(*c);
+    c->send(open_request("ch2", {90, 100, 90}));
+    client::CoefficientStore store;
+    store.open(expect_message<proto::Opened>(*c));
+    for (int i = 0; i < 3; ++i) store.apply(expect_message<proto::NodeBatch>(*c));
+    c->send(proto::Pause{});
+    // Whatever was in flight arrives; then nothing until Resume.
     std::size_t after_pause = 0;
-    bool paused = false;
-    auto r = stream_dataset(*c, open_request("ch2", {90, 100, 90}),
-                            [&](std::size_t i, client::Connection& conn) {
-                                if (i != 2) return;
-                                conn.send(proto::Pause{});
-                                paused = true;
-                                // Whatever was in flight arrives; then nothing until Resume.
-                                try {
-                                    while (true) {
-                                        conn.receive(1500ms);
-                                        ++after_pause;
-                                    }
-                                } catch (const client::NetError&) {
-                                }
-                                conn.send(proto::Resume{});
-                            });
-    EXPECT_TRUE(paused);
+    try {
+        while (true) {
+            proto::Message m = c->receive(1500ms);
+            store.apply(std::get<proto::NodeBatch>(m));
+            ++after_pause;
+        }
+    } catch (const client::NetError&) {
+    }
     EXPECT_LT(after_pause, 64u);
-    // The batches swallowed during the pause are missing; everything else arrived once.
-    EXPECT_EQ(r.done.nodes_sent, r.store.opened().total_nodes);
+    EXPECT_LT(store.node_count(), store.opened().total_nodes);
+    c->send(proto::Resume{});
+    while (true) {
+        proto::Message m = c->receive(30s);
+        if (std::holds_alternative<proto::Done>(m)) break;
+        store.apply(std::get<proto::NodeBatch>(m));
+    }
+    EXPECT_EQ(store.foveated_volume(), s_data->load("ch2.nii.gz"));
 }
 
 TEST_F(Streaming, QuantizedModeIsLossyButCloseAndSmaller) {
@@ -384,7 +390,8 @@ TEST_F(Streaming, ABandwidthCapPacesTheStream) {
     open.bandwidth_bps = 8'000'000;  // 1 MB/s
     const auto t0 = std::chrono::steady_clock::now();
     auto r = stream_dataset(*c, open);
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // A lower bound only: the cap can make a stream slower, never faster.
     const double bytes = double(c->bytes_received());
     EXPECT_GE(seconds, 0.8 * (bytes - 100000) / 1e6);
@@ -439,8 +446,8 @@ TEST(ServerProcessOptions, AnIdleClientTimesOutAndAStalledOneIsDropped) {
     TempDir data;
     common::write_volume(random_volume({256, 256, 256}, common::ScalarType::u8, 9),
                          data / "noise.nrrd");
-    ServerProcess server(FOVEA_SERVER_PATH, {"--data", data.path().string(), "--idle-timeout",
-                                             "1", "--stall-timeout", "1"});
+    ServerProcess server(FOVEA_SERVER_PATH, {"--data", data.path().string(), "--idle-timeout", "1",
+                                             "--stall-timeout", "1"});
     auto idle = connect_and_hello(server.port());
     expect_message<proto::Welcome>(*idle);
     const proto::Message m = idle->receive(20s);

@@ -1,12 +1,11 @@
 // The catalog: what a data folder offers, and which names a client may send.
 
-#include "server/catalog.hpp"
-
 #include <gtest/gtest.h>
 
 #include <fstream>
 
 #include "common/util/errors.hpp"
+#include "server/catalog.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace fovea::server {
@@ -54,7 +53,8 @@ TEST(Catalog, NamesWithPathsOrDotsAreInvalid) {
     EXPECT_EQ(invalid_name_reason(".."), "the name contains '..'");
     EXPECT_EQ(invalid_name_reason("a\\b"), "the name contains a path separator");
     EXPECT_EQ(invalid_name_reason(""), "the name is empty");
-    EXPECT_EQ(invalid_name_reason(std::string("a\0b", 3)), "the name contains a non-printable byte");
+    EXPECT_EQ(invalid_name_reason(std::string("a\0b", 3)),
+              "the name contains a non-printable byte");
     EXPECT_EQ(invalid_name_reason(std::string(300, 'a')), "the name is longer than 255 bytes");
 }
 

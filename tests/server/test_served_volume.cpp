@@ -1,12 +1,11 @@
 // The preprocessing cache: built once, mapped later, rebuilt when the source changes.
 
-#include "server/served_volume.hpp"
-
 #include <gtest/gtest.h>
 
 #include <fstream>
 
 #include "common/volume/volume_io.hpp"
+#include "server/served_volume.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace fovea::server {
@@ -42,12 +41,12 @@ TEST(TransformCache, BuildsOnceThenMapsAndServesTheSameCoefficients) {
         EXPECT_EQ(served->header(), wv.header());
         EXPECT_EQ(served->value_max(), source.value_range().second);
         const auto a = served->approximation<std::int32_t>();
-        EXPECT_TRUE(std::equal(a.begin(), a.end(), wv.approximation().begin(),
-                               wv.approximation().end()));
+        EXPECT_TRUE(
+            std::equal(a.begin(), a.end(), wv.approximation().begin(), wv.approximation().end()));
         for (int level = 0; level < 2; ++level) {
             const auto d = served->details<std::int32_t>(level);
-            EXPECT_TRUE(std::equal(d.begin(), d.end(), wv.details(level).begin(),
-                                   wv.details(level).end()));
+            EXPECT_TRUE(
+                std::equal(d.begin(), d.end(), wv.details(level).begin(), wv.details(level).end()));
         }
     }
 }
@@ -74,7 +73,8 @@ TEST(TransformCache, RebuildsWhenTheSourceOrTheLevelsChange) {
 
 TEST(TransformCache, ACorruptCacheFileIsRebuiltNotServed) {
     test::TempDir data, cache;
-    common::write_volume(test::random_volume({8, 8, 8}, common::ScalarType::i16, 1), data / "v.nrrd");
+    common::write_volume(test::random_volume({8, 8, 8}, common::ScalarType::i16, 1),
+                         data / "v.nrrd");
     const CatalogEntry entry{"v", proto::DatasetKind::volume, (data / "v.nrrd").string()};
     Logged log;
     TransformCache(cache.path(), log.log()).load(entry, 1);

@@ -14,7 +14,7 @@
 namespace fovea::test {
 
 class ServerProcess {
-public:
+  public:
     /// Starts `binary` with `args` plus --port 0 --port-file …, and waits (up to `timeout`)
     /// until it listens. The calling test fails when it does not.
     ServerProcess(const std::string& binary, std::vector<std::string> args,
@@ -30,7 +30,7 @@ public:
     /// Everything the server logged so far.
     std::string log() const;
 
-private:
+  private:
     TempDir m_dir;
     pid_t m_pid = -1;
     std::uint16_t m_port = 0;

@@ -1,0 +1,121 @@
+#pragma once
+// SuperVoxelOctree: the client's piecewise-constant volume, updated node by node as a stream
+// arrives (DESIGN.md §2, issue 4). Memory is O(m) for m nodes; applying a node costs O(L).
+//
+// Memory layout: one flat array of cells.
+//
+//   cells[0 … n0)        the level-0 cells (padded / 2^L per axis), x fastest
+//   cells[c … c + 8)     the 8 children of a split cell, c = cell.children, by offset
+//                        o = ox | oy<<1 | oz<<2 (as inverse_node returns them)
+//
+// Every cell keeps its value (the approximation of its block); a cell with children == 0 is a
+// leaf — a super-voxel of side 2^(L−ℓ) voxels. A node splits its cell with inverse_node;
+// the protocol sends parents first, so the cell of an arriving node always exists.
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "common/wavelet/node_set.hpp"
+#include "common/wavelet/wavelet_volume.hpp"
+
+namespace fovea::client {
+
+template <common::Coefficient C>
+class SuperVoxelOctree {
+public:
+    struct Cell {
+        C value{};
+        std::uint32_t children = 0;  ///< index of the first of 8 children; 0 = leaf
+    };
+
+    /// Where a lookup ended: the cell, its level and the voxel index of its first corner.
+    struct Found {
+        std::uint32_t cell = 0;
+        int level = 0;
+        common::Position3 origin{0, 0, 0};
+        /// True when the cell is split further (the lookup stopped at its side limit).
+        bool split = false;
+    };
+
+    SuperVoxelOctree() = default;
+    /// The level-0 cells from the approximation (padded / 2^L cells, x fastest).
+    SuperVoxelOctree(const common::WaveletHeader& header, std::span<const C> approximation);
+
+    /// Splits the cell of node `key` with its details. Throws common::FormatError when the
+    /// node lies outside the grids, when its parent has not been applied, or when it was
+    /// applied already.
+    void apply(const common::NodeKey& key, const std::array<C, 7>& details);
+
+    /// The cell containing voxel (x, y, z) of the padded grid, descending while the cell is
+    /// split and its side is larger than `min_side` (1: down to the leaf).
+    Found find(std::int64_t x, std::int64_t y, std::int64_t z, std::int64_t min_side = 1) const {
+        const int L = m_header.layout.levels();
+        std::uint32_t c = static_cast<std::uint32_t>(
+            (x >> L) + m_level0[0] * ((y >> L) + m_level0[1] * (z >> L)));
+        int level = 0;
+        while (m_cells[c].children != 0 && (std::int64_t{1} << (L - level)) > min_side) {
+            const int shift = L - level - 1;
+            const int o = int((x >> shift) & 1) | int((y >> shift) & 1) << 1 |
+                          int((z >> shift) & 1) << 2;
+            c = m_cells[c].children + static_cast<std::uint32_t>(o);
+            ++level;
+        }
+        const int side_shift = L - level;
+        return {c, level,
+                {(x >> side_shift) << side_shift, (y >> side_shift) << side_shift,
+                 (z >> side_shift) << side_shift},
+                m_cells[c].children != 0};
+    }
+
+    const Cell& cell(std::uint32_t index) const { return m_cells[index]; }
+    const common::WaveletHeader& header() const { return m_header; }
+    std::size_t node_count() const { return m_nodes; }
+    /// Leaves: level-0 cells plus 7 per node.
+    std::size_t leaf_count() const { return m_level0_count + 7 * m_nodes; }
+    std::size_t memory_bytes() const { return m_cells.capacity() * sizeof(Cell); }
+
+    /// Calls f(level, origin, side, value) for every leaf that meets the original volume.
+    template <class F>
+    void for_each_leaf(F&& f) const {
+        const common::Dims3 n0 = m_level0;
+        for (std::int64_t z = 0; z < n0[2]; ++z)
+            for (std::int64_t y = 0; y < n0[1]; ++y)
+                for (std::int64_t x = 0; x < n0[0]; ++x)
+                    visit(static_cast<std::uint32_t>(x + n0[0] * (y + n0[1] * z)), 0,
+                          {x << m_header.layout.levels(), y << m_header.layout.levels(),
+                           z << m_header.layout.levels()},
+                          f);
+    }
+
+    /// The foveated volume, voxel for voxel (original dims, the source type).
+    common::Volume rasterize() const;
+
+private:
+    template <class F>
+    void visit(std::uint32_t c, int level, const common::Position3& origin, F& f) const {
+        const std::int64_t side = m_header.layout.block_side(level);
+        const auto& d = m_header.layout.dims();
+        if (origin[0] >= d[0] || origin[1] >= d[1] || origin[2] >= d[2]) return;
+        const Cell& cell = m_cells[c];
+        if (cell.children == 0) {
+            f(level, origin, side, cell.value);
+            return;
+        }
+        const std::int64_t h = side / 2;
+        for (int o = 0; o < 8; ++o) {
+            visit(cell.children + o, level + 1,
+                  {origin[0] + (o & 1) * h, origin[1] + ((o >> 1) & 1) * h,
+                   origin[2] + ((o >> 2) & 1) * h},
+                  f);
+        }
+    }
+
+    common::WaveletHeader m_header;
+    common::Dims3 m_level0{0, 0, 0};
+    std::size_t m_level0_count = 0;
+    std::vector<Cell> m_cells;
+    std::size_t m_nodes = 0;
+};
+
+}  // namespace fovea::client

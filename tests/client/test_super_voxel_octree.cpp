@@ -1,0 +1,67 @@
+// The client's incremental octree against the foundation's FoveatedOctree.
+
+#include <gtest/gtest.h>
+
+#include "common/util/errors.hpp"
+#include "common/wavelet/foveated_octree.hpp"
+#include "tests/client/render_fixtures.hpp"
+#include "tests/support/test_support.hpp"
+
+namespace fovea::client {
+namespace {
+
+TEST(SuperVoxelOctree, MatchesTheFoveatedOctreeAtEveryRate) {
+    const auto v = test::random_volume({45, 30, 22}, common::ScalarType::u16, 3);
+    const auto wv = common::WaveletVolume<std::int32_t>::forward(v);
+    for (double rate : {0.5, 1.0, 2.0, 5.0, double(INFINITY)}) {
+        const auto held = test::hold_rate_set(wv, {40, 3, 11}, rate);
+        const auto reference = common::FoveatedOctree<std::int32_t>::build(
+            held.header, held.approximation, held.nodes);
+        EXPECT_EQ(held.octree.rasterize(), reference.rasterize()) << rate;
+        std::size_t leaves = 0;
+        held.octree.for_each_leaf([&](int, const common::Position3&, std::int64_t, std::int32_t) {
+            ++leaves;
+        });
+        EXPECT_EQ(leaves, reference.leaves().size()) << rate;
+        EXPECT_EQ(held.octree.node_count(), held.nodes.size());
+    }
+    EXPECT_EQ(test::hold_rate_set(wv, {0, 0, 0}, INFINITY).octree.rasterize(), v);
+}
+
+TEST(SuperVoxelOctree, RefusesANodeBeforeItsParentTwiceOrOutside) {
+    const auto v = test::random_volume({16, 16, 16}, common::ScalarType::u8, 1);
+    const auto wv = common::WaveletVolume<std::int32_t>::forward(v, 2);
+    SuperVoxelOctree<std::int32_t> o(wv.header(), wv.approximation());
+    auto message = [&](const common::NodeKey& k) {
+        try {
+            o.apply(k, k.level < 2 ? wv.node(k) : std::array<std::int32_t, 7>{});
+        } catch (const common::FormatError& e) {
+            return std::string(e.what());
+        }
+        return std::string("accepted");
+    };
+    EXPECT_EQ(message({1, {3, 3, 3}}), "node (1; 3,3,3): its parent has not arrived");
+    EXPECT_EQ(message({0, {1, 1, 1}}), "accepted");
+    EXPECT_EQ(message({0, {1, 1, 1}}), "node (0; 1,1,1): received twice");
+    EXPECT_EQ(message({1, {3, 3, 3}}), "accepted");
+    EXPECT_EQ(message({2, {0, 0, 0}}), "node (2; 0,0,0): level outside [0, 2)");
+    EXPECT_EQ(o.leaf_count(), 64u + 7 * 2);  // 4³ level-0 cells, two nodes
+}
+
+TEST(SuperVoxelOctree, FindStopsAtTheRequestedSide) {
+    const auto v = test::random_volume({16, 16, 16}, common::ScalarType::u8, 1);
+    const auto wv = common::WaveletVolume<std::int32_t>::forward(v, 2);
+    const auto held = test::hold_rate_set(wv, {0, 0, 0}, INFINITY);
+    const auto leaf = held.octree.find(5, 6, 7);
+    EXPECT_EQ(leaf.level, 2);
+    EXPECT_EQ(leaf.origin, (common::Position3{5, 6, 7}));
+    EXPECT_FALSE(leaf.split);
+    EXPECT_EQ(held.octree.cell(leaf.cell).value, v.value_at(5, 6, 7));
+    const auto coarse = held.octree.find(5, 6, 7, 4);
+    EXPECT_EQ(coarse.level, 0);
+    EXPECT_EQ(coarse.origin, (common::Position3{4, 4, 4}));
+    EXPECT_TRUE(coarse.split);
+}
+
+}  // namespace
+}  // namespace fovea::client
