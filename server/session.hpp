@@ -5,11 +5,13 @@
 // for idle and stalled peers. All three run on the session's strand, so the scheduler and the
 // queues need no locks. Any error ends this session only.
 
-// Boost 1.74's awaitable.hpp uses std::exchange without including <utility>.
+// Boost 1.74's awaitable.hpp uses std::exchange without including <utility>; keep it first.
+#include <utility>
+// clang-format off: the order above matters
 #include <boost/asio.hpp>
+// clang-format on
 #include <memory>
 #include <mutex>
-#include <utility>
 #include <vector>
 
 #include "server/server.hpp"
