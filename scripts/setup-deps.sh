@@ -14,8 +14,8 @@ packages=(
   libcli11-dev nlohmann-json3-dev
   # content hashes for the preprocessing cache keys
   libxxhash-dev
-  # tests and benchmarks
-  libgtest-dev libgmock-dev libbenchmark-dev
+  # tests and benchmarks (VolPack: the shear-warp peer of the render benchmark; gnuplot: its plots)
+  libgtest-dev libgmock-dev libbenchmark-dev libvolpack1-dev gnuplot-nox
   # later modules: maps (Cairo, GEOS judge), interactive client (ImGui), headless X
   libcairo2-dev libgeos-dev libimgui-dev libstb-dev xvfb xauth
 )

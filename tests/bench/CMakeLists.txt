@@ -5,3 +5,4 @@ target_link_libraries(bench_transform PRIVATE fovea::common benchmark::benchmark
 add_executable(bench_server bench_server.cpp)
 target_link_libraries(bench_server PRIVATE fovea::server fovea::client)
 target_compile_definitions(bench_server PRIVATE FOVEA_DATASETS_DIR="${PROJECT_SOURCE_DIR}/datasets")
+include(CMakeLists.render.cmake OPTIONAL)
