@@ -11,8 +11,18 @@ add_library(fovea_client
   render/reference_renderers.cpp
   net/connection.cpp
   io/image_io.cpp
+  io/recording_file.cpp
 )
 add_library(fovea::client ALIAS fovea_client)
 target_link_libraries(fovea_client PUBLIC fovea::proto
                       PRIVATE Boost::headers Threads::Threads OpenImageIO::OpenImageIO
                               nlohmann_json::nlohmann_json)
+
+# The headless front end: a library the tests link, and a thin main.
+add_library(fovea_client_app app/player.cpp app/headless.cpp)
+add_library(fovea::client_app ALIAS fovea_client_app)
+target_link_libraries(fovea_client_app PUBLIC fovea::client
+                      PRIVATE fovea::server CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+add_executable(fovea-client app/main_headless.cpp)
+target_link_libraries(fovea-client PRIVATE fovea::client_app)

@@ -5,8 +5,9 @@
 //
 //   header (16 bytes): magic "FVSR", u16 version (1), u16 reserved (0),
 //                      u64 wall-clock start, microseconds since the Unix epoch
-//   records:           u64 arrival time, microseconds since the start, then one complete
-//                      frame exactly as received (its header gives its length)
+//   records:           u64 arrival time, microseconds since the start (bit 63 set: a frame
+//                      the client sent, such as SetFovea), then one complete frame exactly as
+//                      received or sent (its header gives its length)
 
 #include <cstdint>
 #include <span>

@@ -60,6 +60,12 @@ fovea_add_test(test_streaming     integration/test_streaming.cpp LABELS integrat
 target_compile_definitions(test_streaming PRIVATE FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>")
 add_dependencies(test_streaming fovea-server)
 
+fovea_add_test(test_headless_client integration/test_headless_client.cpp LABELS integration
+               LIBS fovea::client nlohmann_json::nlohmann_json)
+target_compile_definitions(test_headless_client PRIVATE
+  FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
+add_dependencies(test_headless_client fovea-server fovea-client)
+
 if(FOVEA_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

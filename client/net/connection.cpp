@@ -57,7 +57,9 @@ class AsioConnection final : public Connection {
             }
             const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
                 deadline - std::chrono::steady_clock::now());
-            if (left.count() <= 0) throw NetError("timed out waiting for " + m_where);
+            if (left.count() <= 0) {
+                throw NetError("timed out waiting for " + m_where, std::nullopt, true);
+            }
             boost::system::error_code result = asio::error::would_block;
             std::size_t n = 0;
             m_socket.async_read_some(asio::buffer(m_buffer),
@@ -67,7 +69,7 @@ class AsioConnection final : public Connection {
                                      });
             run_for(left, result);
             if (result == asio::error::timed_out) {
-                throw NetError("timed out waiting for " + m_where);
+                throw NetError("timed out waiting for " + m_where, std::nullopt, true);
             }
             if (result) {
                 throw NetError("the connection to " + m_where + " was closed: " + result.message());

@@ -18,12 +18,16 @@ namespace fovea::client {
 /// Error message from the server (then code() is its wire code).
 class NetError : public std::runtime_error {
   public:
-    NetError(const std::string& what, std::optional<proto::ErrorCode> code = std::nullopt)
-        : std::runtime_error(what), m_code(code) {}
+    NetError(const std::string& what, std::optional<proto::ErrorCode> code = std::nullopt,
+             bool timed_out = false)
+        : std::runtime_error(what), m_code(code), m_timed_out(timed_out) {}
     std::optional<proto::ErrorCode> code() const { return m_code; }
+    /// True when nothing arrived within the timeout (the connection itself is still fine).
+    bool timed_out() const { return m_timed_out; }
 
   private:
     std::optional<proto::ErrorCode> m_code;
+    bool m_timed_out = false;
 };
 
 class Connection {

@@ -1,0 +1,419 @@
+#include "client/app/headless.hpp"
+
+#include <CLI/CLI.hpp>
+#include <condition_variable>
+#include <deque>
+#include <iostream>
+#include <mutex>
+#include <thread>
+
+#include "client/app/player.hpp"
+#include "client/io/recording_file.hpp"
+#include "client/net/connection.hpp"
+#include "common/foveal/fovea.hpp"
+#include "common/util/errors.hpp"
+#include "proto/recording.hpp"
+#include "server/server.hpp"
+
+namespace fovea::client {
+
+using namespace fovea::common;
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+namespace {
+
+std::uint64_t micros_since(Clock::time_point t0) {
+    return static_cast<std::uint64_t>(
+        std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - t0).count());
+}
+
+std::uint64_t unix_micros() {
+    return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
+                                          std::chrono::system_clock::now().time_since_epoch())
+                                          .count());
+}
+
+std::chrono::milliseconds parse_duration(const std::string& text) {
+    std::size_t used = 0;
+    double v = -1;
+    try {
+        v = std::stod(text, &used);
+    } catch (const std::exception&) {
+    }
+    const std::string unit = text.substr(std::min(used, text.size()));
+    double ms = v;
+    if (unit == "s") ms = v * 1000;
+    else if (unit != "ms" && !unit.empty()) v = -1;
+    if (!(v > 0)) throw UsageError("--every '" + text + "': expected a duration like 100ms or 0.5s");
+    return std::chrono::milliseconds(std::max<long long>(1, std::llround(ms)));
+}
+
+struct Until {
+    enum Kind { done, rate, bytes } kind = done;
+    double value = 0;
+};
+
+Until parse_until(const std::string& text) {
+    if (text == "done") return {};
+    const auto eq = text.find('=');
+    const std::string key = text.substr(0, eq);
+    double v = -1;
+    if (eq != std::string::npos) {
+        try {
+            std::size_t used = 0;
+            v = std::stod(text.substr(eq + 1), &used);
+            if (used != text.size() - eq - 1) v = -1;
+        } catch (const std::exception&) {
+        }
+    }
+    if (key == "rate" && v > 0) return {Until::rate, v};
+    if (key == "bytes" && v > 0) return {Until::bytes, v};
+    throw UsageError("--until '" + text + "': expected done, rate=R (> 0) or bytes=B (> 0)");
+}
+
+std::array<float, 3> parse_color(const std::string& text) {
+    const Vec3 v = parse_vec3(text, "--background");
+    for (double c : v)
+        if (c < 0 || c > 1) throw UsageError("--background '" + text + "': components in [0, 1]");
+    return {float(v[0]), float(v[1]), float(v[2])};
+}
+
+proto::FoveaSpec voxel_spec(const Position3& v) {
+    return {proto::FoveaKind::voxel, {double(v[0]), double(v[1]), double(v[2])}};
+}
+
+// What the receiving thread and the rendering thread share.
+struct Channel {
+    std::mutex mutex;
+    std::condition_variable cv;
+    std::deque<Arrival> arrivals;
+    std::deque<proto::Message> to_send;  // sent by the receiving thread, which owns the socket
+    std::uint64_t caught_up_us = 0;      // every frame received from now on arrives later
+    bool ended = false;
+    std::string failure;  // why the stream ended early ("" for a normal end)
+};
+
+// Receives frames until Done, an Error, the byte limit or a broken connection; records them.
+void receive_loop(Connection& connection, Channel& ch, Clock::time_point t0,
+                  RecordingFile* recording, const Until& until, std::uint64_t bytes_so_far) {
+    std::vector<std::uint8_t> raw;
+    std::uint64_t wire = bytes_so_far;
+    try {
+        while (true) {
+            std::deque<proto::Message> sends;
+            {
+                std::lock_guard lock(ch.mutex);
+                sends.swap(ch.to_send);
+            }
+            for (const auto& m : sends) {
+                connection.send(m);
+                const std::uint64_t t = micros_since(t0);
+                if (recording) {
+                    std::vector<std::uint8_t> frame;
+                    proto::append_message(frame, m);
+                    recording->append(t, true, frame);
+                }
+                std::lock_guard lock(ch.mutex);
+                ch.arrivals.push_back({t, true, m, 0});
+            }
+            {
+                std::lock_guard lock(ch.mutex);
+                ch.caught_up_us = micros_since(t0);
+            }
+            ch.cv.notify_all();
+            proto::Message message;
+            try {
+                message = connection.receive(50ms, &raw);
+            } catch (const NetError& e) {
+                if (e.timed_out()) continue;
+                throw;
+            }
+            const std::uint64_t t = micros_since(t0);
+            if (recording) recording->append(t, false, raw);
+            wire += raw.size();
+            const bool is_done = std::holds_alternative<proto::Done>(message);
+            const auto* error = std::get_if<proto::Error>(&message);
+            std::string failure;
+            if (error) failure = "the server ended the stream: " + error->sentence;
+            {
+                std::lock_guard lock(ch.mutex);
+                ch.arrivals.push_back({t, false, std::move(message), raw.size()});
+            }
+            ch.cv.notify_all();
+            if (is_done || error || (until.kind == Until::bytes && double(wire) >= until.value)) {
+                if (!is_done && !error) connection.send(proto::Close{});
+                std::lock_guard lock(ch.mutex);
+                ch.ended = true;
+                ch.failure = failure;
+                break;
+            }
+        }
+    } catch (const std::exception& e) {
+        std::lock_guard lock(ch.mutex);
+        ch.ended = true;
+        ch.failure = e.what();
+    }
+    ch.cv.notify_all();
+}
+
+struct CommonOptions {
+    PlayerOptions player;
+    std::string view = "+x";
+    std::string every = "100ms";
+    std::string background = "0,0,0";
+    std::string emphasis;
+    std::string renderer = "thick";
+    bool post_filter = false;
+    int threads = 0;
+};
+
+PlayerOptions resolve(CommonOptions& o) {
+    PlayerOptions p = o.player;
+    p.render.view = parse_view(o.view);
+    p.render.background = parse_color(o.background);
+    if (!o.emphasis.empty()) p.render.emphasis = parse_emphasis(o.emphasis);
+    p.render.post_filter = o.post_filter;
+    p.render.threads = o.threads;
+    p.renderer = parse_renderer(o.renderer);
+    p.every = parse_duration(o.every);
+    if (p.format != "png" && p.format != "exr") {
+        throw UsageError("--format '" + p.format + "': expected png or exr");
+    }
+    if (p.render.size < 0 || p.render.size > 16384) throw UsageError("--size must be 1..16384");
+    return p;
+}
+
+int list_datasets(const std::string& server, std::ostream& out) {
+    const auto [host, port] = parse_host_port(server);
+    auto c = Connection::connect(host, port, 5s);
+    c->send(proto::Hello{proto::protocol_version, proto::protocol_version, "fovea-client", ""});
+    const proto::Message welcome = c->receive(10s);
+    if (const auto* e = std::get_if<proto::Error>(&welcome)) throw NetError(e->sentence, e->code);
+    c->send(proto::ListDatasets{});
+    const proto::Message m = c->receive(10s);
+    if (const auto* e = std::get_if<proto::Error>(&m)) throw NetError(e->sentence, e->code);
+    for (const auto& d : std::get<proto::DatasetList>(m).datasets) {
+        out << d.name << "  " << (d.kind == proto::DatasetKind::map ? "map" : "volume") << "  "
+            << d.dims[0] << "x" << d.dims[1] << "x" << d.dims[2] << "  " << to_string(d.type)
+            << "  spacing " << d.spacing[0] << "," << d.spacing[1] << "," << d.spacing[2]
+            << " mm  L=" << int(d.levels) << "  range " << d.value_min << ".." << d.value_max
+            << "\n";
+    }
+    c->send(proto::Close{});
+    return 0;
+}
+
+int replay(const std::string& file, PlayerOptions options, std::ostream& out, std::ostream& err) {
+    const std::vector<std::uint8_t> bytes = read_recording_file(file);
+    proto::RecordingReader reader(bytes);
+    if (reader.status() != proto::DecodeStatus::ok) {
+        throw FormatError(file + ": not a fovea recording (" + proto::to_string(reader.status()) +
+                          ")");
+    }
+    const auto every_us = static_cast<std::uint64_t>(options.every.count()) * 1000;
+    Player player(std::move(options));
+    std::uint64_t tick = every_us, last_t = 0;
+    proto::RecordedFrame record;
+    while (reader.next(record)) {
+        const bool sent = record.arrival_us & recording_sent_flag;
+        const std::uint64_t t = record.arrival_us & ~recording_sent_flag;
+        while (t > tick) {
+            if (player.changed()) player.frame(tick);
+            tick += every_us;
+        }
+        proto::Message message;
+        std::string why;
+        if (proto::decode_message(record.frame, message, &why) != proto::DecodeStatus::ok) {
+            throw FormatError(file + ": record at byte " + std::to_string(reader.offset()) + ": " +
+                              why);
+        }
+        player.feed({t, sent, std::move(message), proto::frame_header_bytes +
+                                                      record.frame.payload.size()});
+        last_t = t;
+    }
+    player.finish(last_t);
+    out << "replayed " << file << ": " << player.store().node_count() << " nodes, "
+        << player.frames_written() << " frames\n";
+    if (!reader.stop_reason().empty()) {
+        err << "fovea-client: " << file << ": " << reader.stop_reason()
+            << "; rendered what it holds\n";
+        return 1;
+    }
+    return 0;
+}
+
+int stream(const std::string& server, const std::string& dataset, const std::string& fovea_text,
+           const Until& until, std::uint64_t bandwidth_bps, double quantize,
+           const std::string& record_path, PlayerOptions options, std::istream& in,
+           std::ostream& out, std::ostream& err) {
+    const auto [host, port] = parse_host_port(server);
+    const Position3 fovea = parse_voxel(fovea_text, "--fovea");
+    const auto t0 = Clock::now();
+    auto connection = Connection::connect(host, port, 5s);
+    std::optional<RecordingFile> recording;
+    if (!record_path.empty()) recording.emplace(record_path, unix_micros());
+    Player player(options);
+    std::vector<std::uint8_t> raw;
+    auto send = [&](const proto::Message& m) {
+        connection->send(m);
+        if (recording) {
+            std::vector<std::uint8_t> frame;
+            proto::append_message(frame, m);
+            recording->append(micros_since(t0), true, frame);
+        }
+        player.feed({micros_since(t0), true, m, 0});
+    };
+    auto receive = [&]() {
+        proto::Message m = connection->receive(30s, &raw);
+        const std::uint64_t t = micros_since(t0);
+        if (recording) recording->append(t, false, raw);
+        player.feed({t, false, m, raw.size()});
+        if (const auto* e = std::get_if<proto::Error>(&m)) throw NetError(e->sentence, e->code);
+        return m;
+    };
+
+    send(proto::Hello{proto::protocol_version, proto::protocol_version, "fovea-client", ""});
+    receive();
+    proto::Open open;
+    open.dataset = dataset;
+    open.fovea = voxel_spec(fovea);
+    open.bandwidth_bps = bandwidth_bps;
+    open.quantization_step = quantize;
+    if (until.kind == Until::rate) open.stop_rate = until.value;
+    send(open);
+    const proto::Message opened = receive();
+    const Dims3 dims = std::get<proto::Opened>(opened).dims;
+
+    Channel ch;
+    std::thread receiver(receive_loop, std::ref(*connection), std::ref(ch), t0,
+                         recording ? &*recording : nullptr, until, player.wire_bytes());
+    // Fovea moves from standard input; detached, since a blocked read cannot be interrupted.
+    std::thread([&in, &ch, dims, &err] {
+        std::string line;
+        while (std::getline(in, line)) {
+            if (line.rfind("fovea ", 0) != 0) {
+                if (!line.empty()) err << "fovea-client: ignoring '" << line << "' on stdin\n";
+                continue;
+            }
+            try {
+                const Position3 v = checked_voxel(parse_voxel(line.substr(6), "fovea"), dims,
+                                                  "fovea");
+                std::lock_guard lock(ch.mutex);
+                if (ch.ended) break;
+                ch.to_send.push_back(proto::SetFovea{voxel_spec(v)});
+            } catch (const std::exception& e) {
+                err << "fovea-client: " << e.what() << "\n";
+            }
+        }
+    }).detach();
+
+    // Ticks: render tick T once the receiver has caught up with T (see player.hpp).
+    const auto every_us = static_cast<std::uint64_t>(options.every.count()) * 1000;
+    std::uint64_t tick = every_us;
+    std::string failure;
+    while (true) {
+        std::this_thread::sleep_until(t0 + std::chrono::microseconds(tick));
+        std::unique_lock lock(ch.mutex);
+        ch.cv.wait(lock, [&] { return ch.ended || ch.caught_up_us >= tick; });
+        const bool after_tick = !ch.arrivals.empty() && ch.arrivals.back().t_us > tick;
+        if (ch.ended && !after_tick) {
+            // Nothing after this tick: everything left goes into the final frame.
+            std::deque<Arrival> rest;
+            rest.swap(ch.arrivals);
+            failure = ch.failure;
+            lock.unlock();
+            for (const auto& a : rest) player.feed(a);
+            break;
+        }
+        std::deque<Arrival> due;
+        while (!ch.arrivals.empty() && ch.arrivals.front().t_us <= tick) {
+            due.push_back(std::move(ch.arrivals.front()));
+            ch.arrivals.pop_front();
+        }
+        lock.unlock();
+        for (const auto& a : due) player.feed(a);
+        if (player.changed()) player.frame(tick);
+        tick += every_us;
+    }
+    receiver.join();
+    player.finish(micros_since(t0));
+    connection->close();
+    out << "received " << player.store().node_count() << " nodes (" << player.wire_bytes()
+        << " bytes), complete rate " << player.store().complete_rate() << ", "
+        << player.frames_written() << " frames in " << options.out_dir.string() << "\n";
+    if (!failure.empty()) {
+        err << "fovea-client: " << failure << " — rendered and wrote what was received\n";
+        return 1;
+    }
+    return 0;
+}
+
+}  // namespace
+
+int run_headless(int argc, const char* const* argv, std::istream& in, std::ostream& out,
+                 std::ostream& err) {
+    CLI::App app{"fovea-client: stream a volume from fovea-server and render it headless"};
+    app.fallthrough();
+    app.require_subcommand(0, 1);
+    CommonOptions o;
+    std::string server, dataset, fovea, until_text = "done", record, bandwidth, replay_file;
+    double quantize = 0;
+    app.add_option("--server", server, "HOST:PORT of fovea-server");
+    app.add_option("--dataset", dataset, "data set name (see list)");
+    app.add_option("--fovea", fovea, "fovea voxel i,j,k");
+    app.add_option("--view", o.view, "+x, -x, +y, -y, +z or -z (default +x)");
+    app.add_option("--size", o.player.render.size, "longer image side in pixels (default: one "
+                                                   "pixel per voxel column)");
+    app.add_option("--tf", o.player.tf, "transfer function preset or ParaView JSON file");
+    app.add_option("--opacity-unit", o.player.opacity_unit,
+                   "length of material a point's opacity refers to (default: smallest spacing)");
+    app.add_option("--background", o.background, "background r,g,b in [0, 1] (default 0,0,0)");
+    app.add_option("--renderer", o.renderer, "thick (default), straightforward or leaves");
+    app.add_option("--emphasis", o.emphasis,
+                   "fovea emphasis: gain=G,radius=MM,translucent[=F],cutaway[=MM] or on/off");
+    app.add_flag("--post-filter", o.post_filter, "low-pass filter following super-voxel size");
+    app.add_option("--every", o.every, "at most one frame per interval (default 100ms)");
+    app.add_option("--until", until_text, "done (default), rate=R or bytes=B");
+    app.add_option("--out", o.player.out_dir, "output folder (default out)");
+    app.add_option("--format", o.player.format, "png (default) or exr");
+    app.add_option("--record", record, "record the received frames to FILE.fvs");
+    app.add_option("--save-volume", o.player.save_volume,
+                   "write the held foveated volume (.nrrd, .nhdr, .nii, .nii.gz) at the end");
+    app.add_option("--bandwidth", bandwidth, "ask the server for at most this rate, e.g. 100M");
+    app.add_option("--quantize", quantize, "lossy mode: quantisation step (default 0: lossless)")
+        ->check(CLI::Range(0.0, 1e9));
+    app.add_option("--threads", o.threads, "render threads (default: all cores)");
+    CLI::App* list = app.add_subcommand("list", "the server's data sets and their facts");
+    CLI::App* replay_cmd = app.add_subcommand("replay", "render a recording, no server needed");
+    replay_cmd->add_option("file", replay_file, "the .fvs recording")->required();
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e, out, err);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e, out, err) == 0 ? 0 : 2;
+    }
+    try {
+        if (list->parsed()) {
+            if (server.empty()) throw UsageError("list needs --server HOST:PORT");
+            return list_datasets(server, out);
+        }
+        PlayerOptions options = resolve(o);
+        if (replay_cmd->parsed()) return replay(replay_file, options, out, err);
+        if (server.empty() || dataset.empty() || fovea.empty()) {
+            throw UsageError("streaming needs --server HOST:PORT, --dataset NAME and --fovea i,j,k");
+        }
+        const Until until = parse_until(until_text);
+        const std::uint64_t bps = bandwidth.empty() ? 0 : server::parse_bandwidth_bps(bandwidth);
+        return stream(server, dataset, fovea, until, bps, quantize, record, options, in, out, err);
+    } catch (const UsageError& e) {
+        err << "fovea-client: " << e.what() << "\n";
+        return 2;
+    } catch (const std::exception& e) {
+        err << "fovea-client: " << e.what() << "\n";
+        return 1;
+    }
+}
+
+}  // namespace fovea::client

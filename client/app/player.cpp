@@ -1,0 +1,137 @@
+#include "client/app/player.hpp"
+
+#include <cstdio>
+#include <fstream>
+
+#include "client/io/image_io.hpp"
+#include "client/render/reference_renderers.hpp"
+#include "client/render/thick_ray_renderer.hpp"
+#include "common/foveal/fovea.hpp"
+#include "common/util/errors.hpp"
+#include "common/volume/volume_io.hpp"
+
+namespace fovea::client {
+
+using namespace fovea::common;
+
+RendererKind parse_renderer(const std::string& text) {
+    if (text == "thick") return RendererKind::thick;
+    if (text == "straightforward") return RendererKind::straightforward;
+    if (text == "leaves") return RendererKind::leaves;
+    throw UsageError("--renderer '" + text + "': expected thick, straightforward or leaves");
+}
+
+std::string to_string(RendererKind kind) {
+    switch (kind) {
+        case RendererKind::thick: return "thick";
+        case RendererKind::straightforward: return "straightforward";
+        case RendererKind::leaves: return "leaves";
+    }
+    return "?";
+}
+
+Player::Player(PlayerOptions options) : m_options(std::move(options)) {
+    std::filesystem::create_directories(m_options.out_dir);
+}
+
+void Player::feed(const Arrival& a) {
+    if (!a.sent) m_wire_bytes += a.wire_bytes;
+    std::visit([&](const auto& m) {
+        using M = std::decay_t<decltype(m)>;
+        if constexpr (std::is_same_v<M, proto::Open>) {
+            if (a.sent) {
+                m_fovea = fovea_from_voxel({std::int64_t(m.fovea.value[0]),
+                                            std::int64_t(m.fovea.value[1]),
+                                            std::int64_t(m.fovea.value[2])});
+            }
+        } else if constexpr (std::is_same_v<M, proto::SetFovea>) {
+            if (a.sent) {
+                m_fovea = fovea_from_voxel({std::int64_t(m.fovea.value[0]),
+                                            std::int64_t(m.fovea.value[1]),
+                                            std::int64_t(m.fovea.value[2])});
+                m_changed = m_changed || m_options.render.emphasis.any();
+            }
+        } else if constexpr (std::is_same_v<M, proto::Opened>) {
+            m_store.open(m);
+            const Vec3& s = m.spacing;
+            const double unit = m_options.opacity_unit > 0 ? m_options.opacity_unit
+                                                           : std::min({s[0], s[1], s[2]});
+            const auto tf = TransferFunction::from_spec(m_options.tf, m.value_min, m.value_max, unit);
+            m_tf.emplace(tf, m.value_min, m.value_max, m.type != ScalarType::f32);
+            m_changed = true;
+        } else if constexpr (std::is_same_v<M, proto::NodeBatch>) {
+            if (!m_store.is_open()) throw FormatError("NodeBatch before Opened");
+            if (m_store.apply(m) > 0) m_changed = true;
+        } else if constexpr (std::is_same_v<M, proto::Done>) {
+            m_done = true;
+        } else if constexpr (std::is_same_v<M, proto::Error>) {
+            if (!a.sent) m_error = m;
+        }
+    }, a.message);
+}
+
+Image Player::render(RenderStats& stats) {
+    const RenderSettings& settings = m_options.render;
+    return m_store.visit([&](auto approximation, const auto& nodes, const auto& octree) {
+        using C = std::decay_t<decltype(approximation[0])>;
+        const ViewGeometry geometry(m_store.header().layout.dims(), m_store.header().spacing,
+                                    settings.view, settings.size);
+        switch (m_options.renderer) {
+            case RendererKind::thick:
+                return render_thick_rays(octree, *m_tf, settings, m_fovea, &stats);
+            case RendererKind::straightforward:
+                return finish_image(
+                    trace_straightforward<C>(m_store.header(), approximation, nodes, octree, *m_tf,
+                                             settings, m_fovea, &stats),
+                    geometry, settings);
+            case RendererKind::leaves:
+                return finish_image(trace_leaves(octree, *m_tf, settings, m_fovea, &stats),
+                                    geometry, settings);
+        }
+        return Image();
+    });
+}
+
+void Player::write_frame(const std::string& name, std::uint64_t t_us) {
+    RenderStats stats;
+    const auto t0 = std::chrono::steady_clock::now();
+    m_last = render(stats);
+    const double render_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    write_image(m_last, m_options.out_dir / (name + "." + m_options.format));
+    const auto cells = voxel_count(m_store.header().layout.approximation_dims());
+    m_log.push_back({{"file", name + "." + m_options.format},
+                     {"t_ms", double(t_us) / 1000.0},
+                     {"bytes_wire", m_wire_bytes},
+                     {"bytes_coefficients", 4 * (std::uint64_t(cells) + 7 * m_store.node_count())},
+                     {"nodes", m_store.node_count()},
+                     {"rate", m_store.complete_rate()},
+                     {"render_ms", render_ms},
+                     {"visits", stats.visits},
+                     {"renderer", to_string(m_options.renderer)}});
+    m_changed = false;
+}
+
+void Player::frame(std::uint64_t tick_us) {
+    if (!m_store.is_open() || !m_options.write_frames) {
+        m_changed = false;
+        return;
+    }
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%05zu", ++m_frames);
+    write_frame(name, tick_us);
+}
+
+void Player::finish(std::uint64_t t_us) {
+    if (m_store.is_open()) {
+        write_frame("final", t_us);
+        if (!m_options.save_volume.empty()) {
+            write_volume(m_store.foveated_volume(), m_options.save_volume);
+        }
+    }
+    std::ofstream out(m_options.out_dir / "frames.json");
+    out << m_log.dump(2) << "\n";
+    if (!out) throw FormatError((m_options.out_dir / "frames.json").string() + ": cannot write");
+}
+
+}  // namespace fovea::client

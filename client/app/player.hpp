@@ -1,0 +1,91 @@
+#pragma once
+// Player: turns a stream of timed messages into frames on disk — the part of the headless
+// client that a live run and a replay share, so both make the same pictures from the same
+// messages (issue 4).
+//
+// Frames are cut on a fixed clock: a frame for tick T = k · every shows every message that
+// arrived at or before T, and is written only when the picture changed. A live run renders
+// tick T once its receiver has caught up with T; a replay renders it when it meets the first
+// record after T. The final frame holds everything.
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "client/render/transfer_function.hpp"
+#include "client/render/view.hpp"
+#include "client/store/coefficient_store.hpp"
+#include "proto/wire.hpp"
+
+namespace fovea::client {
+
+enum class RendererKind { thick, straightforward, leaves };
+RendererKind parse_renderer(const std::string& text);
+std::string to_string(RendererKind kind);
+
+struct PlayerOptions {
+    std::filesystem::path out_dir = "out";
+    std::string format = "png";  ///< "png" or "exr"
+    RenderSettings render;
+    RendererKind renderer = RendererKind::thick;
+    std::string tf = "mri-brain";  ///< preset name or ParaView JSON file
+    double opacity_unit = 0;       ///< 0: the smallest voxel spacing
+    std::filesystem::path save_volume;  ///< empty: none
+    std::chrono::milliseconds every{100};
+    bool write_frames = true;  ///< false: only final.png (and frames.json)
+};
+
+/// One timed message: received from the server, or sent by the client (Open, SetFovea).
+struct Arrival {
+    std::uint64_t t_us = 0;  ///< since connect
+    bool sent = false;
+    proto::Message message;
+    std::size_t wire_bytes = 0;  ///< the frame's size on the wire
+};
+
+/// Thread safety: none; the rendering thread owns it.
+class Player {
+public:
+    explicit Player(PlayerOptions options);
+
+    /// Applies one message. Throws common::FormatError for a malformed batch or header.
+    void feed(const Arrival& arrival);
+    /// True once something changed the picture since the last frame.
+    bool changed() const { return m_changed; }
+    bool is_open() const { return m_store.is_open(); }
+    /// Renders the held volume and writes frame_NNNNN.<format>, with its frames.json entry.
+    void frame(std::uint64_t tick_us);
+    /// Writes final.<format> (when the stream opened), frames.json and the saved volume.
+    void finish(std::uint64_t t_us);
+
+    const CoefficientStore& store() const { return m_store; }
+    std::size_t frames_written() const { return m_frames; }
+    std::uint64_t wire_bytes() const { return m_wire_bytes; }
+    /// The server's Error, if one arrived.
+    const std::optional<proto::Error>& server_error() const { return m_error; }
+    bool done() const { return m_done; }
+    /// The last image rendered.
+    const Image& last_image() const { return m_last; }
+
+private:
+    Image render(RenderStats& stats);
+    void write_frame(const std::string& name, std::uint64_t t_us);
+
+    PlayerOptions m_options;
+    CoefficientStore m_store;
+    std::optional<BakedTransferFunction> m_tf;
+    common::FoveaPoint<3> m_fovea{0.5, 0.5, 0.5};
+    bool m_changed = false;
+    bool m_done = false;
+    std::optional<proto::Error> m_error;
+    std::size_t m_frames = 0;
+    std::uint64_t m_wire_bytes = 0;
+    nlohmann::json m_log = nlohmann::json::array();
+    Image m_last;
+};
+
+}  // namespace fovea::client

@@ -1,0 +1,15 @@
+# The render benchmark of issue 4 (thesis Fig. 2.10 a and c, and its VolPack table): thick rays,
+# the straightforward method and VolPack (Debian's libvolpack1-dev, a static C library).
+# Included from tests/bench/CMakeLists.txt; skipped with a message when VolPack is missing, so
+# the rest of the project still builds on machines without it.
+find_library(VOLPACK_LIBRARY NAMES libvolpack.a volpack)
+find_path(VOLPACK_INCLUDE_DIR NAMES volpack.h)
+if(NOT VOLPACK_LIBRARY OR NOT VOLPACK_INCLUDE_DIR)
+    message(STATUS "VolPack not found (libvolpack1-dev): bench_render is not built")
+    return()
+endif()
+
+add_executable(bench_render bench_render.cpp volpack_renderer.cpp)
+target_include_directories(bench_render SYSTEM PRIVATE ${VOLPACK_INCLUDE_DIR})
+target_link_libraries(bench_render PRIVATE fovea::client ${VOLPACK_LIBRARY} m)
+target_compile_definitions(bench_render PRIVATE FOVEA_DATASETS_DIR="${PROJECT_SOURCE_DIR}/datasets")

@@ -1,0 +1,156 @@
+#include "tests/bench/volpack_renderer.hpp"
+
+#include <volpack.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace fovea::bench {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// The single voxel field: the 8-bit density, which both classifies (opacity table) and shades
+// (colour table), so VolPack needs neither normals nor gradients.
+constexpr int density_field = 0;
+constexpr int density_max = 255;
+
+}  // namespace
+
+VolpackRenderer::VolpackRenderer(const common::Volume& volume,
+                                 const client::BakedTransferFunction& tf, int width, int height,
+                                 double max_ray_opacity)
+    : m_dims(volume.dims()), m_width(width), m_height(height) {
+    if (width < 1 || height < 1) throw std::runtime_error("VolpackRenderer: empty image size");
+    const auto [lo, hi] = volume.value_range();
+    if (volume.type() == common::ScalarType::u8) {
+        m_lo = 0;
+        m_hi = 255;
+    } else {
+        m_lo = lo;
+        m_hi = hi > lo ? hi : lo + 1;
+    }
+
+    // VolPack's densities are bytes, and its raw-voxel size argument is an int.
+    const std::int64_t count = volume.voxel_count();
+    if (count > std::int64_t{0x7fffffff}) throw std::runtime_error("VolpackRenderer: volume too big");
+    m_densities.resize(static_cast<std::size_t>(count));
+    common::visit_samples(volume, [&](const auto& samples) {
+        for (std::size_t i = 0; i < m_densities.size(); ++i) {
+            m_densities[i] = static_cast<std::uint8_t>(density_of(double(samples[i])));
+        }
+    });
+
+    // VolPack takes one opacity per voxel sample; a voxel slice along the view is one spacing
+    // thick, so the emission–absorption segment of that length gives the exact α.
+    const double spacing = volume.spacing()[0];
+    for (int d = 0; d <= density_max; ++d) {
+        const client::TfSample& s = tf.lookup(value_of(d));
+        m_opacity[d] = static_cast<float>(1.0 - std::exp(-double(s.sigma) * spacing));
+        m_colour[3 * d + 0] = s.r;
+        m_colour[3 * d + 1] = s.g;
+        m_colour[3 * d + 2] = s.b;
+    }
+
+    m_context = vpCreateContext();
+    if (m_context == nullptr) throw std::runtime_error("VolPack: vpCreateContext failed");
+    check(vpSetVolumeSize(m_context, int(m_dims[0]), int(m_dims[1]), int(m_dims[2])),
+          "vpSetVolumeSize");
+    check(vpSetVoxelSize(m_context, 1, 1, 1, 1), "vpSetVoxelSize");
+    check(vpSetVoxelField(m_context, density_field, 1, 0, density_max), "vpSetVoxelField");
+    check(vpSetRawVoxels(m_context, m_densities.data(), int(count), 1, int(m_dims[0]),
+                         int(m_dims[0] * m_dims[1])),
+          "vpSetRawVoxels");
+    check(vpSetClassifierTable(m_context, 0, density_field, m_opacity.data(),
+                               int(sizeof(m_opacity))),
+          "vpSetClassifierTable");
+    // Only voxels of zero opacity are dropped from the run-length encoding: the picture stays
+    // the transfer function's, and VolPack still skips the empty space around the object.
+    check(vpSetd(m_context, VP_MIN_VOXEL_OPACITY, 0.0), "vpSetd(VP_MIN_VOXEL_OPACITY)");
+    check(vpSetd(m_context, VP_MAX_RAY_OPACITY, max_ray_opacity), "vpSetd(VP_MAX_RAY_OPACITY)");
+    check(vpSetLookupShader(m_context, 3, 1, density_field, m_colour.data(),
+                            int(sizeof(m_colour)), 0, nullptr, 0),
+          "vpSetLookupShader");
+
+    // Object coordinates put the volume in the unit cube, each axis scaled to [−½, ½]; the
+    // model matrix restores the physical proportions, the longest side staying 1.
+    const common::Vec3& sp = volume.spacing();
+    const double ex = double(m_dims[0]) * sp[0], ey = double(m_dims[1]) * sp[1],
+                 ez = double(m_dims[2]) * sp[2];
+    const double longest = std::max({ex, ey, ez});
+    check(vpCurrentMatrix(m_context, VP_MODEL), "vpCurrentMatrix(VP_MODEL)");
+    check(vpIdentityMatrix(m_context), "vpIdentityMatrix");
+    check(vpScale(m_context, ex / longest, ey / longest, ez / longest), "vpScale");
+
+    // View +x: rays travel toward +x, up is +z, right is −y (view.hpp). VolPack's eye looks
+    // down −z_eye, so x_eye = −y, y_eye = z and z_eye = −x, a proper rotation (det 1).
+    vpMatrix4 view = {{0, -1, 0, 0}, {0, 0, 1, 0}, {-1, 0, 0, 0}, {0, 0, 0, 1}};
+    check(vpCurrentMatrix(m_context, VP_VIEW), "vpCurrentMatrix(VP_VIEW)");
+    check(vpSetMatrix(m_context, view), "vpSetMatrix");
+
+    // The window is the volume's projection (right extent ey, up extent ez), so the volume
+    // fills the image as ViewGeometry frames it; depth covers the whole box.
+    check(vpCurrentMatrix(m_context, VP_PROJECT), "vpCurrentMatrix(VP_PROJECT)");
+    check(vpIdentityMatrix(m_context), "vpIdentityMatrix");
+    const double hx = 0.5 * ey / longest, hy = 0.5 * ez / longest;
+    check(vpWindow(m_context, VP_PARALLEL, -hx, hx, -hy, hy, -1.0, 1.0), "vpWindow");
+    check(vpCurrentMatrix(m_context, VP_MODEL), "vpCurrentMatrix(VP_MODEL)");
+
+    m_pixels.assign(static_cast<std::size_t>(3) * width * height, 0);
+    check(vpSetImage(m_context, m_pixels.data(), width, height, 3 * width, VP_RGB), "vpSetImage");
+}
+
+VolpackRenderer::~VolpackRenderer() {
+    if (m_context != nullptr) vpDestroyContext(m_context);
+}
+
+void VolpackRenderer::check(int result, const char* what) const {
+    if (result != VP_OK) {
+        throw std::runtime_error(std::string("VolPack: ") + what + ": " +
+                                 vpGetErrorString(static_cast<vpResult>(result)));
+    }
+}
+
+int VolpackRenderer::density_of(double value) const {
+    const double d = std::round((value - m_lo) * double(density_max) / (m_hi - m_lo));
+    return static_cast<int>(std::clamp(d, 0.0, double(density_max)));
+}
+
+double VolpackRenderer::value_of(int density) const {
+    return m_lo + double(density) * (m_hi - m_lo) / double(density_max);
+}
+
+double VolpackRenderer::classify() {
+    const auto t0 = Clock::now();
+    check(vpClassifyVolume(m_context), "vpClassifyVolume");
+    m_classified = true;
+    return ms_since(t0);
+}
+
+double VolpackRenderer::render() {
+    if (!m_classified) throw std::runtime_error("VolpackRenderer: render() before classify()");
+    const auto t0 = Clock::now();
+    check(vpRenderClassifiedVolume(m_context), "vpRenderClassifiedVolume");
+    return ms_since(t0);
+}
+
+client::Image VolpackRenderer::image() const {
+    // VolPack's scanline 0 is the bottom of the window (its y_eye grows upward).
+    client::Image out(m_width, m_height);
+    for (int y = 0; y < m_height; ++y) {
+        const std::uint8_t* row =
+            m_pixels.data() + static_cast<std::size_t>(3) * m_width * (m_height - 1 - y);
+        float* dst = out.pixel(0, y);
+        for (int i = 0; i < 3 * m_width; ++i) dst[i] = float(row[i]) / 255.f;
+    }
+    return out;
+}
+
+}  // namespace fovea::bench

@@ -1,0 +1,250 @@
+// fovea-client run as a process against a real fovea-server (issue 4): frames, replay of the
+// committed recordings, the exact rate-R volume, fovea moves from stdin, and clear failures.
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "client/io/image_io.hpp"
+#include "client/render/reference_renderers.hpp"
+#include "client/render/transfer_function.hpp"
+#include "common/foveal/fovea.hpp"
+#include "common/volume/volume_io.hpp"
+#include "tests/client/render_fixtures.hpp"
+#include "tests/support/server_process.hpp"
+
+namespace fovea::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct ClientRun {
+    int code = -1;
+    std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+// Runs fovea-client with `args`; `stdin_text` is fed to its standard input.
+ClientRun client(const std::string& args, const std::string& stdin_text = "") {
+    TempDir tmp;
+    std::ofstream(tmp / "in") << stdin_text;
+    const std::string cmd = std::string(FOVEA_CLIENT_PATH) + " " + args + " <" +
+                            (tmp / "in").string() + " >" + (tmp / "out").string() + " 2>" +
+                            (tmp / "err").string();
+    const int status = std::system(cmd.c_str());
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(tmp / "out"), slurp(tmp / "err")};
+}
+
+std::string server_arg(const ServerProcess& s) { return "--server 127.0.0.1:" + std::to_string(s.port()); }
+
+class HeadlessClient : public ::testing::Test {
+protected:
+    static void SetUpTestSuite() {
+        s_data = new TempDir();
+        for (const char* f : {"ch2.nii.gz", "brainsmall.den"}) {
+            fs::create_symlink(require_dataset(f), *s_data / f);
+        }
+        s_server = new ServerProcess(FOVEA_SERVER_PATH, {"--data", s_data->path().string()});
+    }
+    static void TearDownTestSuite() {
+        delete s_server;
+        delete s_data;
+    }
+    static TempDir* s_data;
+    static ServerProcess* s_server;
+};
+TempDir* HeadlessClient::s_data = nullptr;
+ServerProcess* HeadlessClient::s_server = nullptr;
+
+TEST_F(HeadlessClient, WritesRefiningFramesAndAFinalEqualToTheFullStraightforwardRender) {
+    TempDir out;
+    const ClientRun r = client(server_arg(*s_server) +
+                         " --dataset ch2 --fovea 90,108,90 --every 30ms --bandwidth 40M --out " +
+                         out.path().string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto frames = nlohmann::json::parse(slurp(out / "frames.json"));
+    ASSERT_GE(frames.size(), 3u) << "a capped stream refines over several frames";
+    std::uint64_t nodes = 0;
+    for (const auto& f : frames) {
+        EXPECT_TRUE(fs::exists(out / f["file"].get<std::string>()));
+        EXPECT_GE(f["nodes"].get<std::uint64_t>(), nodes) << "frames only refine";
+        nodes = f["nodes"];
+        for (const char* key : {"t_ms", "bytes_wire", "bytes_coefficients", "rate", "render_ms",
+                                "visits"}) {
+            EXPECT_TRUE(f.contains(key)) << key;
+        }
+    }
+    EXPECT_EQ(frames.back()["file"], "final.png");
+    EXPECT_EQ(nodes, 1035837u);
+
+    // The straightforward method on the original voxels, rendered here independently.
+    const common::Volume ch2 = common::load_volume(require_dataset("ch2.nii.gz").string());
+    const auto wv = common::WaveletVolume<std::int32_t>::forward(ch2);
+    const auto held = hold_rate_set(wv, {90, 108, 90}, INFINITY);
+    const auto tf = client::BakedTransferFunction(
+        client::TransferFunction::preset("mri-brain", 0, 254, 1), 0, 254, true);
+    client::RenderSettings settings;
+    const auto columns = client::trace_straightforward<std::int32_t>(
+        held.header, held.approximation, held.nodes, held.octree, tf, settings,
+        common::fovea_from_voxel({90, 108, 90}));
+    const client::Image reference = client::finish_image(
+        columns, client::ViewGeometry(ch2.dims(), ch2.spacing(), settings.view, 0), settings);
+    const client::Image final_image = client::read_image(out / "final.png");
+    ASSERT_EQ(final_image.width, reference.width);
+    ASSERT_EQ(final_image.height, reference.height);
+    const auto expected = client::to_rgb8(reference);
+    const auto got = client::to_rgb8(final_image);
+    int worst = 0;
+    for (std::size_t i = 0; i < got.size(); ++i) worst = std::max(worst, std::abs(got[i] - expected[i]));
+    EXPECT_LE(worst, 1) << "8-bit difference from the full-resolution straightforward render";
+}
+
+void expect_replay_matches(const std::string& name, const std::string& options) {
+    const fs::path data = test_data_dir() / "replay";
+    TempDir out;
+    const ClientRun r = client("replay " + (data / (name + ".fvs")).string() + " " + options +
+                         " --out " + out.path().string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::size_t compared = 0;
+    for (const auto& golden : fs::directory_iterator(data / name)) {
+        const fs::path mine = out / golden.path().filename();
+        ASSERT_TRUE(fs::exists(mine)) << mine;
+        EXPECT_EQ(slurp(mine), slurp(golden.path())) << name << "/" << golden.path().filename();
+        ++compared;
+    }
+    EXPECT_GE(compared, 3u);
+    std::size_t written = 0;
+    for (const auto& f : fs::directory_iterator(out.path())) written += f.path().extension() == ".png";
+    EXPECT_EQ(written, compared) << "the replay wrote the same set of frames";
+}
+
+TEST(Replay, CommittedRecordingsGiveTheLiveRunsFramesByteForByte) {
+    expect_replay_matches("ch2-rate6", "--size 96 --every 40ms");
+    expect_replay_matches("brainsmall-rate10", "--size 64 --every 30ms --view -z --tf grayscale "
+                                               "--emphasis gain=3,radius=15");
+}
+
+TEST(Replay, ATruncatedRecordingRendersWhatItHoldsAndSaysWhereItEnds) {
+    TempDir tmp;
+    const std::string bytes = slurp(test_data_dir() / "replay" / "brainsmall-rate10.fvs");
+    std::ofstream(tmp / "cut.fvs", std::ios::binary) << bytes.substr(0, bytes.size() * 2 / 3);
+    const ClientRun r = client("replay " + (tmp / "cut.fvs").string() + " --out " + (tmp / "o").string());
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("recording ends inside record"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("(truncated)"), std::string::npos) << r.err;
+    EXPECT_TRUE(fs::exists(tmp / "o" / "final.png"));
+}
+
+TEST_F(HeadlessClient, LiveRunAndItsRecordingGiveTheSameImages) {
+    TempDir tmp;
+    const std::string opts = " --size 80 --every 25ms --view +y --tf ct-soft-tissue";
+    const ClientRun live = client(server_arg(*s_server) + " --dataset brainsmall --fovea 20,100,40" +
+                            " --bandwidth 5M --record " + (tmp / "r.fvs").string() + opts +
+                            " --out " + (tmp / "live").string());
+    ASSERT_EQ(live.code, 0) << live.err;
+    const ClientRun replay = client("replay " + (tmp / "r.fvs").string() + opts + " --out " +
+                              (tmp / "replay").string());
+    ASSERT_EQ(replay.code, 0) << replay.err;
+    std::size_t n = 0;
+    for (const auto& f : fs::directory_iterator(tmp / "live")) {
+        if (f.path().extension() != ".png") continue;
+        EXPECT_EQ(slurp(f.path()), slurp(tmp / "replay" / f.path().filename()))
+            << f.path().filename();
+        ++n;
+    }
+    EXPECT_GE(n, 2u);
+}
+
+TEST_F(HeadlessClient, UntilRateHoldsExactlyTheRateRVolume) {
+    TempDir tmp;
+    const ClientRun r = client(server_arg(*s_server) + " --dataset ch2 --fovea 60,120,90 --until rate=3 "
+                         "--save-volume " + (tmp / "held.nrrd").string() + " --out " +
+                         (tmp / "o").string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    const common::Volume ch2 = common::load_volume(require_dataset("ch2.nii.gz").string());
+    const auto wv = common::WaveletVolume<std::int32_t>::forward(ch2);
+    const auto held = hold_rate_set(wv, {60, 120, 90}, 3);
+    const common::Volume saved = common::load_volume((tmp / "held.nrrd").string());
+    EXPECT_EQ(saved, held.octree.rasterize());
+    EXPECT_EQ(saved.spacing(), ch2.spacing());
+    EXPECT_EQ(saved.type(), common::ScalarType::u8);
+}
+
+TEST_F(HeadlessClient, StandardInputMovesTheFovea) {
+    TempDir tmp;
+    const ClientRun r = client(server_arg(*s_server) + " --dataset ch2 --fovea 10,10,10 --bandwidth 20M "
+                         "--every 50ms --out " + (tmp / "o").string(),
+                         "fovea 150,200,150\n");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("1035837 nodes"), std::string::npos) << r.out;
+    for (int i = 0; i < 50 && s_server->log().find("1 fovea moves") == std::string::npos; ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    EXPECT_NE(s_server->log().find("1 fovea moves"), std::string::npos) << s_server->log();
+}
+
+TEST_F(HeadlessClient, ListsTheDataSets) {
+    const ClientRun r = client("list " + server_arg(*s_server));
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("ch2  volume  181x217x181  u8"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("brainsmall  volume  128x128x84  u8"), std::string::npos) << r.out;
+}
+
+TEST_F(HeadlessClient, WritesExrWhenAsked) {
+    TempDir tmp;
+    const ClientRun r = client(server_arg(*s_server) + " --dataset brainsmall --fovea 1,2,3 --until "
+                         "rate=2 --format exr --out " + tmp.path().string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(fs::exists(tmp / "final.exr"));
+}
+
+TEST_F(HeadlessClient, FailuresAreOneClearLineAndANonZeroExit) {
+    TempDir tmp;
+    ClientRun r = client("--server 127.0.0.1:1 --dataset ch2 --fovea 1,1,1 --out " + tmp.path().string());
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("cannot connect to fovea-server at 127.0.0.1:1"), std::string::npos)
+        << r.err;
+    r = client(server_arg(*s_server) + " --dataset nope --fovea 1,1,1 --out " + tmp.path().string());
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("no data set named 'nope'"), std::string::npos) << r.err;
+    r = client(server_arg(*s_server) + " --dataset ch2 --fovea 1,1 --out " + tmp.path().string());
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("--fovea '1,1'"), std::string::npos) << r.err;
+    r = client(server_arg(*s_server) + " --dataset ch2 --fovea 500,1,1 --out " + tmp.path().string());
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("not a voxel of the volume"), std::string::npos) << r.err;
+}
+
+TEST(HeadlessClientAlone, ADroppedConnectionStillWritesWhatArrived) {
+    TempDir data, out;
+    fs::create_symlink(require_dataset("ch2.nii.gz"), data / "ch2.nii.gz");
+    ServerProcess server(FOVEA_SERVER_PATH, {"--data", data.path().string()});
+    std::thread killer([&] {
+        std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+        server.stop();
+    });
+    // 2 Mbit/s: ch2 takes about 11 s, so the server goes away mid-stream.
+    const ClientRun r = client(server_arg(server) + " --dataset ch2 --fovea 90,108,90 --bandwidth 2M "
+                         "--every 200ms --out " + out.path().string());
+    killer.join();
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("rendered and wrote what was received"), std::string::npos) << r.err;
+    EXPECT_TRUE(fs::exists(out / "final.png"));
+    const auto frames = nlohmann::json::parse(slurp(out / "frames.json"));
+    ASSERT_FALSE(frames.empty());
+    EXPECT_GT(frames.back()["nodes"].get<std::uint64_t>(), 0u);
+    EXPECT_LT(frames.back()["nodes"].get<std::uint64_t>(), 1035837u);
+}
+
+}  // namespace
+}  // namespace fovea::test
