@@ -1,39 +1,50 @@
 #!/usr/bin/env bash
-# The main job, end to end on real data: set up, build, and foveate the Colin27 brain (ch2)
-# around a point inside it at growing rates, leaving the slices and volumes in out/.
-# (When fetching is impossible, FOVEA_DEMO_VOLUME=phantom:shepp-logan:256 runs on the phantom.)
+# The main job, end to end: set up, build, start fovea-server on the real data sets (or the
+# built-in phantoms when none can be fetched), stream the Colin27 brain (ch2) to the headless
+# client with a fovea inside the brain, and leave the refining frames, the final frame,
+# frames.json and a recording in out/. The server is stopped at the end.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 
 bash scripts/setup-deps.sh
-volume="${FOVEA_DEMO_VOLUME:-}"
-if [ -z "$volume" ]; then
-    if bash scripts/fetch-datasets.sh; then
-        volume="$root/datasets/ch2.nii.gz"
-    else
-        echo "demo: no real data could be fetched; using the built-in Shepp-Logan phantom" >&2
-        volume="phantom:shepp-logan:256"
-    fi
+data_args=(--data "$root/datasets")
+dataset=ch2
+fovea=60,120,90   # left hemisphere of ch2
+if ! bash scripts/fetch-datasets.sh; then
+    echo "demo: no real data could be fetched; serving the built-in phantoms" >&2
+    data_args=()
+    dataset=shepp-logan
+    fovea=128,150,128
 fi
 
 build="${FOVEA_BUILD_DIR:-$root/build}"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build "$build" -j "$(nproc)" --target fovea-tool
-tool="$build/common/tool/fovea-tool"
+cmake --build "$build" -j "$(nproc)" --target fovea-server fovea-client
 
 out="$root/out"
+rm -rf "$out"
 mkdir -p "$out"
-"$tool" info "$volume" | tee "$out/info.txt"
-"$tool" transform "$volume" | tee "$out/transform.txt"
-# A fovea in the left hemisphere of ch2 (voxel 60,120,90); the phantom's centre otherwise.
-case "$volume" in
-    phantom:*) fovea="128,128,128"; slice="z=128" ;;
-    *) fovea="60,120,90"; slice="z=90" ;;
-esac
-for rate in 1 2 4 8; do
-    "$tool" foveate "$volume" --fovea "$fovea" --rate "$rate" --slice "$slice" \
-        --out "$out/slice_rate$rate.png" | tail -n 3
+port_file=$(mktemp)
+"$build/server/fovea-server" "${data_args[@]}" --port 0 --port-file "$port_file" \
+    2> "$out/server.log" &
+server_pid=$!
+trap 'kill "$server_pid" 2>/dev/null || true; rm -f "$port_file"' EXIT
+for _ in $(seq 1 600); do
+    [ -s "$port_file" ] && break
+    kill -0 "$server_pid" 2>/dev/null || { cat "$out/server.log" >&2; exit 1; }
+    sleep 0.1
 done
-"$tool" foveate "$volume" --fovea "$fovea" --rate 4 --out "$out/foveated_rate4.nrrd" | tail -n 1
-echo "demo: results in $out"
+port=$(cat "$port_file")
+echo "demo: fovea-server on 127.0.0.1:$port"
+
+# 10 Mbit/s, so the picture visibly refines from coarse to fine around the fovea.
+"$build/client/fovea-client" --server "127.0.0.1:$port" --dataset "$dataset" --fovea "$fovea" \
+    --size 512 --every 100ms --bandwidth 10M --emphasis gain=2,radius=25 \
+    --record "$out/stream.fvs" --out "$out"
+
+kill -TERM "$server_pid"
+wait "$server_pid" || true
+trap - EXIT
+rm -f "$port_file"
+echo "demo: frames in $out ($(ls "$out"/frame_*.png 2>/dev/null | wc -l) refining frames + final.png)"
