@@ -18,7 +18,10 @@ double ms_since(Clock::time_point t0) {
 }
 
 // The single voxel field: the 8-bit density, which both classifies (opacity table) and shades
-// (colour table), so VolPack needs neither normals nor gradients.
+// (colour table), so VolPack needs neither normals nor gradients. It is stored in 16 bits
+// because VolPack's lookup shader takes its index from a 2-byte field only (it is meant for
+// encoded normals); its values stay 0..255.
+using Voxel = std::uint16_t;
 constexpr int density_field = 0;
 constexpr int density_max = 255;
 
@@ -38,13 +41,14 @@ VolpackRenderer::VolpackRenderer(const common::Volume& volume,
         m_hi = hi > lo ? hi : lo + 1;
     }
 
-    // VolPack's densities are bytes, and its raw-voxel size argument is an int.
+    // VolPack's raw-voxel size argument is an int, in bytes.
     const std::int64_t count = volume.voxel_count();
-    if (count > std::int64_t{0x7fffffff}) throw std::runtime_error("VolpackRenderer: volume too big");
+    if (count * std::int64_t(sizeof(Voxel)) > std::int64_t{0x7fffffff}) throw std::runtime_error("VolpackRenderer: volume too big");
     m_densities.resize(static_cast<std::size_t>(count));
+    static_assert(sizeof(Voxel) == 2);
     common::visit_samples(volume, [&](const auto& samples) {
         for (std::size_t i = 0; i < m_densities.size(); ++i) {
-            m_densities[i] = static_cast<std::uint8_t>(density_of(double(samples[i])));
+            m_densities[i] = static_cast<Voxel>(density_of(double(samples[i])));
         }
     });
 
@@ -63,10 +67,11 @@ VolpackRenderer::VolpackRenderer(const common::Volume& volume,
     if (m_context == nullptr) throw std::runtime_error("VolPack: vpCreateContext failed");
     check(vpSetVolumeSize(m_context, int(m_dims[0]), int(m_dims[1]), int(m_dims[2])),
           "vpSetVolumeSize");
-    check(vpSetVoxelSize(m_context, 1, 1, 1, 1), "vpSetVoxelSize");
-    check(vpSetVoxelField(m_context, density_field, 1, 0, density_max), "vpSetVoxelField");
-    check(vpSetRawVoxels(m_context, m_densities.data(), int(count), 1, int(m_dims[0]),
-                         int(m_dims[0] * m_dims[1])),
+    const int bytes = int(sizeof(Voxel));
+    check(vpSetVoxelSize(m_context, bytes, 1, 1, 1), "vpSetVoxelSize");
+    check(vpSetVoxelField(m_context, density_field, bytes, 0, density_max), "vpSetVoxelField");
+    check(vpSetRawVoxels(m_context, m_densities.data(), int(count) * bytes, bytes,
+                         int(m_dims[0]) * bytes, int(m_dims[0] * m_dims[1]) * bytes),
           "vpSetRawVoxels");
     check(vpSetClassifierTable(m_context, 0, density_field, m_opacity.data(),
                                int(sizeof(m_opacity))),

@@ -4,7 +4,7 @@
 // benchmark (issue 4, thesis §2.3's comparison table).
 //
 // What "the same picture" takes:
-//   - one 8-bit density per voxel: u8 samples as they are, other types mapped linearly from
+//   - one 8-bit density per voxel (held in a 16-bit field, as VolPack's shader wants): u8 samples as they are, other types mapped linearly from
 //     their value range onto 0..255, the transfer function sampled at the matching values;
 //   - opacity per voxel α = 1 − exp(−σ · spacing along the view), since VolPack composites one
 //     sample per voxel slice with no length of its own;
@@ -60,7 +60,7 @@ class VolpackRenderer {
     _vp_context* m_context = nullptr;
     common::Dims3 m_dims{0, 0, 0};
     double m_lo = 0, m_hi = 0;  // sample values mapped to densities 0 and 255
-    std::vector<std::uint8_t> m_densities;
+    std::vector<std::uint16_t> m_densities;  // VolPack's raw voxels: one density each
     std::array<float, 256> m_opacity{};
     std::array<float, 3 * 256> m_colour{};
     int m_width = 0, m_height = 0;
