@@ -22,7 +22,7 @@ target_link_libraries(fovea_client PUBLIC fovea::proto
 add_library(fovea_client_app app/player.cpp app/headless.cpp)
 add_library(fovea::client_app ALIAS fovea_client_app)
 target_link_libraries(fovea_client_app PUBLIC fovea::client
-                      PRIVATE fovea::server CLI11::CLI11 nlohmann_json::nlohmann_json)
+                      PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 add_executable(fovea-client app/main_headless.cpp)
 target_link_libraries(fovea-client PRIVATE fovea::client_app)

@@ -3,6 +3,7 @@ add_library(fovea_common
   util/errors.cpp
   util/parallel.cpp
   util/large_buffer.cpp
+  util/bandwidth.cpp
   volume/volume.cpp
   volume/phantom.cpp
   volume/volume_io.cpp

@@ -12,10 +12,13 @@
 #include <mutex>
 #include <string>
 
+#include "common/util/bandwidth.hpp"
 #include "server/catalog.hpp"
 #include "server/served_volume.hpp"
 
 namespace fovea::server {
+
+using common::parse_bandwidth_bps;
 
 struct ServerConfig {
     std::string bind = "127.0.0.1";   ///< listen address; loopback unless told otherwise
@@ -73,9 +76,5 @@ class Server {
   private:
     std::unique_ptr<ServerImpl> m_impl;
 };
-
-/// Parses a bandwidth such as "100M" (100 Mbit/s), "2.5G", "800k", "12MB/s" (bytes), or a
-/// plain number of bits/s. Throws common::UsageError naming the text.
-std::uint64_t parse_bandwidth_bps(const std::string& text);
 
 }  // namespace fovea::server

@@ -13,7 +13,7 @@
 #include "common/foveal/fovea.hpp"
 #include "common/util/errors.hpp"
 #include "proto/recording.hpp"
-#include "server/server.hpp"
+#include "common/util/bandwidth.hpp"
 
 namespace fovea::client {
 
@@ -405,7 +405,7 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
             throw UsageError("streaming needs --server HOST:PORT, --dataset NAME and --fovea i,j,k");
         }
         const Until until = parse_until(until_text);
-        const std::uint64_t bps = bandwidth.empty() ? 0 : server::parse_bandwidth_bps(bandwidth);
+        const std::uint64_t bps = bandwidth.empty() ? 0 : parse_bandwidth_bps(bandwidth);
         return stream(server, dataset, fovea, until, bps, quantize, record, options, in, out, err);
     } catch (const UsageError& e) {
         err << "fovea-client: " << e.what() << "\n";

@@ -58,9 +58,10 @@ VolpackRenderer::VolpackRenderer(const common::Volume& volume,
     for (int d = 0; d <= density_max; ++d) {
         const client::TfSample& s = tf.lookup(value_of(d));
         m_opacity[d] = static_cast<float>(1.0 - std::exp(-double(s.sigma) * spacing));
-        m_colour[3 * d + 0] = s.r;
-        m_colour[3 * d + 1] = s.g;
-        m_colour[3 * d + 2] = s.b;
+        // VolPack's shading tables hold colours on the 0..255 scale of its 8-bit pixels.
+        m_colour[3 * d + 0] = 255.f * s.r;
+        m_colour[3 * d + 1] = 255.f * s.g;
+        m_colour[3 * d + 2] = 255.f * s.b;
     }
 
     m_context = vpCreateContext();

@@ -3,9 +3,9 @@
 #include <gtest/gtest.h>
 
 #include "common/util/errors.hpp"
-#include "server/server.hpp"
+#include "common/util/bandwidth.hpp"
 
-namespace fovea::server {
+namespace fovea::common {
 namespace {
 
 TEST(Bandwidth, ParsesBitsAndBytesWithUnits) {
@@ -23,11 +23,11 @@ TEST(Bandwidth, RefusesNonsenseNamingTheText) {
         try {
             parse_bandwidth_bps(bad);
             ADD_FAILURE() << bad << " was accepted";
-        } catch (const common::UsageError& e) {
+        } catch (const UsageError& e) {
             EXPECT_NE(std::string(e.what()).find(std::string("'") + bad + "'"), std::string::npos);
         }
     }
 }
 
 }  // namespace
-}  // namespace fovea::server
+}  // namespace fovea::common
