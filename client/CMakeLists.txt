@@ -1,6 +1,7 @@
 # fovea::client — what a client does with a stream: store/ (coefficients held and the
 # super-voxel octree), render/ (thick rays, references, transfer functions; no sockets, no
-# files), net/ (the connection: Asio only here), io/ (image files: OpenImageIO only here).
+# files), net/ (the connection: Asio only here), io/ (image files: OpenImageIO only here),
+# map/ (fisheye, smoothing, drawing: Cairo only in map_drawing.cpp).
 add_library(fovea_client
   store/coefficient_store.cpp
   store/super_voxel_octree.cpp
@@ -12,14 +13,21 @@ add_library(fovea_client
   net/connection.cpp
   io/image_io.cpp
   io/recording_file.cpp
+  map/planar_map.cpp
+  map/geometry.cpp
+  map/line_smoothing.cpp
+  map/fisheye.cpp
+  map/map_view.cpp
+  map/map_store.cpp
+  map/map_drawing.cpp
 )
 add_library(fovea::client ALIAS fovea_client)
 target_link_libraries(fovea_client PUBLIC fovea::proto
                       PRIVATE Boost::headers Threads::Threads OpenImageIO::OpenImageIO
-                              nlohmann_json::nlohmann_json)
+                              nlohmann_json::nlohmann_json PkgConfig::CAIRO)
 
 # The headless front end: a library the tests link, and a thin main.
-add_library(fovea_client_app app/player.cpp app/headless.cpp)
+add_library(fovea_client_app app/player.cpp app/headless.cpp app/map_command.cpp)
 add_library(fovea::client_app ALIAS fovea_client_app)
 target_link_libraries(fovea_client_app PUBLIC fovea::client
                       PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -1,4 +1,5 @@
-# fovea::common — volumes, the wavelet transform, the foveal order (no networking here).
+# fovea::common — volumes, the wavelet transform, the foveal order, map data and tiles (no
+# networking here; GeographicLib only in geo/azimuthal.cpp).
 add_library(fovea_common
   util/errors.cpp
   util/parallel.cpp
@@ -19,12 +20,15 @@ add_library(fovea_common
   wavelet/foveated_octree.cpp
   foveal/fovea.cpp
   foveal/foveal_scheduler.cpp
+  geo/map_data.cpp
+  geo/azimuthal.cpp
+  geo/tile_pyramid.cpp
 )
 add_library(fovea::common ALIAS fovea_common)
 target_include_directories(fovea_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(fovea_common
   PUBLIC Threads::Threads
   PRIVATE fovea::nifti fovea::teem OpenImageIO::OpenImageIO
-          nlohmann_json::nlohmann_json ZLIB::ZLIB)
+          nlohmann_json::nlohmann_json ZLIB::ZLIB ${GEOGRAPHICLIB_LIBRARY})
 
 add_subdirectory(tool)

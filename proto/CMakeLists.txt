@@ -3,6 +3,7 @@ add_library(fovea_proto
   wire.cpp
   node_codec.cpp
   recording.cpp
+  map_codec.cpp
 )
 add_library(fovea::proto ALIAS fovea_proto)
 target_link_libraries(fovea_proto PUBLIC fovea::common PRIVATE zstd::libzstd_shared ZLIB::ZLIB)

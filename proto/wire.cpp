@@ -364,6 +364,25 @@ void encode_payload(ByteWriter& w, const Done& m) {
     w.u64(m.nodes_sent);
     w.u32(m.complete_rate);
 }
+void encode_payload(ByteWriter& w, const MapOpened& m) {
+    w.f64(m.west);
+    w.f64(m.south);
+    w.f64(m.side_deg);
+    w.u8(m.zooms);
+    w.u32(m.units_per_tile);
+    w.u32(m.total_tiles);
+    w.u32(static_cast<std::uint32_t>(m.topology.size()));
+    w.bytes(m.topology);
+}
+
+void encode_payload(ByteWriter& w, const TileBatch& m) {
+    w.u32(m.shell);
+    w.u32(m.complete_rate);
+    w.u32(m.tile_count);
+    w.u32(static_cast<std::uint32_t>(m.payload.size()));
+    w.bytes(m.payload);
+}
+
 void encode_payload(ByteWriter& w, const Error& m) {
     w.u16(static_cast<std::uint16_t>(m.code));
     w.str(sendable_sentence(m.sentence));
@@ -570,6 +589,43 @@ bool decode_payload(PayloadReader& r, Error& m) {
     return r.finish();
 }
 
+bool decode_payload(PayloadReader& r, MapOpened& m) {
+    if (!r.finite("west", m.west) || !r.finite("south", m.south) ||
+        !r.finite("side_deg", m.side_deg)) {
+        return false;
+    }
+    if (m.west < -180 || m.west > 180 || m.south < -90 || m.south > 90) {
+        return r.fail("west", "the extent's corner is not a lon/lat position");
+    }
+    if (!(m.side_deg > 0) || m.side_deg > 360) {
+        return r.fail("side_deg", number_text(m.side_deg) + " is not in (0, 360]");
+    }
+    if (!r.read("zooms", m.zooms)) return false;
+    if (m.zooms < 1 || m.zooms > 16) {
+        return r.fail("zooms", std::to_string(m.zooms) + " is not in 1..16");
+    }
+    if (!r.read("units_per_tile", m.units_per_tile)) return false;
+    if (m.units_per_tile < 16 || m.units_per_tile > (1u << 20)) {
+        return r.fail("units_per_tile", std::to_string(m.units_per_tile) + " is not in 16..2^20");
+    }
+    if (!r.read("total_tiles", m.total_tiles)) return false;
+    r.tail_bytes("topology", m.topology);
+    return r.finish();
+}
+
+bool decode_payload(PayloadReader& r, TileBatch& m) {
+    if (!r.read("shell", m.shell) || !r.read("complete_rate", m.complete_rate) ||
+        !r.read("tile_count", m.tile_count)) {
+        return false;
+    }
+    if (m.tile_count > max_batch_tiles) {
+        return r.fail("tile_count", std::to_string(m.tile_count) + " is over the " +
+                                        std::to_string(max_batch_tiles) + " limit");
+    }
+    r.tail_bytes("payload", m.payload);
+    return r.finish();
+}
+
 template <class M>
 DecodeStatus decode_as(const Frame& frame, Message& message, std::string* why) {
     M m;
@@ -583,7 +639,7 @@ DecodeStatus decode_as(const Frame& frame, Message& message, std::string* why) {
 
 bool is_known_message_type(std::uint16_t type) {
     return type >= static_cast<std::uint16_t>(MessageType::hello) &&
-           type <= static_cast<std::uint16_t>(MessageType::error);
+           type <= static_cast<std::uint16_t>(MessageType::tile_batch);
 }
 
 const char* message_type_name(MessageType type) {
@@ -614,6 +670,10 @@ const char* message_type_name(MessageType type) {
             return "Done";
         case MessageType::error:
             return "Error";
+        case MessageType::map_opened:
+            return "MapOpened";
+        case MessageType::tile_batch:
+            return "TileBatch";
     }
     return "unknown";
 }
@@ -739,7 +799,8 @@ std::optional<std::uint16_t> negotiate_version(const Hello& hello) {
 
 MessageType message_type(const Message& message) {
     // The variant's alternatives are in MessageType order, from hello = 1.
-    static_assert(std::variant_size_v<Message> == static_cast<std::size_t>(MessageType::error));
+    static_assert(std::variant_size_v<Message> ==
+                  static_cast<std::size_t>(MessageType::tile_batch));
     return static_cast<MessageType>(message.index() + 1);
 }
 
@@ -791,6 +852,10 @@ DecodeStatus decode_message(const Frame& frame, Message& message, std::string* w
             return decode_as<Done>(frame, message, why);
         case MessageType::error:
             return decode_as<Error>(frame, message, why);
+        case MessageType::map_opened:
+            return decode_as<MapOpened>(frame, message, why);
+        case MessageType::tile_batch:
+            return decode_as<TileBatch>(frame, message, why);
     }
     if (why) *why = "frame: message type " + std::to_string(unsigned(frame.type)) + " is unknown";
     return DecodeStatus::unknown_type;

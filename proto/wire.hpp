@@ -37,6 +37,8 @@ constexpr std::size_t frame_header_bytes = 16;
 constexpr std::uint32_t max_payload_bytes = 16u << 20;
 /// Longest string field (names, tokens, sentences), bytes of UTF-8.
 constexpr std::size_t max_string_bytes = 4096;
+/// Most tiles one TileBatch may carry.
+constexpr std::uint32_t max_batch_tiles = 4096;
 /// Most entries in a DatasetList.
 constexpr std::size_t max_datasets = 4096;
 /// The smallest max_payload_bytes a Welcome may announce: every client message fits in it.
@@ -59,6 +61,8 @@ enum class MessageType : std::uint16_t {
     close = 11,
     done = 12,
     error = 13,
+    map_opened = 14,
+    tile_batch = 15,
 };
 
 /// True for the numbers above.
@@ -275,8 +279,30 @@ struct Error {
 };
 
 /// Any message of the protocol.
+/// The answer to Open for a map: the tile pyramid's frame and the map's topology (which arcs
+/// make which features), PROTOCOL.md §3.14 and §4.4.
+struct MapOpened {
+    double west = 0;      ///< the square extent's west edge, degrees of longitude
+    double south = 0;     ///< its south edge, degrees of latitude
+    double side_deg = 1;  ///< its side, degrees (> 0)
+    std::uint8_t zooms = 1;            ///< zoom levels 0 … zooms−1 (1..16)
+    std::uint32_t units_per_tile = 0;  ///< grid units across a finest-zoom tile (16..2^20)
+    std::uint32_t total_tiles = 0;     ///< tiles the full stream holds
+    std::vector<std::uint8_t> topology;  ///< zstd frame, PROTOCOL.md §4.4
+    bool operator==(const MapOpened&) const = default;
+};
+
+/// Map tiles in foveal order, PROTOCOL.md §3.15 and §4.5.
+struct TileBatch {
+    std::uint32_t shell = 0;
+    std::uint32_t complete_rate = 0;
+    std::uint32_t tile_count = 0;
+    std::vector<std::uint8_t> payload;  ///< zstd frame, PROTOCOL.md §4.5
+    bool operator==(const TileBatch&) const = default;
+};
+
 using Message = std::variant<Hello, Welcome, ListDatasets, DatasetList, Open, Opened, NodeBatch,
-                             SetFovea, Pause, Resume, Close, Done, Error>;
+                             SetFovea, Pause, Resume, Close, Done, Error, MapOpened, TileBatch>;
 
 /// The protocol version a server speaks with a client that sent `hello`: the highest version
 /// both know, or nullopt (answer Error unsupported_version).

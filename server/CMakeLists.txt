@@ -2,6 +2,7 @@
 add_library(fovea_server
   catalog.cpp
   served_volume.cpp
+  served_map.cpp
   session.cpp
   server.cpp
 )

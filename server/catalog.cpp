@@ -4,6 +4,7 @@
 #include <set>
 
 #include "common/util/errors.hpp"
+#include "common/geo/map_data.hpp"
 #include "common/volume/volume_io.hpp"
 
 namespace fovea::server {
@@ -24,7 +25,9 @@ Catalog Catalog::scan(const fs::path& data_dir) {
     std::set<std::string> seen;
     for (const auto& path : paths) {
         const bool stack = fs::is_directory(path, ec);
-        if (!stack && !common::looks_like_volume(path)) continue;
+        const bool volume = !stack && common::looks_like_volume(path);
+        const bool map = !stack && !volume && common::geo::looks_like_map(path);
+        if (!stack && !volume && !map) continue;
         if (stack) {
             // A folder counts only when it holds image slices.
             bool has_image = false;
@@ -48,7 +51,8 @@ Catalog Catalog::scan(const fs::path& data_dir) {
                                          "' is already taken by an earlier file");
             continue;
         }
-        catalog.m_entries.push_back({name, proto::DatasetKind::volume, path.string()});
+        catalog.m_entries.push_back(
+            {name, map ? proto::DatasetKind::map : proto::DatasetKind::volume, path.string()});
     }
     return catalog;
 }

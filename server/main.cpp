@@ -67,14 +67,27 @@ int main(int argc, char** argv) {
         TransformCache cache(cache_dir, log);
         for (const auto& entry : context->catalog.entries()) {
             try {
-                context->volumes[entry.name] = cache.load(entry, levels);
+                if (entry.kind == fovea::proto::DatasetKind::map) {
+                    // Maps are small next to volumes: the pyramid is rebuilt at each start.
+                    auto map = ServedMap::build(entry.source);
+                    log("map " + entry.name + ": " +
+                        std::to_string(map->topology().features.size()) + " features, " +
+                        std::to_string(map->opened().total_tiles) + " tiles, pyramid built in " +
+                        std::to_string(map->build_seconds()).substr(0, 5) + " s");
+                    context->maps[entry.name] = std::move(map);
+                } else {
+                    context->volumes[entry.name] = cache.load(entry, levels);
+                }
             } catch (const std::exception& e) {
                 // One unreadable file does not stop the others from being served.
                 log("skipping " + entry.name + ": " + e.what());
             }
         }
-        if (context->volumes.empty()) throw std::runtime_error("no data set could be loaded");
-        log("serving " + std::to_string(context->volumes.size()) + " data sets" +
+        if (context->volumes.empty() && context->maps.empty()) {
+            throw std::runtime_error("no data set could be loaded");
+        }
+        log("serving " + std::to_string(context->volumes.size() + context->maps.size()) +
+            " data sets" +
             (config.token.empty() ? "" : " (token required)"));
         Server server(context);
         server.listen();

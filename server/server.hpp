@@ -14,6 +14,7 @@
 
 #include "common/util/bandwidth.hpp"
 #include "server/catalog.hpp"
+#include "server/served_map.hpp"
 #include "server/served_volume.hpp"
 
 namespace fovea::server {
@@ -30,6 +31,7 @@ struct ServerConfig {
     std::string token;  ///< required in Hello when non-empty
     std::string name = "fovea-server";
     std::uint32_t batch_nodes = 4096;  ///< largest NodeBatch, nodes
+    std::uint32_t batch_tiles = 32;    ///< largest TileBatch, tiles
     int zstd_level = 1;
     std::chrono::milliseconds hello_timeout{10000};  ///< connect → Hello
     std::chrono::milliseconds idle_timeout{120000};  ///< nothing from the client, nothing to send
@@ -50,6 +52,7 @@ struct ServerContext {
     ServerConfig config;
     Catalog catalog;
     std::map<std::string, std::shared_ptr<const ServedVolume>> volumes;
+    std::map<std::string, std::shared_ptr<const ServedMap>> maps;
     std::function<void(const std::string&)> log;
     std::atomic<int> active_sessions{0};
     std::atomic<std::uint64_t> next_session_id{1};

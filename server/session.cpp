@@ -63,8 +63,13 @@ std::string describe(const tcp::socket& socket) {
 // What one Open starts: the data set, its scheduler and the pacing state.
 struct Stream {
     std::string dataset;
-    std::shared_ptr<const ServedVolume> volume;
+    std::shared_ptr<const ServedVolume> volume;  // a volume stream, or
+    std::shared_ptr<const ServedMap> map;        // a map stream
     std::optional<FovealScheduler<3>> scheduler;
+    std::optional<FovealScheduler<2>> tiles;
+
+    bool done() { return map ? tiles->done() : scheduler->done(); }
+    int complete_rate() { return map ? tiles->complete_rate() : scheduler->complete_rate(); }
     std::uint64_t bandwidth_bps = 0;
     double quantization_step = 0;
     std::uint32_t batch_nodes = 0;
@@ -165,7 +170,7 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
                  << m_figures.batches << " batches, " << m_figures.coefficient_bytes
                  << " coefficient bytes, " << m_figures.wire_bytes << " bytes on the wire, "
                  << m_figures.fovea_moves << " fovea moves, complete rate "
-                 << (m_stream->scheduler ? m_stream->scheduler->complete_rate() : 0);
+                 << m_stream->complete_rate();
         }
         log(line.str());
         ++m_context->sessions_served;
@@ -277,6 +282,18 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
                                      static_cast<std::uint8_t>(v.header().layout.levels()),
                                      v.value_min(), v.value_max()});
         }
+        for (const auto& entry : m_context->catalog.entries()) {
+            const auto it = m_context->maps.find(entry.name);
+            if (it == m_context->maps.end()) continue;
+            const auto& p = it->second->pyramid();
+            // A map's "dims" are its finest zoom's tiles per side; its levels are the zooms.
+            const std::int64_t tiles = std::int64_t{1} << (p.zooms() - 1);
+            const double tile_deg = p.side_deg() / double(tiles);
+            list.datasets.push_back({entry.name, proto::DatasetKind::map, {tiles, tiles, 1},
+                                     ScalarType::u8, {tile_deg, tile_deg, 1},
+                                     static_cast<std::uint8_t>(p.zooms()), 0,
+                                     double(it->second->topology().features.size())});
+        }
         send(list);
     }
 
@@ -306,6 +323,9 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         if (m_stream) return fail(proto::ErrorCode::unexpected_message, "Open sent twice");
         if (const auto why = invalid_name_reason(open.dataset)) {
             return fail(proto::ErrorCode::invalid_name, "data set '" + open.dataset + "': " + *why);
+        }
+        if (const auto map = m_context->maps.find(open.dataset); map != m_context->maps.end()) {
+            return open_map(open, map->second);
         }
         const auto it = m_context->volumes.find(open.dataset);
         if (it == m_context->volumes.end()) {
@@ -366,8 +386,48 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         send(opened);
     }
 
+    std::optional<FoveaPoint<2>> map_fovea(const proto::FoveaSpec& spec, const ServedMap& map) {
+        const double lon = spec.value[0], lat = spec.value[1];
+        if (spec.kind != proto::FoveaKind::lon_lat || lon < -180 || lon > 180 || lat < -90 ||
+            lat > 90) {
+            fail(proto::ErrorCode::bad_fovea, "a map's fovea is a longitude and latitude in degrees");
+            return std::nullopt;
+        }
+        return map.pyramid().fovea_point({lon, lat});
+    }
+
+    void open_map(const proto::Open& open, const std::shared_ptr<const ServedMap>& map) {
+        const auto fovea = map_fovea(open.fovea, *map);
+        if (!fovea) return;
+        Stream stream;
+        stream.dataset = open.dataset;
+        stream.map = map;
+        const std::uint64_t server_cap = m_context->config.bandwidth_bps;
+        stream.bandwidth_bps = server_cap == 0 ? open.bandwidth_bps
+                               : open.bandwidth_bps == 0
+                                   ? server_cap
+                                   : std::min(server_cap, open.bandwidth_bps);
+        const double stop =
+            open.stop_rate > 0 ? open.stop_rate : std::numeric_limits<double>::infinity();
+        stream.tiles.emplace(map->pyramid().level_grid(), *fovea, stop);
+        m_stream = std::move(stream);
+        log("session " + std::to_string(m_id) + " (" + m_client + ") opened map " +
+            open.dataset + " at " + std::to_string(open.fovea.value[0]) + "," +
+            std::to_string(open.fovea.value[1]));
+        send(map->opened());
+    }
+
     void on(const proto::SetFovea& set) {
         if (!require_stream("SetFovea")) return;
+        if (m_stream->map) {
+            const auto fovea = map_fovea(set.fovea, *m_stream->map);
+            if (!fovea) return;
+            m_stream->tiles->set_fovea(*fovea);
+            m_stream->done_sent = false;
+            ++m_figures.fovea_moves;
+            m_wake.cancel();
+            return;
+        }
         const auto fovea = fovea_point(set.fovea, m_stream->volume->header().layout.dims());
         if (!fovea) return;
         m_stream->scheduler->set_fovea(*fovea);
@@ -401,19 +461,20 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
 
     bool streaming() {
         return m_stream && !m_stream->paused && !m_closing &&
-               (!m_stream->scheduler->done() || !m_stream->done_sent);
+               (!m_stream->done() || !m_stream->done_sent);
     }
 
     // The next NodeBatch frame, or Done once everything below the stop rate is out.
     std::vector<std::uint8_t> next_stream_frame() {
         Stream& s = *m_stream;
         std::vector<std::uint8_t> frame;
-        if (s.scheduler->done()) {
+        if (s.done()) {
             s.done_sent = true;
-            proto::append_message(frame, proto::Done{s.scheduler->sent_count(),
-                                                     std::uint32_t(s.scheduler->complete_rate())});
+            const std::uint64_t sent = s.map ? m_figures.nodes : s.scheduler->sent_count();
+            proto::append_message(frame, proto::Done{sent, std::uint32_t(s.complete_rate())});
             return frame;
         }
+        if (s.map) return next_tile_frame();
         m_batch.clear();
         const auto shell = static_cast<std::uint32_t>(s.scheduler->current_shell());
         s.scheduler->next(m_batch, s.batch_nodes);
@@ -446,6 +507,39 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         proto::append_message(frame, batch);
         m_figures.nodes += m_batch.size();
         m_figures.coefficient_bytes += 4 * 7 * m_batch.size();
+        ++m_figures.batches;
+        return frame;
+    }
+
+    // The next TileBatch: tiles in foveal order, the empty ones skipped.
+    std::vector<std::uint8_t> next_tile_frame() {
+        Stream& s = *m_stream;
+        const auto shell = static_cast<std::uint32_t>(s.tiles->current_shell());
+        std::vector<proto::TileContent> tiles;
+        std::vector<ScheduledNode<2>> scheduled;
+        while (tiles.size() < m_context->config.batch_tiles && !s.tiles->done()) {
+            scheduled.clear();
+            s.tiles->next(scheduled, m_context->config.batch_tiles - tiles.size());
+            for (const auto& n : scheduled) {
+                if (const auto* t = s.map->tile({n.level, n.position[0], n.position[1]})) {
+                    tiles.push_back(*t);
+                }
+            }
+        }
+        std::vector<std::uint8_t> frame;
+        if (tiles.empty()) {
+            // Only empty tiles were left: the stream is complete.
+            s.done_sent = true;
+            proto::append_message(frame, proto::Done{m_figures.nodes, std::uint32_t(s.complete_rate())});
+            return frame;
+        }
+        proto::TileBatch batch;
+        batch.shell = shell;
+        batch.tile_count = static_cast<std::uint32_t>(tiles.size());
+        batch.payload = proto::encode_tiles(tiles, m_context->config.zstd_level);
+        batch.complete_rate = static_cast<std::uint32_t>(s.tiles->complete_rate());
+        proto::append_message(frame, batch);
+        m_figures.nodes += tiles.size();
         ++m_figures.batches;
         return frame;
     }

@@ -54,11 +54,24 @@ fovea_add_test(test_transfer_function client/test_transfer_function.cpp LABELS u
 fovea_add_test(test_image_io      client/test_image_io.cpp      LABELS unit
                LIBS fovea::client OpenImageIO::OpenImageIO)
 
+fovea_add_test(test_map_data      common/test_map_data.cpp      LABELS unit)
+fovea_add_test(test_azimuthal     common/test_azimuthal.cpp     LABELS unit LIBS ${GEOGRAPHICLIB_LIBRARY})
+fovea_add_test(test_tile_pyramid  common/test_tile_pyramid.cpp  LABELS unit)
+fovea_add_test(test_map_codec     proto/test_map_codec.cpp      LABELS unit LIBS fovea::proto)
+fovea_add_test(test_fisheye       client/test_fisheye.cpp       LABELS unit LIBS fovea::client)
+fovea_add_test(test_map_drawing   client/test_map_drawing.cpp   LABELS unit
+               LIBS fovea::client PkgConfig::CAIRO nlohmann_json::nlohmann_json)
+
 # A real fovea-server child process on loopback.
 fovea_add_test(test_streaming     integration/test_streaming.cpp LABELS integration
                LIBS fovea::client)
 target_compile_definitions(test_streaming PRIVATE FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>")
 add_dependencies(test_streaming fovea-server)
+
+fovea_add_test(test_map_streaming integration/test_map_streaming.cpp LABELS integration
+               LIBS fovea::client)
+target_compile_definitions(test_map_streaming PRIVATE FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>")
+add_dependencies(test_map_streaming fovea-server)
 
 fovea_add_test(test_headless_client integration/test_headless_client.cpp LABELS integration
                LIBS fovea::client nlohmann_json::nlohmann_json)

@@ -7,6 +7,7 @@
 #include <mutex>
 #include <thread>
 
+#include "client/app/map_command.hpp"
 #include "client/app/player.hpp"
 #include "client/io/recording_file.hpp"
 #include "client/net/connection.hpp"
@@ -385,6 +386,21 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
         ->check(CLI::Range(0.0, 1e9));
     app.add_option("--threads", o.threads, "render threads (default: all cores)");
     CLI::App* list = app.add_subcommand("list", "the server's data sets and their facts");
+    CLI::App* map_cmd =
+        app.add_subcommand("map", "stream a map and draw it through the fisheye, smoothed");
+    MapCommandOptions map_options;
+    std::string map_extent;
+    map_cmd->add_option("--d", map_options.distortion, "fisheye distortion factor (default 3)")
+        ->check(CLI::Range(0.0, 100.0));
+    map_cmd->add_option("--gamma", map_options.smoothing.gamma,
+                        "largest relative area change of a region (default 0.01)")
+        ->check(CLI::Range(1e-9, 0.5));
+    map_cmd->add_option("--layers", map_options.layers, "layers to keep, comma-separated");
+    map_cmd->add_option("--where", map_options.where,
+                        "features to keep: KEY=V, KEY^=PREFIX or KEY!=V, comma-separated");
+    map_cmd->add_option("--extent-km", map_options.extent_km,
+                        "ground radius shown in the window's circle (default 150)")
+        ->check(CLI::Range(0.001, 20000.0));
     CLI::App* replay_cmd = app.add_subcommand("replay", "render a recording, no server needed");
     replay_cmd->add_option("file", replay_file, "the .fvs recording")->required();
     try {
@@ -398,6 +414,22 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
         if (list->parsed()) {
             if (server.empty()) throw UsageError("list needs --server HOST:PORT");
             return list_datasets(server, out);
+        }
+        if (map_cmd->parsed()) {
+            if (server.empty() || dataset.empty() || fovea.empty()) {
+                throw UsageError("map needs --server HOST:PORT, --dataset NAME and --fovea LON,LAT");
+            }
+            const auto pos = parse_vec3(fovea + ",0", "--fovea");
+            if (pos[0] < -180 || pos[0] > 180 || pos[1] < -90 || pos[1] > 90) {
+                throw UsageError("--fovea '" + fovea + "': expected LON,LAT in degrees");
+            }
+            map_options.server = server;
+            map_options.dataset = dataset;
+            map_options.lon = pos[0];
+            map_options.lat = pos[1];
+            map_options.size_px = o.player.render.size > 0 ? o.player.render.size : 512;
+            map_options.out_dir = o.player.out_dir;
+            return run_map_command(map_options, out);
         }
         PlayerOptions options = resolve(o);
         if (replay_cmd->parsed()) return replay(replay_file, options, out, err);

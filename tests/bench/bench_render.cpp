@@ -15,20 +15,31 @@
 //                    pay it again whenever nodes arrive.
 // Thick rays and the straightforward method use both cores; VolPack is single-threaded.
 //
+// Frames are timed in steady state: the allocator is told to keep freed memory (mallopt, no
+// mmap, no trimming), so a buffer a renderer allocates every frame (the column image, the
+// straightforward method's full grid) is reused warm instead of page-faulting anew. On this
+// machine class a fresh mapping costs more than a whole thick-ray frame at 512³, and whether
+// glibc hands one out depends on what was freed before — noise, not the method.
+//
 // --plots DIR writes render_vs_rate.dat and render_vs_width.dat for scripts/plot-bench.sh;
 // --images DIR writes each renderer's picture of every measured case as PNG.
 
+#include <malloc.h>
+
 #include <algorithm>
 #include <chrono>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "client/io/image_io.hpp"
@@ -55,7 +66,7 @@ constexpr double rate_infinity = INFINITY;
 
 struct Options {
     int repetitions = 3;
-    int thick_repetitions = 9;  // thick frames are short: more of them steady the median
+    int thick_repetitions = 15;  // thick frames are short: more of them steady the median
     std::int64_t max_width = 512;
     std::optional<std::filesystem::path> plots, images;
 };
@@ -157,8 +168,9 @@ struct Row {
     std::uint64_t nodes = 0, super_voxels = 0, visits = 0;
     double octree_ms = 0, thick_ms = 0, straight_ms = 0;
     double volpack_ms = 0, volpack_classify_ms = 0;
-    double straight_error = 0;  ///< max channel difference, thick vs straightforward image
-    double volpack_error = 0;   ///< mean channel difference, thick vs VolPack image
+    double volpack_exhaustive_ms = 0;  ///< a VolPack frame without early ray termination
+    double straight_error = 0;         ///< max channel difference, thick vs straightforward image
+    double volpack_error = 0;          ///< mean channel difference, thick vs VolPack image
 };
 
 double max_difference(const client::Image& a, const client::Image& b) {
@@ -228,6 +240,12 @@ Row measure(const DataSet& d, double rate, const Options& opt) {
         for (int i = 0; i < opt.repetitions; ++i) times.push_back(vp.render());
         row.volpack_ms = median(times);
         volpack = vp.image();
+        // The same frame with early ray termination off, as thick rays have none: shows how
+        // much of VolPack's speed comes from stopping at 95 % opacity.
+        vp.set_max_ray_opacity(1.0);
+        times.clear();
+        for (int i = 0; i < opt.repetitions; ++i) times.push_back(vp.render());
+        row.volpack_exhaustive_ms = median(times);
     }
     row.volpack_error = mean_difference(thick, volpack);
 
@@ -270,16 +288,17 @@ void print_width_table(const std::vector<Row>& rows, double rate) {
         rate_text(rate).c_str(), image_size);
     std::printf(
         "| n | nodes | super-voxels | thick-ray visits | octree build ms | thick rays ms | "
-        "straightforward ms | VolPack frame ms | VolPack classify ms | straightforward / thick | "
-        "VolPack / thick |\n");
-    std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+        "straightforward ms | VolPack frame ms | VolPack frame, no early termination ms | "
+        "VolPack classify ms | straightforward / thick | VolPack / thick |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (const Row& r : rows) {
         std::printf(
-            "| %lld | %llu | %llu | %llu | %.1f | %.2f | %.0f | %.0f | %.0f | %.0f× | %.1f× |\n",
-            (long long)r.dims[0], (unsigned long long)r.nodes,
-            (unsigned long long)r.super_voxels, (unsigned long long)r.visits, r.octree_ms,
-            r.thick_ms, r.straight_ms, r.volpack_ms, r.volpack_classify_ms,
-            r.straight_ms / r.thick_ms, r.volpack_ms / r.thick_ms);
+            "| %lld | %llu | %llu | %llu | %.1f | %.2f | %.0f | %.0f | %.0f | %.0f | %.0f× | %.1f× "
+            "|\n",
+            (long long)r.dims[0], (unsigned long long)r.nodes, (unsigned long long)r.super_voxels,
+            (unsigned long long)r.visits, r.octree_ms, r.thick_ms, r.straight_ms, r.volpack_ms,
+            r.volpack_exhaustive_ms, r.volpack_classify_ms, r.straight_ms / r.thick_ms,
+            r.volpack_ms / r.thick_ms);
     }
 }
 
@@ -289,14 +308,17 @@ void print_comparison_table(const std::vector<Row>& rows) {
         "the thesis's comparison table)\n\n",
         image_size);
     std::printf(
-        "| data set | dims | rate | thick rays ms | straightforward ms | VolPack frame ms | VolPack "
-        "preprocessing ms | thick vs straightforward max Δ | thick vs VolPack mean Δ |\n");
-    std::printf("|---|---|---|---|---|---|---|---|---|\n");
+        "| data set | dims | rate | super-voxels | thick rays ms | straightforward ms | VolPack "
+        "frame "
+        "ms | VolPack frame, no early termination ms | VolPack preprocessing ms | thick vs "
+        "straightforward max Δ | thick vs VolPack mean Δ |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (const Row& r : rows) {
-        std::printf("| %s | %s | %s | %.2f | %.0f | %.0f | %.0f | %.1g | %.3f |\n",
+        std::printf("| %s | %s | %s | %llu | %.2f | %.0f | %.0f | %.0f | %.0f | %.1g | %.3f |\n",
                     r.dataset.c_str(), dims_text(r.dims).c_str(), rate_text(r.rate).c_str(),
-                    r.thick_ms, r.straight_ms, r.volpack_ms, r.volpack_classify_ms,
-                    r.straight_error, r.volpack_error);
+                    (unsigned long long)r.super_voxels, r.thick_ms, r.straight_ms, r.volpack_ms,
+                    r.volpack_exhaustive_ms, r.volpack_classify_ms, r.straight_error,
+                    r.volpack_error);
     }
 }
 
@@ -350,6 +372,29 @@ void write_plot_data(const std::filesystem::path& dir, const std::vector<Row>& r
     }
 }
 
+std::string first_line_of(const char* path, const std::string& key) {
+    std::ifstream f(path);
+    std::string line;
+    while (std::getline(f, line)) {
+        if (key.empty() || line.rfind(key, 0) == 0) {
+            const std::size_t colon = line.find(':');
+            return key.empty() || colon == std::string::npos ? line : line.substr(colon + 2);
+        }
+    }
+    return "?";
+}
+
+// Timings are only comparable on one machine in one state: say which, and how busy it was.
+void print_machine_note(const char* when) {
+    const std::time_t now = std::time(nullptr);
+    char date[32];
+    std::strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
+    std::printf("%s: %u cores, %s, %s, load average %s\n", when,
+                std::thread::hardware_concurrency(),
+                first_line_of("/proc/cpuinfo", "model name").c_str(), date,
+                first_line_of("/proc/loadavg", "").substr(0, 14).c_str());
+}
+
 Options parse_options(int argc, char** argv) {
     Options opt;
     for (int i = 1; i < argc; ++i) {
@@ -378,6 +423,9 @@ Options parse_options(int argc, char** argv) {
 int main(int argc, char** argv) {
     try {
         const Options opt = parse_options(argc, argv);
+        mallopt(M_MMAP_MAX, 0);
+        mallopt(M_TRIM_THRESHOLD, INT_MAX);
+        print_machine_note("machine at start");
         const std::string dir = FOVEA_DATASETS_DIR;
         std::vector<Row> rate_rows, width_rows, comparison_rows;
         // ch2 at rate 8 appears in two tables; measured once.
@@ -393,7 +441,8 @@ int main(int argc, char** argv) {
         for (const auto& [name, source] : std::vector<std::pair<std::string, std::string>>{
                  {"shepp-logan-256", "phantom:shepp-logan:256"}, {"ch2", dir + "/ch2.nii.gz"}}) {
             const DataSet d = load_data_set(name, source);
-            for (double rate : {1.0, 2.0, 4.0, 8.0, 16.0, 32.0}) rate_rows.push_back(row_of(d, rate));
+            for (double rate : {1.0, 2.0, 4.0, 8.0, 16.0, 32.0})
+                rate_rows.push_back(row_of(d, rate));
             if (name == "ch2") {
                 for (double rate : {rate_infinity, 8.0}) comparison_rows.push_back(row_of(d, rate));
             }
@@ -416,6 +465,8 @@ int main(int argc, char** argv) {
         print_width_table(width_rows, width_rate);
         print_comparison_table(comparison_rows);
         print_goals(width_rows);
+        std::printf("\n");
+        print_machine_note("machine at end");
         if (opt.plots) write_plot_data(*opt.plots, rate_rows, width_rows);
         return 0;
     } catch (const std::exception& e) {

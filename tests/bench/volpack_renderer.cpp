@@ -7,6 +7,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 namespace fovea::bench {
 namespace {
@@ -43,12 +44,17 @@ VolpackRenderer::VolpackRenderer(const common::Volume& volume,
 
     // VolPack's raw-voxel size argument is an int, in bytes.
     const std::int64_t count = volume.voxel_count();
-    if (count * std::int64_t(sizeof(Voxel)) > std::int64_t{0x7fffffff}) throw std::runtime_error("VolpackRenderer: volume too big");
+    if (count * std::int64_t(sizeof(Voxel)) > std::int64_t{0x7fffffff})
+        throw std::runtime_error("VolpackRenderer: volume too big");
     m_densities.resize(static_cast<std::size_t>(count));
-    static_assert(sizeof(Voxel) == 2);
     common::visit_samples(volume, [&](const auto& samples) {
+        using T = typename std::decay_t<decltype(samples)>::value_type;
         for (std::size_t i = 0; i < m_densities.size(); ++i) {
-            m_densities[i] = static_cast<Voxel>(density_of(double(samples[i])));
+            if constexpr (std::is_same_v<T, std::uint8_t>) {
+                m_densities[i] = samples[i];  // u8 densities are the samples themselves
+            } else {
+                m_densities[i] = static_cast<Voxel>(density_of(double(samples[i])));
+            }
         }
     });
 
@@ -66,6 +72,16 @@ VolpackRenderer::VolpackRenderer(const common::Volume& volume,
 
     m_context = vpCreateContext();
     if (m_context == nullptr) throw std::runtime_error("VolPack: vpCreateContext failed");
+    // A half-built context is VolPack's to free: the destructor does not run after a throw.
+    try {
+        configure(volume.spacing(), max_ray_opacity);
+    } catch (...) {
+        vpDestroyContext(m_context);
+        throw;
+    }
+}
+
+void VolpackRenderer::configure(const common::Vec3& sp, double max_ray_opacity) {
     check(vpSetVolumeSize(m_context, int(m_dims[0]), int(m_dims[1]), int(m_dims[2])),
           "vpSetVolumeSize");
     const int bytes = int(sizeof(Voxel));
@@ -74,26 +90,29 @@ VolpackRenderer::VolpackRenderer(const common::Volume& volume,
     check(vpSetRawVoxels(m_context, m_densities.data(), int(count) * bytes, bytes,
                          int(m_dims[0]) * bytes, int(m_dims[0] * m_dims[1]) * bytes),
           "vpSetRawVoxels");
-    check(vpSetClassifierTable(m_context, 0, density_field, m_opacity.data(),
-                               int(sizeof(m_opacity))),
-          "vpSetClassifierTable");
+    check(
+        vpSetClassifierTable(m_context, 0, density_field, m_opacity.data(), int(sizeof(m_opacity))),
+        "vpSetClassifierTable");
     // Only voxels of zero opacity are dropped from the run-length encoding: the picture stays
     // the transfer function's, and VolPack still skips the empty space around the object.
     check(vpSetd(m_context, VP_MIN_VOXEL_OPACITY, 0.0), "vpSetd(VP_MIN_VOXEL_OPACITY)");
     check(vpSetd(m_context, VP_MAX_RAY_OPACITY, max_ray_opacity), "vpSetd(VP_MAX_RAY_OPACITY)");
-    check(vpSetLookupShader(m_context, 3, 1, density_field, m_colour.data(),
-                            int(sizeof(m_colour)), 0, nullptr, 0),
+    check(vpSetLookupShader(m_context, 3, 1, density_field, m_colour.data(), int(sizeof(m_colour)),
+                            0, nullptr, 0),
           "vpSetLookupShader");
 
-    // Object coordinates put the volume in the unit cube, each axis scaled to [−½, ½]; the
-    // model matrix restores the physical proportions, the longest side staying 1.
-    const common::Vec3& sp = volume.spacing();
+    // VolPack's object coordinates fit the volume into the unit cube keeping its proportions in
+    // voxels (the most voxels span 1); the model matrix turns those into physical proportions,
+    // axis i scaled by spacing_i · n_max / extent_max (1 for isotropic voxels).
     const double ex = double(m_dims[0]) * sp[0], ey = double(m_dims[1]) * sp[1],
                  ez = double(m_dims[2]) * sp[2];
     const double longest = std::max({ex, ey, ez});
+    const double most = double(std::max({m_dims[0], m_dims[1], m_dims[2]}));
     check(vpCurrentMatrix(m_context, VP_MODEL), "vpCurrentMatrix(VP_MODEL)");
     check(vpIdentityMatrix(m_context), "vpIdentityMatrix");
-    check(vpScale(m_context, ex / longest, ey / longest, ez / longest), "vpScale");
+    check(
+        vpScale(m_context, sp[0] * most / longest, sp[1] * most / longest, sp[2] * most / longest),
+        "vpScale");
 
     // View +x: rays travel toward +x, up is +z, right is −y (view.hpp). VolPack's eye looks
     // down −z_eye, so x_eye = −y, y_eye = z and z_eye = −x, a proper rotation (det 1).
@@ -145,6 +164,10 @@ double VolpackRenderer::render() {
     const auto t0 = Clock::now();
     check(vpRenderClassifiedVolume(m_context), "vpRenderClassifiedVolume");
     return ms_since(t0);
+}
+
+void VolpackRenderer::set_max_ray_opacity(double max_ray_opacity) {
+    check(vpSetd(m_context, VP_MAX_RAY_OPACITY, max_ray_opacity), "vpSetd(VP_MAX_RAY_OPACITY)");
 }
 
 client::Image VolpackRenderer::image() const {

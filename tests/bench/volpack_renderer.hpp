@@ -4,7 +4,8 @@
 // benchmark (issue 4, thesis §2.3's comparison table).
 //
 // What "the same picture" takes:
-//   - one 8-bit density per voxel (held in a 16-bit field, as VolPack's shader wants): u8 samples as they are, other types mapped linearly from
+//   - one 8-bit density per voxel (held in a 16-bit field, as VolPack's shader wants): u8 samples
+//   as they are, other types mapped linearly from
 //     their value range onto 0..255, the transfer function sampled at the matching values;
 //   - opacity per voxel α = 1 − exp(−σ · spacing along the view), since VolPack composites one
 //     sample per voxel slice with no length of its own;
@@ -47,6 +48,8 @@ class VolpackRenderer {
     double classify();
     /// One frame from the classified volume (classify() first). Returns its wall time in ms.
     double render();
+    /// Changes the early-ray-termination threshold for the next frames (no reclassification).
+    void set_max_ray_opacity(double max_ray_opacity);
     /// The last frame as a linear float image, row 0 at the top.
     client::Image image() const;
 
@@ -55,11 +58,13 @@ class VolpackRenderer {
     double value_of(int density) const;
 
   private:
+    /// Describes the voxels, tables, view and image to the new context.
+    void configure(const common::Vec3& spacing, double max_ray_opacity);
     void check(int result, const char* what) const;
 
     _vp_context* m_context = nullptr;
     common::Dims3 m_dims{0, 0, 0};
-    double m_lo = 0, m_hi = 0;  // sample values mapped to densities 0 and 255
+    double m_lo = 0, m_hi = 0;               // sample values mapped to densities 0 and 255
     std::vector<std::uint16_t> m_densities;  // VolPack's raw voxels: one density each
     std::array<float, 256> m_opacity{};
     std::array<float, 3 * 256> m_colour{};

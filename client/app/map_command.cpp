@@ -1,0 +1,151 @@
+#include "client/app/map_command.hpp"
+
+#include <chrono>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <ostream>
+
+#include "client/map/map_drawing.hpp"
+#include "client/map/map_store.hpp"
+#include "client/net/connection.hpp"
+#include "common/geo/tile_pyramid.hpp"
+#include "common/util/errors.hpp"
+
+namespace fovea::client {
+
+using namespace fovea::common;
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+namespace {
+
+double ms_since(Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// Proper crossings among the lines, on a 1e-4-pixel integer grid with the exact integer test
+// of the tile pyramid (the tests judge with GEOS independently).
+std::size_t crossings(const map::PlanarMap& m) {
+    std::vector<std::vector<geo::GridPoint>> lines;
+    for (const auto& l : m.lines) {
+        std::vector<geo::GridPoint> g;
+        for (const auto& p : l) {
+            g.push_back({static_cast<std::int64_t>(std::llround((p.x + 1000) * 1e4)),
+                         static_cast<std::int64_t>(std::llround((p.y + 1000) * 1e4))});
+        }
+        lines.push_back(std::move(g));
+    }
+    return geo::count_crossings(lines);
+}
+
+std::size_t vertex_count(const map::PlanarMap& m) {
+    std::size_t n = 0;
+    for (const auto& l : m.lines) n += l.size();
+    return n;
+}
+
+}  // namespace
+
+std::string draw_map(const geo::MapData& data, const MapCommandOptions& o, double stream_ms_first,
+                     double stream_ms_done, std::size_t tiles) {
+    std::filesystem::create_directories(o.out_dir);
+    const auto t0 = Clock::now();
+    const auto filter = map::FeatureFilter::parse(o.layers, o.where);
+    const map::Fisheye fisheye({o.lon, o.lat}, o.distortion, o.extent_km, o.size_px);
+    map::ViewFigures figures;
+    const map::PlanarMap before = map::fisheye_view(data, filter, fisheye, 1.0, &figures);
+    const double view_ms = ms_since(t0);
+    const auto t1 = Clock::now();
+    map::SmoothingReport report;
+    const map::PlanarMap after = map::smooth_lines(before, o.smoothing, &report);
+    const double smooth_ms = ms_since(t1);
+
+    map::DrawStyle style;
+    style.size_px = o.size_px;
+    style.layer_width["states"] = 1.6;
+    style.layer_width["nation"] = 2.0;
+    for (const auto& [name, m] : {std::pair{"before", &before}, std::pair{"after", &after}}) {
+        map::write_png(*m, style, o.out_dir / (std::string(name) + ".png"));
+        map::write_svg(*m, style, o.out_dir / (std::string(name) + ".svg"));
+        map::write_lines_geojson(*m, o.out_dir / (std::string(name) + ".geojson"));
+    }
+    nlohmann::json j = {
+        {"dataset", o.dataset},
+        {"fovea", {o.lon, o.lat}},
+        {"distortion", o.distortion},
+        {"extent_km", o.extent_km},
+        {"gamma", o.smoothing.gamma},
+        {"features", figures.features},
+        {"arcs", figures.arcs},
+        {"lines", before.lines.size()},
+        {"regions", figures.regions},
+        {"tiles", tiles},
+        {"vertices_before", vertex_count(before)},
+        {"vertices_after", vertex_count(after)},
+        {"crossings_before", crossings(before)},
+        {"crossings_after", crossings(after)},
+        {"worst_area_change", report.worst_area_change},
+        {"energy", report.energy},
+        {"iterations", report.iterations},
+        {"replacements_tried", report.attempted},
+        {"replacements_kept", report.accepted},
+        {"times_ms",
+         {{"first_batch", stream_ms_first},
+          {"stream_done", stream_ms_done},
+          {"filter_fisheye", view_ms},
+          {"smoothing", smooth_ms},
+          {"pipeline", view_ms + smooth_ms}}}};
+    const std::string text = j.dump(2);
+    std::ofstream(o.out_dir / "map.json") << text << "\n";
+    return text;
+}
+
+int run_map_command(const MapCommandOptions& o, std::ostream& out) {
+    const auto [host, port] = parse_host_port(o.server);
+    const auto t0 = Clock::now();
+    auto c = Connection::connect(host, port, 5s);
+    c->send(proto::Hello{proto::protocol_version, proto::protocol_version, "fovea-client", ""});
+    auto expect = [&](auto tag) {
+        using T = decltype(tag);
+        proto::Message m = c->receive(30s);
+        if (const auto* e = std::get_if<proto::Error>(&m)) throw NetError(e->sentence, e->code);
+        if (!std::holds_alternative<T>(m)) {
+            throw NetError(std::string("unexpected ") + proto::message_type_name(proto::message_type(m)) +
+                           " from the server");
+        }
+        return std::get<T>(m);
+    };
+    expect(proto::Welcome{});
+    proto::Open open;
+    open.dataset = o.dataset;
+    open.fovea = {proto::FoveaKind::lon_lat, {o.lon, o.lat, 0}};
+    c->send(open);
+    map::MapStore store;
+    proto::Message first = c->receive(30s);
+    if (const auto* e = std::get_if<proto::Error>(&first)) throw NetError(e->sentence, e->code);
+    if (!std::holds_alternative<proto::MapOpened>(first)) {
+        throw UsageError("data set '" + o.dataset + "' is a volume: use fovea-client without 'map'");
+    }
+    store.open(std::get<proto::MapOpened>(first));
+    double first_ms = -1;
+    while (true) {
+        proto::Message m = c->receive(60s);
+        if (std::holds_alternative<proto::Done>(m)) break;
+        if (const auto* e = std::get_if<proto::Error>(&m)) throw NetError(e->sentence, e->code);
+        store.apply(std::get<proto::TileBatch>(m));
+        if (first_ms < 0) first_ms = ms_since(t0);
+    }
+    const double done_ms = ms_since(t0);
+    c->send(proto::Close{});
+    c->close();
+    const std::string report = draw_map(store.assemble(), o, first_ms, done_ms, store.tiles());
+    const auto j = nlohmann::json::parse(report);
+    out << "map " << o.dataset << ": " << j["features"] << " features, " << j["regions"]
+        << " regions, " << j["vertices_before"] << " → " << j["vertices_after"]
+        << " vertices, crossings " << j["crossings_before"] << " → " << j["crossings_after"]
+        << ", worst area change " << j["worst_area_change"] << ", written to "
+        << o.out_dir.string() << "\n";
+    return 0;
+}
+
+}  // namespace fovea::client

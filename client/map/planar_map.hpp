@@ -1,0 +1,44 @@
+#pragma once
+// PlanarMap: a map after the fisheye, in pixel coordinates (origin top-left, y down) — what
+// the line smoothing works on and the drawing draws (issue 5).
+//
+// Each shared border is one line, stored once; regions are cycles of line references. Line
+// end points are where borders meet: the smoothing never moves them.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace fovea::client::map {
+
+struct Point2 {
+    double x = 0;
+    double y = 0;
+    bool operator==(const Point2&) const = default;
+};
+
+using Polyline = std::vector<Point2>;
+
+struct LineRef {
+    std::uint32_t line = 0;
+    bool reversed = false;
+};
+
+/// A closed region: line references walked in order, ending where they start.
+struct Region {
+    std::string name;  ///< the feature's id or name, for reports
+    std::vector<LineRef> boundary;
+};
+
+struct PlanarMap {
+    std::vector<Polyline> lines;
+    std::vector<Region> regions;
+    /// Layer of each line (parallel to lines), for drawing styles.
+    std::vector<std::string> line_layers;
+};
+
+/// Signed area (shoelace, pixels²; positive counter-clockwise in y-down coordinates… the
+/// sign only matters relative to the same region) of a region's boundary.
+double region_area(const PlanarMap& map, const Region& region);
+
+}  // namespace fovea::client::map

@@ -1,0 +1,289 @@
+#include "proto/map_codec.hpp"
+
+#include <algorithm>
+
+#include "proto/byte_io.hpp"
+#include "proto/node_codec.hpp"
+
+namespace fovea::proto {
+
+using common::geo::ArcRef;
+using common::geo::Feature;
+using common::geo::GridPoint;
+
+namespace {
+
+void put_varint(std::vector<std::uint8_t>& out, std::uint64_t v) {
+    while (v >= 0x80) {
+        out.push_back(static_cast<std::uint8_t>(v | 0x80));
+        v >>= 7;
+    }
+    out.push_back(static_cast<std::uint8_t>(v));
+}
+
+std::uint64_t zigzag64(std::int64_t v) { return (std::uint64_t(v) << 1) ^ std::uint64_t(v >> 63); }
+std::int64_t unzigzag64(std::uint64_t z) { return std::int64_t(z >> 1) ^ -std::int64_t(z & 1); }
+
+void put_text(std::vector<std::uint8_t>& out, const std::string& s) {
+    put_varint(out, s.size());
+    out.insert(out.end(), s.begin(), s.end());
+}
+
+void put_refs(std::vector<std::uint8_t>& out, const std::vector<ArcRef>& refs) {
+    put_varint(out, refs.size());
+    for (const auto& r : refs) put_varint(out, (std::uint64_t(r.arc) << 1) | (r.reversed ? 1 : 0));
+}
+
+// A reader whose every count is checked against the bytes left, so no count can make it
+// allocate more than the input could describe.
+class Reader {
+  public:
+    Reader(std::span<const std::uint8_t> bytes, std::string* why) : m_in(bytes), m_why(why) {}
+
+    bool fail(const std::string& what) {
+        if (m_why && !m_failed) *m_why = what + " (at byte " + std::to_string(m_in.offset()) + ")";
+        m_failed = true;
+        return false;
+    }
+    bool varint(std::uint64_t& v, const char* field) {
+        if (!m_in.varint(v)) return fail(std::string(field) + ": truncated varint");
+        return true;
+    }
+    // A count of items each taking at least `min_bytes`.
+    bool count(std::uint64_t& n, const char* field, std::size_t min_bytes = 1) {
+        if (!varint(n, field)) return false;
+        if (n > m_in.remaining() / std::max<std::size_t>(1, min_bytes)) {
+            return fail(std::string(field) + ": " + std::to_string(n) + " is more than the rest holds");
+        }
+        return true;
+    }
+    bool text(std::string& s, const char* field) {
+        std::uint64_t n = 0;
+        if (!count(n, field)) return false;
+        std::span<const std::uint8_t> b;
+        m_in.bytes(static_cast<std::size_t>(n), b);
+        s.assign(b.begin(), b.end());
+        return true;
+    }
+    bool refs(std::vector<ArcRef>& out, std::size_t arcs, const char* field) {
+        std::uint64_t n = 0;
+        if (!count(n, field)) return false;
+        out.resize(static_cast<std::size_t>(n));
+        for (auto& r : out) {
+            std::uint64_t v = 0;
+            if (!varint(v, field)) return false;
+            if ((v >> 1) >= arcs) {
+                return fail(std::string(field) + ": arc " + std::to_string(v >> 1) +
+                            " out of range (" + std::to_string(arcs) + " arcs)");
+            }
+            r = {static_cast<std::uint32_t>(v >> 1), (v & 1) != 0};
+        }
+        return true;
+    }
+    bool done() {
+        if (m_failed) return false;
+        if (m_in.remaining() != 0) return fail(std::to_string(m_in.remaining()) + " bytes left over");
+        return true;
+    }
+
+  private:
+    ByteReader m_in;
+    std::string* m_why;
+    bool m_failed = false;
+};
+
+}  // namespace
+
+std::vector<std::uint8_t> encode_map_topology(const MapTopology& t, int zstd_level) {
+    std::vector<std::uint8_t> raw;
+    put_varint(raw, t.layers.size());
+    for (const auto& l : t.layers) put_text(raw, l);
+    put_varint(raw, t.arc_points.size());
+    for (auto n : t.arc_points) put_varint(raw, n);
+    put_varint(raw, t.features.size());
+    for (const Feature& f : t.features) {
+        const auto layer = std::find(t.layers.begin(), t.layers.end(), f.layer) - t.layers.begin();
+        put_varint(raw, static_cast<std::uint64_t>(layer));
+        put_text(raw, f.id);
+        put_varint(raw, f.properties.size());
+        for (const auto& [k, v] : f.properties) {
+            put_text(raw, k);
+            put_text(raw, v);
+        }
+        put_varint(raw, f.polygons.size());
+        for (const auto& p : f.polygons) {
+            put_varint(raw, p.rings.size());
+            for (const auto& r : p.rings) put_refs(raw, r.arcs);
+        }
+        put_varint(raw, f.lines.size());
+        for (const auto& l : f.lines) put_refs(raw, l);
+    }
+    return zstd_compress(raw, zstd_level);
+}
+
+DecodeStatus decode_map_topology(std::span<const std::uint8_t> payload, MapTopology& out,
+                                 std::string* why) {
+    std::vector<std::uint8_t> raw;
+    std::string zwhy;
+    const DecodeStatus z = zstd_decompress(payload, max_map_block_bytes, raw, &zwhy);
+    if (z != DecodeStatus::ok) {
+        if (why) *why = "MapOpened.topology: " + zwhy;
+        return z;
+    }
+    std::string local;
+    Reader r(raw, &local);
+    MapTopology t;
+    auto fail = [&] {
+        if (why) *why = "MapOpened.topology: " + local;
+        return DecodeStatus::malformed;
+    };
+    std::uint64_t n = 0;
+    if (!r.count(n, "layers")) return fail();
+    t.layers.resize(static_cast<std::size_t>(n));
+    for (auto& l : t.layers)
+        if (!r.text(l, "layer name")) return fail();
+    if (!r.count(n, "arcs")) return fail();
+    t.arc_points.resize(static_cast<std::size_t>(n));
+    for (auto& a : t.arc_points) {
+        std::uint64_t v = 0;
+        if (!r.varint(v, "arc points")) return fail();
+        if (v < 2 || v > (1u << 30)) {
+            r.fail("arc points: " + std::to_string(v) + " is not in 2..2^30");
+            return fail();
+        }
+        a = static_cast<std::uint32_t>(v);
+    }
+    if (!r.count(n, "features", 5)) return fail();
+    t.features.resize(static_cast<std::size_t>(n));
+    for (auto& f : t.features) {
+        std::uint64_t layer = 0;
+        if (!r.varint(layer, "feature layer")) return fail();
+        if (layer >= t.layers.size()) {
+            r.fail("feature layer " + std::to_string(layer) + " out of range");
+            return fail();
+        }
+        f.layer = t.layers[static_cast<std::size_t>(layer)];
+        if (!r.text(f.id, "feature id")) return fail();
+        std::uint64_t props = 0;
+        if (!r.count(props, "properties", 2)) return fail();
+        for (std::uint64_t i = 0; i < props; ++i) {
+            std::string k, v;
+            if (!r.text(k, "property key") || !r.text(v, "property value")) return fail();
+            f.properties[k] = v;
+        }
+        std::uint64_t polygons = 0;
+        if (!r.count(polygons, "polygons")) return fail();
+        f.polygons.resize(static_cast<std::size_t>(polygons));
+        for (auto& p : f.polygons) {
+            std::uint64_t rings = 0;
+            if (!r.count(rings, "rings")) return fail();
+            p.rings.resize(static_cast<std::size_t>(rings));
+            for (auto& ring : p.rings)
+                if (!r.refs(ring.arcs, t.arc_points.size(), "ring")) return fail();
+        }
+        std::uint64_t lines = 0;
+        if (!r.count(lines, "lines")) return fail();
+        f.lines.resize(static_cast<std::size_t>(lines));
+        for (auto& l : f.lines)
+            if (!r.refs(l, t.arc_points.size(), "line")) return fail();
+    }
+    if (!r.done()) return fail();
+    out = std::move(t);
+    return DecodeStatus::ok;
+}
+
+std::vector<std::uint8_t> encode_tiles(std::span<const TileContent> tiles, int zstd_level) {
+    std::vector<std::uint8_t> raw;
+    for (const auto& tile : tiles) {
+        raw.push_back(static_cast<std::uint8_t>(tile.key.zoom));
+        put_varint(raw, static_cast<std::uint64_t>(tile.key.x));
+        put_varint(raw, static_cast<std::uint64_t>(tile.key.y));
+        put_varint(raw, tile.runs.size());
+        for (const auto& run : tile.runs) {
+            put_varint(raw, run.arc);
+            put_varint(raw, run.vertices.size());
+            std::int64_t index = -1, x = 0, y = 0;
+            for (std::size_t i = 0; i < run.vertices.size(); ++i) {
+                put_varint(raw, static_cast<std::uint64_t>(run.vertices[i] - index));
+                put_varint(raw, zigzag64(run.points[i].x - x));
+                put_varint(raw, zigzag64(run.points[i].y - y));
+                index = run.vertices[i];
+                x = run.points[i].x;
+                y = run.points[i].y;
+            }
+        }
+    }
+    return zstd_compress(raw, zstd_level);
+}
+
+DecodeStatus decode_tiles(std::span<const std::uint8_t> payload, std::uint32_t expected_count,
+                          const MapTopology& topology, int zooms, std::int64_t extent_units,
+                          std::vector<TileContent>& out, std::string* why) {
+    std::vector<std::uint8_t> raw;
+    std::string zwhy;
+    const DecodeStatus z = zstd_decompress(payload, max_map_block_bytes, raw, &zwhy);
+    if (z != DecodeStatus::ok) {
+        if (why) *why = "TileBatch.payload: " + zwhy;
+        return z;
+    }
+    std::string local;
+    Reader r(raw, &local);
+    auto fail = [&] {
+        if (why) *why = "TileBatch.payload: " + local;
+        return DecodeStatus::malformed;
+    };
+    std::vector<TileContent> tiles(expected_count);
+    for (auto& tile : tiles) {
+        std::uint64_t zoom = 0, x = 0, y = 0, runs = 0;
+        // The zoom is one byte: read it as a varint below 128, which is the same byte.
+        if (!r.varint(zoom, "tile zoom") || !r.varint(x, "tile x") || !r.varint(y, "tile y")) {
+            return fail();
+        }
+        if (zoom >= std::uint64_t(zooms) || x >= (1ull << zoom) || y >= (1ull << zoom)) {
+            r.fail("tile (" + std::to_string(zoom) + "; " + std::to_string(x) + "," +
+                   std::to_string(y) + ") is outside the pyramid");
+            return fail();
+        }
+        tile.key = {int(zoom), std::int64_t(x), std::int64_t(y)};
+        if (!r.count(runs, "runs", 2)) return fail();
+        tile.runs.resize(static_cast<std::size_t>(runs));
+        for (auto& run : tile.runs) {
+            std::uint64_t arc = 0, n = 0;
+            if (!r.varint(arc, "run arc")) return fail();
+            if (arc >= topology.arc_points.size()) {
+                r.fail("run arc " + std::to_string(arc) + " out of range");
+                return fail();
+            }
+            run.arc = static_cast<std::uint32_t>(arc);
+            if (!r.count(n, "run vertices", 3)) return fail();
+            run.vertices.resize(static_cast<std::size_t>(n));
+            run.points.resize(static_cast<std::size_t>(n));
+            std::int64_t index = -1, px = 0, py = 0;
+            for (std::size_t i = 0; i < n; ++i) {
+                std::uint64_t di = 0, dx = 0, dy = 0;
+                if (!r.varint(di, "vertex") || !r.varint(dx, "vertex x") ||
+                    !r.varint(dy, "vertex y")) {
+                    return fail();
+                }
+                if (di == 0 || index + std::int64_t(di) >= topology.arc_points[run.arc]) {
+                    r.fail("vertex index of arc " + std::to_string(arc) + " out of order or range");
+                    return fail();
+                }
+                index += std::int64_t(di);
+                px += unzigzag64(dx);
+                py += unzigzag64(dy);
+                if (px < 0 || py < 0 || px >= extent_units || py >= extent_units) {
+                    r.fail("vertex of arc " + std::to_string(arc) + " outside the grid");
+                    return fail();
+                }
+                run.vertices[i] = static_cast<std::uint32_t>(index);
+                run.points[i] = {px, py};
+            }
+        }
+    }
+    if (!r.done()) return fail();
+    out = std::move(tiles);
+    return DecodeStatus::ok;
+}
+
+}  // namespace fovea::proto

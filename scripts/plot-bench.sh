@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# Plots the render benchmark (thesis Fig. 2.10 a and c) from the data bench_render writes:
+#   bench_render --plots DIR      writes DIR/render_vs_rate.dat and DIR/render_vs_width.dat
+#   scripts/plot-bench.sh [DIR] [OUT]
+# DIR defaults to out/bench, OUT to docs/figures; writes OUT/render_vs_rate.png and
+# OUT/render_vs_width.png (log-scale milliseconds, one line per method). Needs gnuplot.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+data="${1:-$root/out/bench}"
+out="${2:-$root/docs/figures}"
+for f in render_vs_rate.dat render_vs_width.dat; do
+    if [[ ! -f "$data/$f" ]]; then
+        echo "plot-bench.sh: $data/$f is missing; run bench_render --plots $data first" >&2
+        exit 1
+    fi
+done
+command -v gnuplot >/dev/null || { echo "plot-bench.sh: gnuplot not found (apt-get install gnuplot-nox)" >&2; exit 1; }
+mkdir -p "$out"
+
+# Colours follow the method, dash patterns the data set, in both figures.
+gnuplot <<EOF
+set terminal pngcairo size 900,700 enhanced font "sans,11"
+set logscale y 10
+set logscale x 2
+set format y "10^{%L}"
+set ylabel "render time per frame (ms)"
+set grid xtics ytics mytics
+set key below box maxrows 3
+set style line 1 lc rgb "#1f77b4" lw 2 pt 7
+set style line 2 lc rgb "#d62728" lw 2 pt 5
+set style line 3 lc rgb "#2ca02c" lw 2 pt 9
+set style line 4 lc rgb "#2ca02c" lw 1.5 pt 8 dt 3
+set style line 11 lc rgb "#1f77b4" lw 2 pt 6 dt 2
+set style line 12 lc rgb "#d62728" lw 2 pt 4 dt 2
+set style line 13 lc rgb "#2ca02c" lw 2 pt 8 dt 2
+
+set output "$out/render_vs_rate.png"
+set title "Fig. 2.10 a: render time against the rate r_0 (view +x, 512 px image)"
+set xlabel "rate r_0"
+set xrange [0.8:40]
+set xtics (1, 2, 4, 8, 16, 32)
+plot "$data/render_vs_rate.dat" index 0 using 1:2 with linespoints ls 1 title "thick rays, Shepp-Logan 256^3", \
+     ""                         index 0 using 1:3 with linespoints ls 2 title "straightforward, Shepp-Logan 256^3", \
+     ""                         index 0 using 1:4 with linespoints ls 3 title "VolPack frame, Shepp-Logan 256^3", \
+     ""                         index 1 using 1:2 with linespoints ls 11 title "thick rays, ch2", \
+     ""                         index 1 using 1:3 with linespoints ls 12 title "straightforward, ch2", \
+     ""                         index 1 using 1:4 with linespoints ls 13 title "VolPack frame, ch2"
+
+set output "$out/render_vs_width.png"
+set title "Fig. 2.10 c: render time against the data width n (Shepp-Logan n^3, r_0 = 8, view +x, 512 px image)"
+set xlabel "data width n (voxels per side)"
+set xrange [50:650]
+set xtics (64, 128, 256, 512)
+plot "$data/render_vs_width.dat" using 1:2 with linespoints ls 1 title "thick rays", \
+     ""                          using 1:3 with linespoints ls 2 title "straightforward", \
+     ""                          using 1:4 with linespoints ls 3 title "VolPack frame", \
+     ""                          using 1:5 with linespoints ls 4 title "VolPack preprocessing"
+EOF
+echo "wrote $out/render_vs_rate.png and $out/render_vs_width.png"
