@@ -17,7 +17,9 @@ TEST(Catalog, ScansTheFetchedDataSetsByName) {
     ASSERT_NE(c.find("ch2"), nullptr);
     EXPECT_EQ(c.find("ch2")->source, (test::datasets_dir() / "ch2.nii.gz").string());
     ASSERT_NE(c.find("brainsmall"), nullptr);
-    EXPECT_EQ(c.find("counties-10m"), nullptr) << "maps come with the map issue";
+    ASSERT_NE(c.find("counties-10m"), nullptr);
+    EXPECT_EQ(c.find("counties-10m")->kind, proto::DatasetKind::map);
+    EXPECT_EQ(c.find("ch2")->kind, proto::DatasetKind::volume);
     EXPECT_EQ(c.find("ch2.nii.gz"), nullptr);
 }
 
