@@ -36,7 +36,7 @@ find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 find_library(GEOGRAPHICLIB_LIBRARY GeographicLib REQUIRED)
-find_package(GEOS CONFIG)
+find_package(GEOS CONFIG REQUIRED)  # the tests' independent judge of crossings
 find_library(XXHASH_LIBRARY xxhash REQUIRED)
 find_package(CLI11 REQUIRED CONFIG)
 if(FOVEA_BUILD_TESTS)

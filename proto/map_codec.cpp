@@ -53,7 +53,8 @@ class Reader {
     bool count(std::uint64_t& n, const char* field, std::size_t min_bytes = 1) {
         if (!varint(n, field)) return false;
         if (n > m_in.remaining() / std::max<std::size_t>(1, min_bytes)) {
-            return fail(std::string(field) + ": " + std::to_string(n) + " is more than the rest holds");
+            return fail(std::string(field) + ": " + std::to_string(n) +
+                        " is more than the rest holds");
         }
         return true;
     }
@@ -82,7 +83,8 @@ class Reader {
     }
     bool done() {
         if (m_failed) return false;
-        if (m_in.remaining() != 0) return fail(std::to_string(m_in.remaining()) + " bytes left over");
+        if (m_in.remaining() != 0)
+            return fail(std::to_string(m_in.remaining()) + " bytes left over");
         return true;
     }
 

@@ -282,12 +282,12 @@ struct Error {
 /// The answer to Open for a map: the tile pyramid's frame and the map's topology (which arcs
 /// make which features), PROTOCOL.md §3.14 and §4.4.
 struct MapOpened {
-    double west = 0;      ///< the square extent's west edge, degrees of longitude
-    double south = 0;     ///< its south edge, degrees of latitude
-    double side_deg = 1;  ///< its side, degrees (> 0)
-    std::uint8_t zooms = 1;            ///< zoom levels 0 … zooms−1 (1..16)
-    std::uint32_t units_per_tile = 0;  ///< grid units across a finest-zoom tile (16..2^20)
-    std::uint32_t total_tiles = 0;     ///< tiles the full stream holds
+    double west = 0;                     ///< the square extent's west edge, degrees of longitude
+    double south = 0;                    ///< its south edge, degrees of latitude
+    double side_deg = 1;                 ///< its side, degrees (> 0)
+    std::uint8_t zooms = 1;              ///< zoom levels 0 … zooms−1 (1..16)
+    std::uint32_t units_per_tile = 0;    ///< grid units across a finest-zoom tile (16..2^20)
+    std::uint32_t total_tiles = 0;       ///< tiles the full stream holds
     std::vector<std::uint8_t> topology;  ///< zstd frame, PROTOCOL.md §4.4
     bool operator==(const MapOpened&) const = default;
 };

@@ -14,7 +14,10 @@ for f in render_vs_rate.dat render_vs_width.dat; do
         exit 1
     fi
 done
-command -v gnuplot >/dev/null || { echo "plot-bench.sh: gnuplot not found (apt-get install gnuplot-nox)" >&2; exit 1; }
+if ! command -v gnuplot >/dev/null; then
+    echo "plot-bench.sh: gnuplot not found (apt-get install gnuplot-nox)" >&2
+    exit 1
+fi
 mkdir -p "$out"
 
 # Colours follow the method, dash patterns the data set, in both figures.
@@ -39,21 +42,24 @@ set title "Fig. 2.10 a: render time against the rate r_0 (view +x, 512 px image)
 set xlabel "rate r_0"
 set xrange [0.8:40]
 set xtics (1, 2, 4, 8, 16, 32)
-plot "$data/render_vs_rate.dat" index 0 using 1:2 with linespoints ls 1 title "thick rays, Shepp-Logan 256^3", \
-     ""                         index 0 using 1:3 with linespoints ls 2 title "straightforward, Shepp-Logan 256^3", \
-     ""                         index 0 using 1:4 with linespoints ls 3 title "VolPack frame, Shepp-Logan 256^3", \
-     ""                         index 1 using 1:2 with linespoints ls 11 title "thick rays, ch2", \
-     ""                         index 1 using 1:3 with linespoints ls 12 title "straightforward, ch2", \
-     ""                         index 1 using 1:4 with linespoints ls 13 title "VolPack frame, ch2"
+rate="$data/render_vs_rate.dat"
+sl="Shepp-Logan 256^3"
+plot rate index 0 using 1:2 with linespoints ls 1 title "thick rays, ".sl, \
+     rate index 0 using 1:3 with linespoints ls 2 title "straightforward, ".sl, \
+     rate index 0 using 1:4 with linespoints ls 3 title "VolPack frame, ".sl, \
+     rate index 1 using 1:2 with linespoints ls 11 title "thick rays, ch2", \
+     rate index 1 using 1:3 with linespoints ls 12 title "straightforward, ch2", \
+     rate index 1 using 1:4 with linespoints ls 13 title "VolPack frame, ch2"
 
 set output "$out/render_vs_width.png"
-set title "Fig. 2.10 c: render time against the data width n (Shepp-Logan n^3, r_0 = 8, view +x, 512 px image)"
+set title "Fig. 2.10 c: render time against the data width n\\n(Shepp-Logan n^3, r_0 = 8, view +x, 512 px image)"
 set xlabel "data width n (voxels per side)"
 set xrange [50:650]
 set xtics (64, 128, 256, 512)
-plot "$data/render_vs_width.dat" using 1:2 with linespoints ls 1 title "thick rays", \
-     ""                          using 1:3 with linespoints ls 2 title "straightforward", \
-     ""                          using 1:4 with linespoints ls 3 title "VolPack frame", \
-     ""                          using 1:5 with linespoints ls 4 title "VolPack preprocessing"
+width="$data/render_vs_width.dat"
+plot width using 1:2 with linespoints ls 1 title "thick rays", \
+     width using 1:3 with linespoints ls 2 title "straightforward", \
+     width using 1:4 with linespoints ls 3 title "VolPack frame", \
+     width using 1:5 with linespoints ls 4 title "VolPack preprocessing"
 EOF
 echo "wrote $out/render_vs_rate.png and $out/render_vs_width.png"

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <set>
 
-#include "common/util/errors.hpp"
 #include "common/geo/map_data.hpp"
+#include "common/util/errors.hpp"
 #include "common/volume/volume_io.hpp"
 
 namespace fovea::server {

@@ -87,8 +87,7 @@ int main(int argc, char** argv) {
             throw std::runtime_error("no data set could be loaded");
         }
         log("serving " + std::to_string(context->volumes.size() + context->maps.size()) +
-            " data sets" +
-            (config.token.empty() ? "" : " (token required)"));
+            " data sets" + (config.token.empty() ? "" : " (token required)"));
         Server server(context);
         server.listen();
         server.run(/*handle_signals=*/true);

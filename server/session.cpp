@@ -289,9 +289,13 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
             // A map's "dims" are its finest zoom's tiles per side; its levels are the zooms.
             const std::int64_t tiles = std::int64_t{1} << (p.zooms() - 1);
             const double tile_deg = p.side_deg() / double(tiles);
-            list.datasets.push_back({entry.name, proto::DatasetKind::map, {tiles, tiles, 1},
-                                     ScalarType::u8, {tile_deg, tile_deg, 1},
-                                     static_cast<std::uint8_t>(p.zooms()), 0,
+            list.datasets.push_back({entry.name,
+                                     proto::DatasetKind::map,
+                                     {tiles, tiles, 1},
+                                     ScalarType::u8,
+                                     {tile_deg, tile_deg, 1},
+                                     static_cast<std::uint8_t>(p.zooms()),
+                                     0,
                                      double(it->second->topology().features.size())});
         }
         send(list);
@@ -390,7 +394,8 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         const double lon = spec.value[0], lat = spec.value[1];
         if (spec.kind != proto::FoveaKind::lon_lat || lon < -180 || lon > 180 || lat < -90 ||
             lat > 90) {
-            fail(proto::ErrorCode::bad_fovea, "a map's fovea is a longitude and latitude in degrees");
+            fail(proto::ErrorCode::bad_fovea,
+                 "a map's fovea is a longitude and latitude in degrees");
             return std::nullopt;
         }
         return map.pyramid().fovea_point({lon, lat});
@@ -403,16 +408,15 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         stream.dataset = open.dataset;
         stream.map = map;
         const std::uint64_t server_cap = m_context->config.bandwidth_bps;
-        stream.bandwidth_bps = server_cap == 0 ? open.bandwidth_bps
-                               : open.bandwidth_bps == 0
-                                   ? server_cap
-                                   : std::min(server_cap, open.bandwidth_bps);
+        stream.bandwidth_bps = server_cap == 0           ? open.bandwidth_bps
+                               : open.bandwidth_bps == 0 ? server_cap
+                                                         : std::min(server_cap, open.bandwidth_bps);
         const double stop =
             open.stop_rate > 0 ? open.stop_rate : std::numeric_limits<double>::infinity();
         stream.tiles.emplace(map->pyramid().level_grid(), *fovea, stop);
         m_stream = std::move(stream);
-        log("session " + std::to_string(m_id) + " (" + m_client + ") opened map " +
-            open.dataset + " at " + std::to_string(open.fovea.value[0]) + "," +
+        log("session " + std::to_string(m_id) + " (" + m_client + ") opened map " + open.dataset +
+            " at " + std::to_string(open.fovea.value[0]) + "," +
             std::to_string(open.fovea.value[1]));
         send(map->opened());
     }
@@ -530,7 +534,8 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         if (tiles.empty()) {
             // Only empty tiles were left: the stream is complete.
             s.done_sent = true;
-            proto::append_message(frame, proto::Done{m_figures.nodes, std::uint32_t(s.complete_rate())});
+            proto::append_message(frame,
+                                  proto::Done{m_figures.nodes, std::uint32_t(s.complete_rate())});
             return frame;
         }
         proto::TileBatch batch;

@@ -5,8 +5,9 @@ include(GoogleTest)
 
 set(FOVEA_DATASETS_DIR "${PROJECT_SOURCE_DIR}/datasets" CACHE PATH "Fetched real data sets")
 
-add_library(fovea_test_support STATIC support/test_support.cpp support/server_process.cpp)
-target_link_libraries(fovea_test_support PUBLIC fovea::common GTest::gtest)
+add_library(fovea_test_support STATIC support/test_support.cpp support/server_process.cpp
+            support/geos_judge.cpp)
+target_link_libraries(fovea_test_support PUBLIC fovea::common GTest::gtest PRIVATE GEOS::geos_c)
 target_compile_definitions(fovea_test_support PUBLIC
   FOVEA_DATASETS_DIR="${FOVEA_DATASETS_DIR}"
   FOVEA_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
@@ -59,6 +60,8 @@ fovea_add_test(test_azimuthal     common/test_azimuthal.cpp     LABELS unit LIBS
 fovea_add_test(test_tile_pyramid  common/test_tile_pyramid.cpp  LABELS unit)
 fovea_add_test(test_map_codec     proto/test_map_codec.cpp      LABELS unit LIBS fovea::proto)
 fovea_add_test(test_fisheye       client/test_fisheye.cpp       LABELS unit LIBS fovea::client)
+fovea_add_test(test_line_smoothing client/test_line_smoothing.cpp LABELS unit
+               LIBS fovea::client GEOS::geos_c)
 fovea_add_test(test_map_drawing   client/test_map_drawing.cpp   LABELS unit
                LIBS fovea::client PkgConfig::CAIRO nlohmann_json::nlohmann_json)
 
@@ -72,6 +75,12 @@ fovea_add_test(test_map_streaming integration/test_map_streaming.cpp LABELS inte
                LIBS fovea::client)
 target_compile_definitions(test_map_streaming PRIVATE FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>")
 add_dependencies(test_map_streaming fovea-server)
+
+fovea_add_test(test_map_pipeline  integration/test_map_pipeline.cpp LABELS integration
+               LIBS fovea::client nlohmann_json::nlohmann_json)
+target_compile_definitions(test_map_pipeline PRIVATE
+  FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
+add_dependencies(test_map_pipeline fovea-server fovea-client)
 
 fovea_add_test(test_headless_client integration/test_headless_client.cpp LABELS integration
                LIBS fovea::client nlohmann_json::nlohmann_json)

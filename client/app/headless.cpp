@@ -12,9 +12,9 @@
 #include "client/io/recording_file.hpp"
 #include "client/net/connection.hpp"
 #include "common/foveal/fovea.hpp"
+#include "common/util/bandwidth.hpp"
 #include "common/util/errors.hpp"
 #include "proto/recording.hpp"
-#include "common/util/bandwidth.hpp"
 
 namespace fovea::client {
 
@@ -44,9 +44,12 @@ std::chrono::milliseconds parse_duration(const std::string& text) {
     }
     const std::string unit = text.substr(std::min(used, text.size()));
     double ms = v;
-    if (unit == "s") ms = v * 1000;
-    else if (unit != "ms" && !unit.empty()) v = -1;
-    if (!(v > 0)) throw UsageError("--every '" + text + "': expected a duration like 100ms or 0.5s");
+    if (unit == "s")
+        ms = v * 1000;
+    else if (unit != "ms" && !unit.empty())
+        v = -1;
+    if (!(v > 0))
+        throw UsageError("--every '" + text + "': expected a duration like 100ms or 0.5s");
     return std::chrono::milliseconds(std::max<long long>(1, std::llround(ms)));
 }
 
@@ -229,8 +232,8 @@ int replay(const std::string& file, PlayerOptions options, std::ostream& out, st
             throw FormatError(file + ": record at byte " + std::to_string(reader.offset()) + ": " +
                               why);
         }
-        player.feed({t, sent, std::move(message), proto::frame_header_bytes +
-                                                      record.frame.payload.size()});
+        player.feed(
+            {t, sent, std::move(message), proto::frame_header_bytes + record.frame.payload.size()});
         last_t = t;
     }
     player.finish(last_t);
@@ -298,8 +301,8 @@ int stream(const std::string& server, const std::string& dataset, const std::str
                 continue;
             }
             try {
-                const Position3 v = checked_voxel(parse_voxel(line.substr(6), "fovea"), dims,
-                                                  "fovea");
+                const Position3 v =
+                    checked_voxel(parse_voxel(line.substr(6), "fovea"), dims, "fovea");
                 std::lock_guard lock(ch.mutex);
                 if (ch.ended) break;
                 ch.to_send.push_back(proto::SetFovea{voxel_spec(v)});
@@ -364,8 +367,9 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     app.add_option("--dataset", dataset, "data set name (see list)");
     app.add_option("--fovea", fovea, "fovea voxel i,j,k");
     app.add_option("--view", o.view, "+x, -x, +y, -y, +z or -z (default +x)");
-    app.add_option("--size", o.player.render.size, "longer image side in pixels (default: one "
-                                                   "pixel per voxel column)");
+    app.add_option("--size", o.player.render.size,
+                   "longer image side in pixels (default: one "
+                   "pixel per voxel column)");
     app.add_option("--tf", o.player.tf, "transfer function preset or ParaView JSON file");
     app.add_option("--opacity-unit", o.player.opacity_unit,
                    "length of material a point's opacity refers to (default: smallest spacing)");
@@ -392,14 +396,16 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     std::string map_extent;
     map_cmd->add_option("--d", map_options.distortion, "fisheye distortion factor (default 3)")
         ->check(CLI::Range(0.0, 100.0));
-    map_cmd->add_option("--gamma", map_options.smoothing.gamma,
-                        "largest relative area change of a region (default 0.01)")
+    map_cmd
+        ->add_option("--gamma", map_options.smoothing.gamma,
+                     "largest relative area change of a region (default 0.01)")
         ->check(CLI::Range(1e-9, 0.5));
     map_cmd->add_option("--layers", map_options.layers, "layers to keep, comma-separated");
     map_cmd->add_option("--where", map_options.where,
                         "features to keep: KEY=V, KEY^=PREFIX or KEY!=V, comma-separated");
-    map_cmd->add_option("--extent-km", map_options.extent_km,
-                        "ground radius shown in the window's circle (default 150)")
+    map_cmd
+        ->add_option("--extent-km", map_options.extent_km,
+                     "ground radius shown in the window's circle (default 150)")
         ->check(CLI::Range(0.001, 20000.0));
     CLI::App* replay_cmd = app.add_subcommand("replay", "render a recording, no server needed");
     replay_cmd->add_option("file", replay_file, "the .fvs recording")->required();
@@ -417,7 +423,8 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
         }
         if (map_cmd->parsed()) {
             if (server.empty() || dataset.empty() || fovea.empty()) {
-                throw UsageError("map needs --server HOST:PORT, --dataset NAME and --fovea LON,LAT");
+                throw UsageError(
+                    "map needs --server HOST:PORT, --dataset NAME and --fovea LON,LAT");
             }
             const auto pos = parse_vec3(fovea + ",0", "--fovea");
             if (pos[0] < -180 || pos[0] > 180 || pos[1] < -90 || pos[1] > 90) {
@@ -434,7 +441,8 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
         PlayerOptions options = resolve(o);
         if (replay_cmd->parsed()) return replay(replay_file, options, out, err);
         if (server.empty() || dataset.empty() || fovea.empty()) {
-            throw UsageError("streaming needs --server HOST:PORT, --dataset NAME and --fovea i,j,k");
+            throw UsageError(
+                "streaming needs --server HOST:PORT, --dataset NAME and --fovea i,j,k");
         }
         const Until until = parse_until(until_text);
         const std::uint64_t bps = bandwidth.empty() ? 0 : parse_bandwidth_bps(bandwidth);

@@ -69,32 +69,31 @@ std::string draw_map(const geo::MapData& data, const MapCommandOptions& o, doubl
         map::write_svg(*m, style, o.out_dir / (std::string(name) + ".svg"));
         map::write_lines_geojson(*m, o.out_dir / (std::string(name) + ".geojson"));
     }
-    nlohmann::json j = {
-        {"dataset", o.dataset},
-        {"fovea", {o.lon, o.lat}},
-        {"distortion", o.distortion},
-        {"extent_km", o.extent_km},
-        {"gamma", o.smoothing.gamma},
-        {"features", figures.features},
-        {"arcs", figures.arcs},
-        {"lines", before.lines.size()},
-        {"regions", figures.regions},
-        {"tiles", tiles},
-        {"vertices_before", vertex_count(before)},
-        {"vertices_after", vertex_count(after)},
-        {"crossings_before", crossings(before)},
-        {"crossings_after", crossings(after)},
-        {"worst_area_change", report.worst_area_change},
-        {"energy", report.energy},
-        {"iterations", report.iterations},
-        {"replacements_tried", report.attempted},
-        {"replacements_kept", report.accepted},
-        {"times_ms",
-         {{"first_batch", stream_ms_first},
-          {"stream_done", stream_ms_done},
-          {"filter_fisheye", view_ms},
-          {"smoothing", smooth_ms},
-          {"pipeline", view_ms + smooth_ms}}}};
+    nlohmann::json j = {{"dataset", o.dataset},
+                        {"fovea", {o.lon, o.lat}},
+                        {"distortion", o.distortion},
+                        {"extent_km", o.extent_km},
+                        {"gamma", o.smoothing.gamma},
+                        {"features", figures.features},
+                        {"arcs", figures.arcs},
+                        {"lines", before.lines.size()},
+                        {"regions", figures.regions},
+                        {"tiles", tiles},
+                        {"vertices_before", vertex_count(before)},
+                        {"vertices_after", vertex_count(after)},
+                        {"crossings_before", crossings(before)},
+                        {"crossings_after", crossings(after)},
+                        {"worst_area_change", report.worst_area_change},
+                        {"energy", report.energy},
+                        {"iterations", report.iterations},
+                        {"replacements_tried", report.attempted},
+                        {"replacements_kept", report.accepted},
+                        {"times_ms",
+                         {{"first_batch", stream_ms_first},
+                          {"stream_done", stream_ms_done},
+                          {"filter_fisheye", view_ms},
+                          {"smoothing", smooth_ms},
+                          {"pipeline", view_ms + smooth_ms}}}};
     const std::string text = j.dump(2);
     std::ofstream(o.out_dir / "map.json") << text << "\n";
     return text;
@@ -110,8 +109,8 @@ int run_map_command(const MapCommandOptions& o, std::ostream& out) {
         proto::Message m = c->receive(30s);
         if (const auto* e = std::get_if<proto::Error>(&m)) throw NetError(e->sentence, e->code);
         if (!std::holds_alternative<T>(m)) {
-            throw NetError(std::string("unexpected ") + proto::message_type_name(proto::message_type(m)) +
-                           " from the server");
+            throw NetError(std::string("unexpected ") +
+                           proto::message_type_name(proto::message_type(m)) + " from the server");
         }
         return std::get<T>(m);
     };
@@ -124,7 +123,8 @@ int run_map_command(const MapCommandOptions& o, std::ostream& out) {
     proto::Message first = c->receive(30s);
     if (const auto* e = std::get_if<proto::Error>(&first)) throw NetError(e->sentence, e->code);
     if (!std::holds_alternative<proto::MapOpened>(first)) {
-        throw UsageError("data set '" + o.dataset + "' is a volume: use fovea-client without 'map'");
+        throw UsageError("data set '" + o.dataset +
+                         "' is a volume: use fovea-client without 'map'");
     }
     store.open(std::get<proto::MapOpened>(first));
     double first_ms = -1;
@@ -143,8 +143,8 @@ int run_map_command(const MapCommandOptions& o, std::ostream& out) {
     out << "map " << o.dataset << ": " << j["features"] << " features, " << j["regions"]
         << " regions, " << j["vertices_before"] << " → " << j["vertices_after"]
         << " vertices, crossings " << j["crossings_before"] << " → " << j["crossings_after"]
-        << ", worst area change " << j["worst_area_change"] << ", written to "
-        << o.out_dir.string() << "\n";
+        << ", worst area change " << j["worst_area_change"] << ", written to " << o.out_dir.string()
+        << "\n";
     return 0;
 }
 

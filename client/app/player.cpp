@@ -23,9 +23,12 @@ RendererKind parse_renderer(const std::string& text) {
 
 std::string to_string(RendererKind kind) {
     switch (kind) {
-        case RendererKind::thick: return "thick";
-        case RendererKind::straightforward: return "straightforward";
-        case RendererKind::leaves: return "leaves";
+        case RendererKind::thick:
+            return "thick";
+        case RendererKind::straightforward:
+            return "straightforward";
+        case RendererKind::leaves:
+            return "leaves";
     }
     return "?";
 }
@@ -36,38 +39,41 @@ Player::Player(PlayerOptions options) : m_options(std::move(options)) {
 
 void Player::feed(const Arrival& a) {
     if (!a.sent) m_wire_bytes += a.wire_bytes;
-    std::visit([&](const auto& m) {
-        using M = std::decay_t<decltype(m)>;
-        if constexpr (std::is_same_v<M, proto::Open>) {
-            if (a.sent) {
-                m_fovea = fovea_from_voxel({std::int64_t(m.fovea.value[0]),
-                                            std::int64_t(m.fovea.value[1]),
-                                            std::int64_t(m.fovea.value[2])});
+    std::visit(
+        [&](const auto& m) {
+            using M = std::decay_t<decltype(m)>;
+            if constexpr (std::is_same_v<M, proto::Open>) {
+                if (a.sent) {
+                    m_fovea = fovea_from_voxel({std::int64_t(m.fovea.value[0]),
+                                                std::int64_t(m.fovea.value[1]),
+                                                std::int64_t(m.fovea.value[2])});
+                }
+            } else if constexpr (std::is_same_v<M, proto::SetFovea>) {
+                if (a.sent) {
+                    m_fovea = fovea_from_voxel({std::int64_t(m.fovea.value[0]),
+                                                std::int64_t(m.fovea.value[1]),
+                                                std::int64_t(m.fovea.value[2])});
+                    m_changed = m_changed || m_options.render.emphasis.any();
+                }
+            } else if constexpr (std::is_same_v<M, proto::Opened>) {
+                m_store.open(m);
+                const Vec3& s = m.spacing;
+                const double unit = m_options.opacity_unit > 0 ? m_options.opacity_unit
+                                                               : std::min({s[0], s[1], s[2]});
+                const auto tf =
+                    TransferFunction::from_spec(m_options.tf, m.value_min, m.value_max, unit);
+                m_tf.emplace(tf, m.value_min, m.value_max, m.type != ScalarType::f32);
+                m_changed = true;
+            } else if constexpr (std::is_same_v<M, proto::NodeBatch>) {
+                if (!m_store.is_open()) throw FormatError("NodeBatch before Opened");
+                if (m_store.apply(m) > 0) m_changed = true;
+            } else if constexpr (std::is_same_v<M, proto::Done>) {
+                m_done = true;
+            } else if constexpr (std::is_same_v<M, proto::Error>) {
+                if (!a.sent) m_error = m;
             }
-        } else if constexpr (std::is_same_v<M, proto::SetFovea>) {
-            if (a.sent) {
-                m_fovea = fovea_from_voxel({std::int64_t(m.fovea.value[0]),
-                                            std::int64_t(m.fovea.value[1]),
-                                            std::int64_t(m.fovea.value[2])});
-                m_changed = m_changed || m_options.render.emphasis.any();
-            }
-        } else if constexpr (std::is_same_v<M, proto::Opened>) {
-            m_store.open(m);
-            const Vec3& s = m.spacing;
-            const double unit = m_options.opacity_unit > 0 ? m_options.opacity_unit
-                                                           : std::min({s[0], s[1], s[2]});
-            const auto tf = TransferFunction::from_spec(m_options.tf, m.value_min, m.value_max, unit);
-            m_tf.emplace(tf, m.value_min, m.value_max, m.type != ScalarType::f32);
-            m_changed = true;
-        } else if constexpr (std::is_same_v<M, proto::NodeBatch>) {
-            if (!m_store.is_open()) throw FormatError("NodeBatch before Opened");
-            if (m_store.apply(m) > 0) m_changed = true;
-        } else if constexpr (std::is_same_v<M, proto::Done>) {
-            m_done = true;
-        } else if constexpr (std::is_same_v<M, proto::Error>) {
-            if (!a.sent) m_error = m;
-        }
-    }, a.message);
+        },
+        a.message);
 }
 
 Image Player::render(RenderStats& stats) {

@@ -11,10 +11,9 @@
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "client/render/transfer_function.hpp"
 #include "client/render/view.hpp"
@@ -32,8 +31,8 @@ struct PlayerOptions {
     std::string format = "png";  ///< "png" or "exr"
     RenderSettings render;
     RendererKind renderer = RendererKind::thick;
-    std::string tf = "mri-brain";  ///< preset name or ParaView JSON file
-    double opacity_unit = 0;       ///< 0: the smallest voxel spacing
+    std::string tf = "mri-brain";       ///< preset name or ParaView JSON file
+    double opacity_unit = 0;            ///< 0: the smallest voxel spacing
     std::filesystem::path save_volume;  ///< empty: none
     std::chrono::milliseconds every{100};
     bool write_frames = true;  ///< false: only final.png (and frames.json)
@@ -49,7 +48,7 @@ struct Arrival {
 
 /// Thread safety: none; the rendering thread owns it.
 class Player {
-public:
+  public:
     explicit Player(PlayerOptions options);
 
     /// Applies one message. Throws common::FormatError for a malformed batch or header.
@@ -71,7 +70,7 @@ public:
     /// The last image rendered.
     const Image& last_image() const { return m_last; }
 
-private:
+  private:
     Image render(RenderStats& stats);
     void write_frame(const std::string& name, std::uint64_t t_us);
 

@@ -27,7 +27,8 @@ void RecordingFile::append(std::uint64_t time_us, bool sent, std::span<const std
 std::vector<std::uint8_t> read_recording_file(const std::filesystem::path& path) {
     std::error_code ec;
     const auto size = std::filesystem::file_size(path, ec);
-    if (ec) throw common::FormatError(path.string() + ": cannot read the recording: " + ec.message());
+    if (ec)
+        throw common::FormatError(path.string() + ": cannot read the recording: " + ec.message());
     if (size > (std::uint64_t{4} << 30)) {
         throw common::FormatError(path.string() + ": larger than 4 GiB, not a recording to replay");
     }

@@ -16,14 +16,14 @@ constexpr std::uint64_t recording_sent_flag = std::uint64_t{1} << 63;
 
 /// Appends records to a new recording file. Thread safety: one writer.
 class RecordingFile {
-public:
+  public:
     /// Creates (truncates) the file and writes the header; throws common::FormatError naming it.
     RecordingFile(const std::filesystem::path& path, std::uint64_t start_unix_us);
     /// Appends one record and flushes, so a crash loses at most the record being written.
     void append(std::uint64_t time_us, bool sent, std::span<const std::uint8_t> frame);
     const std::filesystem::path& path() const { return m_path; }
 
-private:
+  private:
     std::filesystem::path m_path;
     std::ofstream m_out;
     std::vector<std::uint8_t> m_buffer;

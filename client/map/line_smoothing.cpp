@@ -243,9 +243,8 @@ class OriginalIndex {
                    double& best) const {
         const Entry* begin = m_entries.data() + m_start[c];
         const Entry* end = m_entries.data() + m_start[c + 1];
-        const Entry* it = std::lower_bound(begin, end, line, [](const Entry& e, std::uint32_t l) {
-            return e.line < l;
-        });
+        const Entry* it = std::lower_bound(
+            begin, end, line, [](const Entry& e, std::uint32_t l) { return e.line < l; });
         for (; it != end && it->line == line; ++it)
             best = std::min(best, distance2_to_segment(p, orig[it->seg], orig[it->seg + 1]));
     }
@@ -381,7 +380,7 @@ class Smoother {
         bool moving = false;
         std::uint32_t before = none, first = none, last = none, after = none;
         Point2 in, out;
-        std::vector<Point2> inner_old;   ///< in, the inside vertices, out
+        std::vector<Point2> inner_old;    ///< in, the inside vertices, out
         std::vector<std::uint32_t> segs;  ///< segment ids (start vertices) it covers
         double energy_old = 0;            ///< energy of before..after as they are
     };
@@ -491,16 +490,14 @@ class Smoother {
         const Vertex& a = m_v[piece.after];
         double e = 0;
         if (b.prev != none)
-            e += vertex_energy(m_v[b.prev].p, b.p, mid.empty() ? a.p : mid.front(), b.d2,
-                               m_params);
+            e += vertex_energy(m_v[b.prev].p, b.p, mid.empty() ? a.p : mid.front(), b.d2, m_params);
         for (std::size_t i = 0; i < mid.size(); ++i) {
             const Point2 prev = i == 0 ? b.p : mid[i - 1];
             const Point2 next = i + 1 == mid.size() ? a.p : mid[i + 1];
             e += vertex_energy(prev, mid[i], next, mid_d2[i], m_params);
         }
         if (a.next != none)
-            e += vertex_energy(mid.empty() ? b.p : mid.back(), a.p, m_v[a.next].p, a.d2,
-                               m_params);
+            e += vertex_energy(mid.empty() ? b.p : mid.back(), a.p, m_v[a.next].p, a.d2, m_params);
         return e;
     }
 
@@ -558,12 +555,13 @@ class Smoother {
         for (int i = -1; i < na; ++i)
             for (int j = -1; j < nb; ++j) {
                 if (i < 0 && j < 0) continue;
-                const double d = (i >= 0 ? candidates[0][i].delta : 0) +
-                                 (j >= 0 ? candidates[1][j].delta : 0);
+                const double d =
+                    (i >= 0 ? candidates[0][i].delta : 0) + (j >= 0 ? candidates[1][j].delta : 0);
                 if (d < 0) combos.push_back({d, i, j});
             }
-        std::stable_sort(combos.begin(), combos.end(),
-                         [](const Combination& x, const Combination& y) { return x.delta < y.delta; });
+        std::stable_sort(
+            combos.begin(), combos.end(),
+            [](const Combination& x, const Combination& y) { return x.delta < y.delta; });
         if (combos.size() > max_combinations) combos.resize(max_combinations);
 
         for (const Combination& combo : combos) {
@@ -575,8 +573,8 @@ class Smoother {
             std::uint32_t resume = centre;
             for (std::size_t i = 0; i < pieces.size(); ++i) {
                 if (chosen[i] == nullptr) continue;
-                const bool holds_centre = m_v[centre].line == pieces[i].line &&
-                                          contains_vertex(pieces[i], centre);
+                const bool holds_centre =
+                    m_v[centre].line == pieces[i].line && contains_vertex(pieces[i], centre);
                 const std::uint32_t end = apply(c, pieces[i], *chosen[i]);
                 if (holds_centre) resume = end;
             }
@@ -691,8 +689,7 @@ class Smoother {
         piece.in = lerp(pb, pf, std::clamp(t0, 0.0, 1.0));
         if (!circle_params(pl, pa, c, t0, t1)) return false;
         piece.out = lerp(pl, pa, std::clamp(t1, 0.0, 1.0));
-        if (dist(piece.in, pb) < min_outer_px || dist(piece.out, pa) < min_outer_px)
-            return false;
+        if (dist(piece.in, pb) < min_outer_px || dist(piece.out, pa) < min_outer_px) return false;
         piece.inner_old.push_back(piece.in);
         piece.segs.push_back(piece.before);
         std::vector<Point2> mid;
@@ -726,8 +723,7 @@ class Smoother {
         auto fresh = [&](std::uint32_t v) { return v != none && m_v[v].stamp >= since; };
         for (const Piece& piece : pieces) {
             const std::uint32_t before = piece.before, after = piece.after;
-            if (fresh(before) || fresh(after) || fresh(m_v[before].prev) ||
-                fresh(m_v[after].next))
+            if (fresh(before) || fresh(after) || fresh(m_v[before].prev) || fresh(m_v[after].next))
                 return true;
             if (piece.moving)
                 for (std::uint32_t u = piece.first;; u = m_v[u].next) {
@@ -753,8 +749,8 @@ class Smoother {
         return true;
     }
 
-    // The unit tangent at the far end of about r of arc from vertex v, walking prev (back) or
-    // next: a direction that follows the line's course rather than its last jag.
+    // The vertex about r of arc from v, walking back (prev) or forward (next): the direction
+    // from it follows the line's course rather than its last jag.
     Point2 course_point(std::uint32_t v, bool back) const {
         double s = 0;
         std::uint32_t u = v;
@@ -779,9 +775,9 @@ class Smoother {
     // bilinear in the two handle lengths (each sample is affine in them and the α², β² terms
     // are cross products of parallel vectors), so for a fixed sample count it is solved
     // exactly: for a given α the area is affine in β; with α = β it is quadratic.
-    void make_candidates(Point2 c, const Piece& piece, std::vector<Candidate>& out) const {
-        const Point2 in = piece.in, fin = piece.out;
-        const double chord = dist(in, fin);
+    void make_candidates(Point2 c, const Piece& piece, std::vector<Candidate>& result) const {
+        const Point2 in = piece.in, out = piece.out;
+        const double chord = dist(in, out);
         if (!(chord > 1e-6)) return;
         const double target = closed_area(piece.inner_old, c);
         const Point2 pb = m_v[piece.before].p, pa = m_v[piece.after].p;
@@ -789,10 +785,10 @@ class Smoother {
         std::vector<std::pair<Point2, Point2>> tangents;
         Point2 g0, g1, s0, s1;
         // Tangent continuity with the line outside the disc.
-        if (unit(sub(in, pb), g0) && unit(sub(pa, fin), g1)) tangents.push_back({g0, g1});
+        if (unit(sub(in, pb), g0) && unit(sub(pa, out), g1)) tangents.push_back({g0, g1});
         // The line's course about r outside the disc on either side.
         if (unit(sub(in, course_point(piece.before, true)), s0) &&
-            unit(sub(course_point(piece.after, false), fin), s1)) {
+            unit(sub(course_point(piece.after, false), out), s1)) {
             const bool same = !tangents.empty() && s0.x * g0.x + s0.y * g0.y > 1 - 1e-9 &&
                               s1.x * g1.x + s1.y * g1.y > 1 - 1e-9;
             if (!same) tangents.push_back({s0, s1});
@@ -800,7 +796,7 @@ class Smoother {
 
         std::vector<Point2> pts;
         auto area = [&](Point2 t0, Point2 t1, double alpha, double beta, int n) {
-            sample_bezier(in, fin, t0, t1, alpha, beta, n, pts);
+            sample_bezier(in, out, t0, t1, alpha, beta, n, pts);
             return closed_area(pts, c);
         };
         const double max_handle = max_handle_fraction * chord;
@@ -856,7 +852,7 @@ class Smoother {
                         }
                     }
                     if (!ok) break;
-                    sample_bezier(in, fin, t0, t1, alpha, beta, n, pts);
+                    sample_bezier(in, out, t0, t1, alpha, beta, n, pts);
                     const double longest = max_segment(pts);
                     if (longest <= max_segment_px) break;
                     n = std::max(n + 1, static_cast<int>(std::ceil(n * longest / max_segment_px)));
@@ -870,10 +866,10 @@ class Smoother {
                 cand.delta = window_energy(piece, cand.inner, cand.d2) - piece.energy_old;
                 // A drop lost in rounding is no drop.
                 if (cand.delta < -1e-9 * std::max(piece.energy_old, 1e-9))
-                    out.push_back(std::move(cand));
+                    result.push_back(std::move(cand));
             }
         }
-        std::stable_sort(out.begin(), out.end(),
+        std::stable_sort(result.begin(), result.end(),
                          [](const Candidate& a, const Candidate& b) { return a.delta < b.delta; });
     }
 
@@ -978,7 +974,8 @@ class Smoother {
     }
 
     // Change of a line's shoelace contribution when the chain before..after is replaced.
-    double contribution_change(Point2 c, const Piece& piece, const std::vector<Point2>& inner) const {
+    double contribution_change(Point2 c, const Piece& piece,
+                               const std::vector<Point2>& inner) const {
         const Point2 pb = sub(m_v[piece.before].p, c), pa = sub(m_v[piece.after].p, c);
         double old_sum = 0;
         Point2 prev = pb;
@@ -1082,8 +1079,8 @@ double smoothing_energy(const PlanarMap& map, const PlanarMap& original,
         const Polyline& line = map.lines[l];
         double line_e = 0;
         for (std::size_t i = 1; i + 1 < line.size(); ++i)
-            line_e += vertex_energy(line[i - 1], line[i], line[i + 1],
-                                    index.distance2(l, line[i]), params);
+            line_e += vertex_energy(line[i - 1], line[i], line[i + 1], index.distance2(l, line[i]),
+                                    params);
         e += line_e;
     }
     return e;

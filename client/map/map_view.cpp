@@ -16,7 +16,8 @@ std::vector<std::string> split(const std::string& s, char sep) {
     std::size_t start = 0;
     while (start <= s.size()) {
         const auto at = s.find(sep, start);
-        const std::string part = s.substr(start, at == std::string::npos ? std::string::npos : at - start);
+        const std::string part =
+            s.substr(start, at == std::string::npos ? std::string::npos : at - start);
         if (!part.empty()) out.push_back(part);
         if (at == std::string::npos) break;
         start = at + 1;
@@ -42,7 +43,8 @@ FeatureFilter FeatureFilter::parse(const std::string& layers, const std::string&
             len = 1;
         }
         if (at == std::string::npos || at == 0) {
-            throw UsageError("--where '" + item + "': expected KEY=VALUE, KEY^=PREFIX or KEY!=VALUE");
+            throw UsageError("--where '" + item +
+                             "': expected KEY=VALUE, KEY^=PREFIX or KEY!=VALUE");
         }
         c.key = item.substr(0, at);
         c.value = item.substr(at + len);

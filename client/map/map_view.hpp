@@ -30,10 +30,10 @@ struct FeatureFilter {
 };
 
 struct ViewFigures {
-    std::size_t features = 0;   ///< features kept by the filter
-    std::size_t arcs = 0;       ///< distinct arcs they use
-    std::size_t regions = 0;    ///< rings wholly inside the circle (area-constrained)
-    std::size_t vertices = 0;   ///< after densification
+    std::size_t features = 0;  ///< features kept by the filter
+    std::size_t arcs = 0;      ///< distinct arcs they use
+    std::size_t regions = 0;   ///< rings wholly inside the circle (area-constrained)
+    std::size_t vertices = 0;  ///< after densification
 };
 
 /// Steps 1 and 2: every arc of the kept features once, through the fisheye, densified to

@@ -37,8 +37,10 @@ struct PlanarMap {
     std::vector<std::string> line_layers;
 };
 
-/// Signed area (shoelace, pixels²; positive counter-clockwise in y-down coordinates… the
-/// sign only matters relative to the same region) of a region's boundary.
+/// Signed area (shoelace ½ Σ x_i y_{i+1} − x_{i+1} y_i over the walk, pixels²) of a region's
+/// boundary: positive when the walk turns from +x towards +y, which on screen (y down) looks
+/// clockwise; only its sign relative to the same region matters. A gap between consecutive
+/// lines is closed by a straight segment.
 double region_area(const PlanarMap& map, const Region& region);
 
 }  // namespace fovea::client::map

@@ -62,23 +62,28 @@ ColumnImage trace_straightforward(const WaveletHeader& header, std::span<const C
     }
     ColumnImage out(d[f.right_axis], d[f.up_axis]);
     const double step = header.spacing[f.axis];
-    parallel_for(0, out.up, [&](std::int64_t u0, std::int64_t u1) {
-        visit_samples(full, [&](const auto& samples) {
-            for (std::int64_t u = u0; u < u1; ++u) {
-                for (std::int64_t r = 0; r < out.right; ++r) {
-                    ColumnImage::Column c;
-                    for (std::int64_t depth = 0; depth < d[f.axis]; ++depth) {
-                        const Position3 p = voxel_at(f, d, depth, r, u);
-                        const std::size_t i = static_cast<std::size_t>(full.index(p[0], p[1], p[2]));
-                        const TfSample& s = tf.lookup(double(samples[i]));
-                        const double sigma = s.sigma * (weight.empty() ? 1.0 : double(weight[i]));
-                        composite(c, s, sigma, step);
+    parallel_for(
+        0, out.up,
+        [&](std::int64_t u0, std::int64_t u1) {
+            visit_samples(full, [&](const auto& samples) {
+                for (std::int64_t u = u0; u < u1; ++u) {
+                    for (std::int64_t r = 0; r < out.right; ++r) {
+                        ColumnImage::Column c;
+                        for (std::int64_t depth = 0; depth < d[f.axis]; ++depth) {
+                            const Position3 p = voxel_at(f, d, depth, r, u);
+                            const std::size_t i =
+                                static_cast<std::size_t>(full.index(p[0], p[1], p[2]));
+                            const TfSample& s = tf.lookup(double(samples[i]));
+                            const double sigma =
+                                s.sigma * (weight.empty() ? 1.0 : double(weight[i]));
+                            composite(c, s, sigma, step);
+                        }
+                        out.near[out.index(r, u)] = c;
                     }
-                    out.near[out.index(r, u)] = c;
                 }
-            }
-        });
-    }, settings.threads);
+            });
+        },
+        settings.threads);
     if (stats) {
         stats->visits = static_cast<std::uint64_t>(full.voxel_count());
         stats->rays = static_cast<std::uint64_t>(out.right * out.up);
@@ -98,33 +103,36 @@ ColumnImage trace_leaves(const SuperVoxelOctree<C>& octree, const BakedTransferF
     const std::int64_t n_a = d[f.axis];
     ColumnImage out(d[f.right_axis], d[f.up_axis]);
     std::atomic<std::uint64_t> visits{0};
-    parallel_for(0, out.up, [&](std::int64_t u0, std::int64_t u1) {
-        std::uint64_t local = 0;
-        for (std::int64_t u = u0; u < u1; ++u) {
-            for (std::int64_t r = 0; r < out.right; ++r) {
-                ColumnImage::Column c;
-                std::int64_t finest = std::numeric_limits<std::int64_t>::max();
-                for (std::int64_t depth = 0; depth < n_a;) {
-                    const Position3 p = voxel_at(f, d, depth, r, u);
-                    const auto leaf = octree.find(p[0], p[1], p[2]);
-                    const std::int64_t side = header.layout.block_side(leaf.level);
-                    const std::int64_t o = leaf.origin[f.axis];
-                    const std::int64_t chord = std::min(o + side, n_a) - o;
-                    const TfSample& s = tf.lookup(double(octree.cell(leaf.cell).value));
-                    const double sigma =
-                        s.sigma * emphasis_weight(settings.emphasis, f, header.spacing, fovea,
-                                                  leaf.origin, side);
-                    composite(c, s, sigma, double(chord) * header.spacing[f.axis]);
-                    depth += chord;
-                    finest = std::min(finest, side);
-                    ++local;
+    parallel_for(
+        0, out.up,
+        [&](std::int64_t u0, std::int64_t u1) {
+            std::uint64_t local = 0;
+            for (std::int64_t u = u0; u < u1; ++u) {
+                for (std::int64_t r = 0; r < out.right; ++r) {
+                    ColumnImage::Column c;
+                    std::int64_t finest = std::numeric_limits<std::int64_t>::max();
+                    for (std::int64_t depth = 0; depth < n_a;) {
+                        const Position3 p = voxel_at(f, d, depth, r, u);
+                        const auto leaf = octree.find(p[0], p[1], p[2]);
+                        const std::int64_t side = header.layout.block_side(leaf.level);
+                        const std::int64_t o = leaf.origin[f.axis];
+                        const std::int64_t chord = std::min(o + side, n_a) - o;
+                        const TfSample& s = tf.lookup(double(octree.cell(leaf.cell).value));
+                        const double sigma =
+                            s.sigma * emphasis_weight(settings.emphasis, f, header.spacing, fovea,
+                                                      leaf.origin, side);
+                        composite(c, s, sigma, double(chord) * header.spacing[f.axis]);
+                        depth += chord;
+                        finest = std::min(finest, side);
+                        ++local;
+                    }
+                    out.near[out.index(r, u)] = c;
+                    out.finest[out.index(r, u)] = static_cast<std::int32_t>(finest);
                 }
-                out.near[out.index(r, u)] = c;
-                out.finest[out.index(r, u)] = static_cast<std::int32_t>(finest);
             }
-        }
-        visits += local;
-    }, settings.threads);
+            visits += local;
+        },
+        settings.threads);
     if (stats) {
         stats->visits = visits;
         stats->rays = static_cast<std::uint64_t>(out.right * out.up);

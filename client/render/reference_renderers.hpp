@@ -22,12 +22,10 @@ namespace fovea::client {
 /// received. Visits count voxel steps.
 template <common::Coefficient C>
 ColumnImage trace_straightforward(const common::WaveletHeader& header,
-                                  std::span<const C> approximation,
-                                  const common::NodeSet<C>& nodes,
+                                  std::span<const C> approximation, const common::NodeSet<C>& nodes,
                                   const SuperVoxelOctree<C>& octree,
                                   const BakedTransferFunction& tf, const RenderSettings& settings,
-                                  const common::FoveaPoint<3>& fovea,
-                                  RenderStats* stats = nullptr);
+                                  const common::FoveaPoint<3>& fovea, RenderStats* stats = nullptr);
 
 /// (b) The leaf caster. Visits count ray × super-voxel steps.
 template <common::Coefficient C>

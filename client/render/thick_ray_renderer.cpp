@@ -22,7 +22,7 @@ struct ThickRay {
 
 template <Coefficient C>
 class Tracer {
-public:
+  public:
     Tracer(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
            const RenderSettings& settings, const FoveaPoint<3>& fovea, ColumnImage& out)
         : m_octree(octree),
@@ -42,7 +42,7 @@ public:
 
     std::uint64_t visits = 0, rays = 0, splits = 0;
 
-private:
+  private:
     // Near: front to back from depth 0 until the first far super-voxel. Far: back to front
     // from the back face until the first near one.
     template <bool Near>
@@ -158,21 +158,26 @@ ColumnImage trace_thick_rays(const SuperVoxelOctree<C>& octree, const BakedTrans
     const std::int64_t starts_up = (dims[frame.up_axis] + w0 - 1) / w0;
     std::atomic<std::uint64_t> visits{0}, rays{0}, splits{0};
     // Rows of starting bundles cover disjoint columns, so threads never write the same pixel.
-    parallel_for(0, starts_up, [&](std::int64_t u0, std::int64_t u1) {
-        Tracer<C> tracer(octree, tf, settings, fovea, out);
-        for (std::int64_t u = u0; u < u1; ++u) {
-            for (std::int64_t r = 0; r < starts_right; ++r) tracer.trace_start(r * w0, u * w0, w0);
-        }
-        visits += tracer.visits;
-        rays += tracer.rays;
-        splits += tracer.splits;
-    }, settings.threads);
+    parallel_for(
+        0, starts_up,
+        [&](std::int64_t u0, std::int64_t u1) {
+            Tracer<C> tracer(octree, tf, settings, fovea, out);
+            for (std::int64_t u = u0; u < u1; ++u) {
+                for (std::int64_t r = 0; r < starts_right; ++r)
+                    tracer.trace_start(r * w0, u * w0, w0);
+            }
+            visits += tracer.visits;
+            rays += tracer.rays;
+            splits += tracer.splits;
+        },
+        settings.threads);
     if (stats) {
         stats->visits = visits;
         stats->rays = rays;
         stats->splits = splits;
         stats->render_ms =
-            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                .count();
     }
     return out;
 }
@@ -188,7 +193,8 @@ Image render_thick_rays(const SuperVoxelOctree<C>& octree, const BakedTransferFu
     Image image = finish_image(columns, geometry, settings);
     if (stats) {
         stats->render_ms =
-            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                .count();
     }
     return image;
 }

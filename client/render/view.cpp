@@ -27,12 +27,18 @@ std::string to_string(ViewAxis view) {
 ViewFrame view_frame(ViewAxis view) {
     // right = view × up with up = +z for the x and y views, +y for the z views.
     switch (view) {
-        case ViewAxis::pos_x: return {0, +1, 1, -1, 2};
-        case ViewAxis::neg_x: return {0, -1, 1, +1, 2};
-        case ViewAxis::pos_y: return {1, +1, 0, +1, 2};
-        case ViewAxis::neg_y: return {1, -1, 0, -1, 2};
-        case ViewAxis::pos_z: return {2, +1, 0, -1, 1};
-        case ViewAxis::neg_z: return {2, -1, 0, +1, 1};
+        case ViewAxis::pos_x:
+            return {0, +1, 1, -1, 2};
+        case ViewAxis::neg_x:
+            return {0, -1, 1, +1, 2};
+        case ViewAxis::pos_y:
+            return {1, +1, 0, +1, 2};
+        case ViewAxis::neg_y:
+            return {1, -1, 0, -1, 2};
+        case ViewAxis::pos_z:
+            return {2, +1, 0, -1, 1};
+        case ViewAxis::neg_z:
+            return {2, -1, 0, +1, 1};
     }
     return {};
 }
@@ -90,8 +96,8 @@ ViewGeometry::ViewGeometry(const Dims3& dims, const Vec3& spacing, ViewAxis view
     const double phys_right = double(m_columns_right) * spacing[m_frame.right_axis];
     const double phys_up = double(m_columns_up) * spacing[m_frame.up_axis];
     const double longest = std::max(phys_right, phys_up);
-    const double n = size > 0 ? double(size)
-                              : double(phys_right >= phys_up ? m_columns_right : m_columns_up);
+    const double n =
+        size > 0 ? double(size) : double(phys_right >= phys_up ? m_columns_right : m_columns_up);
     m_width = std::max(1, static_cast<int>(std::lround(n * phys_right / longest)));
     m_height = std::max(1, static_cast<int>(std::lround(n * phys_up / longest)));
 }

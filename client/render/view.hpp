@@ -14,13 +14,12 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "client/render/image.hpp"
 #include "common/foveal/foveal_scheduler.hpp"
 #include "common/volume/volume.hpp"
 #include "common/wavelet/wavelet_layout.hpp"
-
-#include <vector>
 
 namespace fovea::client {
 
@@ -32,11 +31,11 @@ std::string to_string(ViewAxis view);
 
 /// The axes of a view in volume index space.
 struct ViewFrame {
-    int axis = 0;        ///< the view axis a
-    int sign = 1;        ///< +1: rays travel toward +a
-    int right_axis = 1;  ///< the image's right axis r
-    int right_sign = -1; ///< +1: image x grows with the r index
-    int up_axis = 2;     ///< the image's up axis (always positive)
+    int axis = 0;         ///< the view axis a
+    int sign = 1;         ///< +1: rays travel toward +a
+    int right_axis = 1;   ///< the image's right axis r
+    int right_sign = -1;  ///< +1: image x grows with the r index
+    int up_axis = 2;      ///< the image's up axis (always positive)
 };
 ViewFrame view_frame(ViewAxis view);
 
@@ -50,8 +49,8 @@ ViewFrame view_frame(ViewAxis view);
 /// indices × spacing). σ is multiplied by the weight.
 struct Emphasis {
     bool enabled = false;
-    double gain = 4;          ///< σ factor at the fovea, >= 0
-    double radius_mm = 20;    ///< Gaussian radius of the emphasis, > 0
+    double gain = 4;        ///< σ factor at the fovea, >= 0
+    double radius_mm = 20;  ///< Gaussian radius of the emphasis, > 0
     bool translucent = false;
     double occluder_factor = 0.25;  ///< σ factor for super-voxels in front of the fovea, [0, 1]
     bool cutaway = false;
@@ -74,16 +73,16 @@ struct RenderSettings {
 
 /// Work counters of one render.
 struct RenderStats {
-    std::uint64_t visits = 0;      ///< ray × super-voxel steps (thick rays, leaf caster) or
-                                   ///< voxel steps (straightforward)
-    std::uint64_t rays = 0;        ///< rays traced (thick rays count every bundle)
-    std::uint64_t splits = 0;      ///< thick-ray splits into four
+    std::uint64_t visits = 0;  ///< ray × super-voxel steps (thick rays, leaf caster) or
+                               ///< voxel steps (straightforward)
+    std::uint64_t rays = 0;    ///< rays traced (thick rays count every bundle)
+    std::uint64_t splits = 0;  ///< thick-ray splits into four
     double render_ms = 0;
 };
 
 /// The column grid and output image of a view of a volume.
 class ViewGeometry {
-public:
+  public:
     ViewGeometry(const common::Dims3& dims, const common::Vec3& spacing, ViewAxis view, int size);
     const ViewFrame& frame() const { return m_frame; }
     /// Columns along the image's right and up axes (the volume's dims on those axes).
@@ -94,7 +93,7 @@ public:
     /// The column (right index, up index in volume index order) output pixel (x, y) samples.
     std::pair<std::int64_t, std::int64_t> column_of_pixel(int x, int y) const;
 
-private:
+  private:
     ViewFrame m_frame;
     std::int64_t m_columns_right = 0, m_columns_up = 0;
     int m_width = 0, m_height = 0;

@@ -38,9 +38,10 @@ void SuperVoxelOctree<C>::apply(const NodeKey& key, const std::array<C, 7>& deta
         }
     }
     const std::int64_t side = layout.block_side(key.level);
-    const Found found = find(key.position[0] * side, key.position[1] * side,
-                             key.position[2] * side, side);
-    if (found.level != key.level) throw FormatError(node_text(key) + ": its parent has not arrived");
+    const Found found =
+        find(key.position[0] * side, key.position[1] * side, key.position[2] * side, side);
+    if (found.level != key.level)
+        throw FormatError(node_text(key) + ": its parent has not arrived");
     if (found.split) throw FormatError(node_text(key) + ": received twice");
     if (m_cells.size() + 8 > std::numeric_limits<std::uint32_t>::max()) {
         throw FormatError(node_text(key) + ": the octree is full");

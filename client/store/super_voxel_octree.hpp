@@ -23,7 +23,7 @@ namespace fovea::client {
 
 template <common::Coefficient C>
 class SuperVoxelOctree {
-public:
+  public:
     struct Cell {
         C value{};
         std::uint32_t children = 0;  ///< index of the first of 8 children; 0 = leaf
@@ -56,13 +56,14 @@ public:
         int level = 0;
         while (m_cells[c].children != 0 && (std::int64_t{1} << (L - level)) > min_side) {
             const int shift = L - level - 1;
-            const int o = int((x >> shift) & 1) | int((y >> shift) & 1) << 1 |
-                          int((z >> shift) & 1) << 2;
+            const int o =
+                int((x >> shift) & 1) | int((y >> shift) & 1) << 1 | int((z >> shift) & 1) << 2;
             c = m_cells[c].children + static_cast<std::uint32_t>(o);
             ++level;
         }
         const int side_shift = L - level;
-        return {c, level,
+        return {c,
+                level,
                 {(x >> side_shift) << side_shift, (y >> side_shift) << side_shift,
                  (z >> side_shift) << side_shift},
                 m_cells[c].children != 0};
@@ -91,7 +92,7 @@ public:
     /// The foveated volume, voxel for voxel (original dims, the source type).
     common::Volume rasterize() const;
 
-private:
+  private:
     template <class F>
     void visit(std::uint32_t c, int level, const common::Position3& origin, F& f) const {
         const std::int64_t side = m_header.layout.block_side(level);

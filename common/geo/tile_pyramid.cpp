@@ -75,7 +75,8 @@ std::map<std::pair<std::uint32_t, std::uint32_t>, std::size_t> crossing_lines(
     // Cells a few typical segments wide: long segments land in several cells, which is fine;
     // sizing cells by the longest segment would put everything in one.
     const std::int64_t cell = std::max<std::int64_t>(
-        1, static_cast<std::int64_t>(4 * total / double(std::max<std::size_t>(1, segments.size()))));
+        1,
+        static_cast<std::int64_t>(4 * total / double(std::max<std::size_t>(1, segments.size()))));
     std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> grid;
     auto key = [](std::int64_t cx, std::int64_t cy) {
         return (std::uint64_t(cx) << 32) ^ std::uint64_t(std::uint32_t(cy));

@@ -48,13 +48,13 @@ struct TileRun {
 };
 
 struct PyramidOptions {
-    int zooms = 7;                      ///< zoom levels 0..zooms−1
+    int zooms = 7;                       ///< zoom levels 0..zooms−1
     std::int64_t units_per_tile = 4096;  ///< grid units across a finest-zoom tile
-    double pixels_per_tile = 256;       ///< the tolerance is about one of these pixels
+    double pixels_per_tile = 256;        ///< the tolerance is about one of these pixels
 };
 
 class TilePyramid {
-public:
+  public:
     /// Builds the pyramid of a map. Throws common::FormatError for a map with no arcs.
     static TilePyramid build(const MapData& map, const PyramidOptions& options = {});
 
@@ -91,7 +91,7 @@ public:
     /// pair of arcs than the finest zoom (the data as quantised) has.
     std::size_t crossings_at_zoom(int zoom) const;
 
-private:
+  private:
     MapData m_map;
     PyramidOptions m_options;
     std::int64_t m_extent_units = 0;

@@ -17,8 +17,8 @@ std::uint64_t parse_bandwidth_bps(const std::string& text) {
     std::string unit = text.substr(used);
     const auto bad = [&] {
         return UsageError("bandwidth '" + text +
-                                  "': expected a number with an optional unit k, M, G (bits/s) "
-                                  "or kB/s, MB/s, GB/s (bytes/s), e.g. 100M");
+                          "': expected a number with an optional unit k, M, G (bits/s) "
+                          "or kB/s, MB/s, GB/s (bytes/s), e.g. 100M");
     };
     if (used == 0 || !std::isfinite(value) || value < 0) throw bad();
     double factor = 1;

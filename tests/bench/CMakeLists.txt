@@ -6,3 +6,7 @@ add_executable(bench_server bench_server.cpp)
 target_link_libraries(bench_server PRIVATE fovea::server fovea::client)
 target_compile_definitions(bench_server PRIVATE FOVEA_DATASETS_DIR="${PROJECT_SOURCE_DIR}/datasets")
 include(CMakeLists.render.cmake OPTIONAL)
+
+add_executable(bench_map bench_map.cpp)
+target_link_libraries(bench_map PRIVATE fovea::server fovea::client_app nlohmann_json::nlohmann_json)
+target_compile_definitions(bench_map PRIVATE FOVEA_DATASETS_DIR="${PROJECT_SOURCE_DIR}/datasets")

@@ -1,7 +1,8 @@
 // Render figures (issue 4; thesis Fig. 2.10 a and c and its comparison table), printed as
 // Markdown tables: frame time of thick rays, the straightforward method and VolPack against
 // the rate r0 and against the data width, views along +x, every renderer at the same image
-// size and with the same transfer function. Run by scripts/bench.sh; medians of repetitions.
+// size and with the same transfer function. Run on demand, never as a test; medians of
+// repetitions. scripts/plot-bench.sh draws the figures from --plots.
 //
 //   bench_render [--repetitions N] [--plots DIR] [--images DIR] [--max-width N]
 //
@@ -16,10 +17,11 @@
 // Thick rays and the straightforward method use both cores; VolPack is single-threaded.
 //
 // Frames are timed in steady state: the allocator is told to keep freed memory (mallopt, no
-// mmap, no trimming), so a buffer a renderer allocates every frame (the column image, the
-// straightforward method's full grid) is reused warm instead of page-faulting anew. On this
-// machine class a fresh mapping costs more than a whole thick-ray frame at 512³, and whether
-// glibc hands one out depends on what was freed before — noise, not the method.
+// mmap, no trimming), so a buffer a renderer allocates every frame (the thick rays' column
+// image, VolPack's work buffers) is reused warm instead of page-faulting anew. On this machine
+// class a fresh 17 MB mapping costs more than a whole thick-ray frame at 512³, and whether glibc
+// hands one out depends on what was freed before — noise, not the method. (The big grids go
+// through LargeVector's populated mmap either way.)
 //
 // --plots DIR writes render_vs_rate.dat and render_vs_width.dat for scripts/plot-bench.sh;
 // --images DIR writes each renderer's picture of every measured case as PNG.

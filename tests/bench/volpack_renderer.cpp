@@ -87,7 +87,7 @@ void VolpackRenderer::configure(const common::Vec3& sp, double max_ray_opacity) 
     const int bytes = int(sizeof(Voxel));
     check(vpSetVoxelSize(m_context, bytes, 1, 1, 1), "vpSetVoxelSize");
     check(vpSetVoxelField(m_context, density_field, bytes, 0, density_max), "vpSetVoxelField");
-    check(vpSetRawVoxels(m_context, m_densities.data(), int(count) * bytes, bytes,
+    check(vpSetRawVoxels(m_context, m_densities.data(), int(m_densities.size()) * bytes, bytes,
                          int(m_dims[0]) * bytes, int(m_dims[0] * m_dims[1]) * bytes),
           "vpSetRawVoxels");
     check(
@@ -128,8 +128,9 @@ void VolpackRenderer::configure(const common::Vec3& sp, double max_ray_opacity) 
     check(vpWindow(m_context, VP_PARALLEL, -hx, hx, -hy, hy, -1.0, 1.0), "vpWindow");
     check(vpCurrentMatrix(m_context, VP_MODEL), "vpCurrentMatrix(VP_MODEL)");
 
-    m_pixels.assign(static_cast<std::size_t>(3) * width * height, 0);
-    check(vpSetImage(m_context, m_pixels.data(), width, height, 3 * width, VP_RGB), "vpSetImage");
+    m_pixels.assign(static_cast<std::size_t>(3) * m_width * m_height, 0);
+    check(vpSetImage(m_context, m_pixels.data(), m_width, m_height, 3 * m_width, VP_RGB),
+          "vpSetImage");
 }
 
 VolpackRenderer::~VolpackRenderer() {

@@ -49,14 +49,14 @@ inline double max_column_error(const client::ColumnImage& a, const client::Colum
                                std::array<float, 3> bg = {0, 0, 0}) {
     double worst = 0;
     for (std::size_t i = 0; i < a.near.size(); ++i) {
-        const auto pa = std::array<double, 3>{
-            a.near[i].r + a.near[i].t * (a.far[i].r + a.far[i].t * bg[0]),
-            a.near[i].g + a.near[i].t * (a.far[i].g + a.far[i].t * bg[1]),
-            a.near[i].b + a.near[i].t * (a.far[i].b + a.far[i].t * bg[2])};
-        const auto pb = std::array<double, 3>{
-            b.near[i].r + b.near[i].t * (b.far[i].r + b.far[i].t * bg[0]),
-            b.near[i].g + b.near[i].t * (b.far[i].g + b.far[i].t * bg[1]),
-            b.near[i].b + b.near[i].t * (b.far[i].b + b.far[i].t * bg[2])};
+        const auto pa =
+            std::array<double, 3>{a.near[i].r + a.near[i].t * (a.far[i].r + a.far[i].t * bg[0]),
+                                  a.near[i].g + a.near[i].t * (a.far[i].g + a.far[i].t * bg[1]),
+                                  a.near[i].b + a.near[i].t * (a.far[i].b + a.far[i].t * bg[2])};
+        const auto pb =
+            std::array<double, 3>{b.near[i].r + b.near[i].t * (b.far[i].r + b.far[i].t * bg[0]),
+                                  b.near[i].g + b.near[i].t * (b.far[i].g + b.far[i].t * bg[1]),
+                                  b.near[i].b + b.near[i].t * (b.far[i].b + b.far[i].t * bg[2])};
         for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(pa[c] - pb[c]));
     }
     return worst;

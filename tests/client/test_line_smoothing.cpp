@@ -8,9 +8,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <map>
 #include <numbers>
 #include <ostream>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -18,140 +20,15 @@
 #include "client/map/line_smoothing.hpp"
 #include "client/map/planar_map.hpp"
 #include "common/util/errors.hpp"
+#include "tests/support/geos_judge.hpp"
 
 namespace fovea::client::map {
 namespace {
 
-// --- the judge: GEOS ----------------------------------------------------------------------
-
-class Geos {
-  public:
-    Geos() : m_ctx(GEOS_init_r()) {}  // GEOS 3.11: GEOSContext_new came later
-    ~Geos() { GEOS_finish_r(m_ctx); }
-    Geos(const Geos&) = delete;
-    Geos& operator=(const Geos&) = delete;
-
-    GEOSContextHandle_t ctx() const { return m_ctx; }
-
-    GEOSGeometry* line(const Polyline& pts) const {
-        GEOSCoordSequence* seq = GEOSCoordSeq_create_r(m_ctx, pts.size(), 2);
-        for (std::size_t i = 0; i < pts.size(); ++i)
-            GEOSCoordSeq_setXY_r(m_ctx, seq, i, pts[i].x, pts[i].y);
-        return GEOSGeom_createLineString_r(m_ctx, seq);
-    }
-
-    double polygon_area(const Polyline& ring) const {
-        GEOSCoordSequence* seq = GEOSCoordSeq_create_r(m_ctx, ring.size(), 2);
-        for (std::size_t i = 0; i < ring.size(); ++i)
-            GEOSCoordSeq_setXY_r(m_ctx, seq, i, ring[i].x, ring[i].y);
-        GEOSGeometry* shell = GEOSGeom_createLinearRing_r(m_ctx, seq);
-        GEOSGeometry* poly = GEOSGeom_createPolygon_r(m_ctx, shell, nullptr, 0);
-        double area = 0;
-        GEOSArea_r(m_ctx, poly, &area);
-        GEOSGeom_destroy_r(m_ctx, poly);
-        return area;
-    }
-
-  private:
-    GEOSContextHandle_t m_ctx;
-};
-
-struct Topology {
-    std::map<std::pair<std::size_t, std::size_t>, int> crossings;  ///< line pair → contacts
-    int non_simple = 0;                                              ///< lines crossing themselves
-    bool operator==(const Topology&) const = default;
-};
-
-void PrintTo(const Topology& t, std::ostream* os) {
-    *os << t.non_simple << " lines not simple; contacts:";
-    for (const auto& [pair, count] : t.crossings)
-        *os << " (" << pair.first << "," << pair.second << ")×" << count;
-}
-
-bool same_point(double x, double y, const Point2& p) {
-    return std::abs(x - p.x) < 1e-9 && std::abs(y - p.y) < 1e-9;
-}
-
-// Intersections between different lines (points, or overlapping pieces), not counting the
-// end points the two lines share, and the lines that are not simple.
-Topology judge(const PlanarMap& map) {
-    const Geos geos;
-    GEOSContextHandle_t ctx = geos.ctx();
-    std::vector<GEOSGeometry*> lines;
-    struct Bounds {
-        double x0, y0, x1, y1;
-    };
-    std::vector<Bounds> boxes;
-    Topology t;
-    for (const Polyline& line : map.lines) {
-        lines.push_back(line.size() >= 2 ? geos.line(line) : nullptr);
-        Bounds b{1e300, 1e300, -1e300, -1e300};
-        for (const Point2& p : line)
-            b = {std::min(b.x0, p.x), std::min(b.y0, p.y), std::max(b.x1, p.x),
-                 std::max(b.y1, p.y)};
-        boxes.push_back(b);
-        if (lines.back() != nullptr && GEOSisSimple_r(ctx, lines.back()) != 1) ++t.non_simple;
-    }
-    for (std::size_t i = 0; i < lines.size(); ++i) {
-        for (std::size_t j = i + 1; j < lines.size(); ++j) {
-            if (lines[i] == nullptr || lines[j] == nullptr) continue;
-            const Bounds& a = boxes[i];
-            const Bounds& b = boxes[j];
-            if (a.x1 < b.x0 || b.x1 < a.x0 || a.y1 < b.y0 || b.y1 < a.y0) continue;
-            if (GEOSIntersects_r(ctx, lines[i], lines[j]) != 1) continue;
-            GEOSGeometry* x = GEOSIntersection_r(ctx, lines[i], lines[j]);
-            const Polyline& li = map.lines[i];
-            const Polyline& lj = map.lines[j];
-            int count = 0;
-            for (int k = 0; k < GEOSGetNumGeometries_r(ctx, x); ++k) {
-                const GEOSGeometry* part = GEOSGetGeometryN_r(ctx, x, k);
-                if (GEOSisEmpty_r(ctx, part) == 1) continue;
-                if (GEOSGeomTypeId_r(ctx, part) == GEOS_POINT) {
-                    double px = 0, py = 0;
-                    GEOSGeomGetX_r(ctx, part, &px);
-                    GEOSGeomGetY_r(ctx, part, &py);
-                    bool shared = false;
-                    for (const Point2& e : {li.front(), li.back()})
-                        if (same_point(px, py, e) &&
-                            (same_point(px, py, lj.front()) || same_point(px, py, lj.back())))
-                            shared = true;
-                    if (shared) continue;
-                }
-                ++count;
-            }
-            GEOSGeom_destroy_r(ctx, x);
-            if (count > 0) t.crossings[{i, j}] = count;
-        }
-    }
-    for (GEOSGeometry* g : lines)
-        if (g != nullptr) GEOSGeom_destroy_r(ctx, g);
-    return t;
-}
-
-// A region's boundary as one closed ring, for GEOS.
-Polyline ring_of(const PlanarMap& map, const Region& region) {
-    Polyline ring;
-    for (const LineRef& ref : region.boundary) {
-        Polyline line = map.lines[ref.line];
-        if (ref.reversed) std::reverse(line.begin(), line.end());
-        for (const Point2& p : line)
-            if (ring.empty() || !(ring.back() == p)) ring.push_back(p);
-    }
-    if (!ring.empty() && !(ring.front() == ring.back())) ring.push_back(ring.front());
-    return ring;
-}
-
-// The worst |ΔA| / A over the regions, areas from GEOS.
-double worst_area_change_by_geos(const PlanarMap& before, const PlanarMap& after) {
-    const Geos geos;
-    double worst = 0;
-    for (const Region& region : before.regions) {
-        const double a0 = geos.polygon_area(ring_of(before, region));
-        const double a1 = geos.polygon_area(ring_of(after, region));
-        worst = std::max(worst, std::abs(a1 - a0) / a0);
-    }
-    return worst;
-}
+using test::judge;
+using test::ring_of;
+using test::Topology;
+using test::worst_area_change_by_geos;
 
 // --- synthetic maps -----------------------------------------------------------------------
 
@@ -282,9 +159,9 @@ PlanarMap noisy_grid(int cols, int rows, double cell, double amplitude, std::uin
 // Two regions in a 100 px square split by a jagged border from (0, 50) to (100, 50).
 PlanarMap split_square() {
     PlanarMap map;
-    map.lines.push_back({{0, 50}, {0, 0}, {100, 0}, {100, 50}});       // top
-    map.lines.push_back(zigzag({0, 50}, {100, 50}, 2, 1.5));           // shared border
-    map.lines.push_back({{100, 50}, {100, 100}, {0, 100}, {0, 50}});   // bottom
+    map.lines.push_back({{0, 50}, {0, 0}, {100, 0}, {100, 50}});      // top
+    map.lines.push_back(zigzag({0, 50}, {100, 50}, 2, 1.5));          // shared border
+    map.lines.push_back({{100, 50}, {100, 100}, {0, 100}, {0, 50}});  // bottom
     map.line_layers.assign(3, "border");
     map.regions.push_back({"top", {{0, false}, {1, true}}});
     map.regions.push_back({"bottom", {{1, false}, {2, false}}});
@@ -331,7 +208,7 @@ TEST(Geometry, OrientationIsExactOnNearlyCollinearPoints) {
             const Point2 a{0.5 + i * u, 0.5 + j * u};
             auto scaled = [&](double v) { return static_cast<Int128>(std::ldexp(v, 53)); };
             const Int128 det = (scaled(a.x) - scaled(c.x)) * (scaled(b.y) - scaled(c.y)) -
-                                 (scaled(a.y) - scaled(c.y)) * (scaled(b.x) - scaled(c.x));
+                               (scaled(a.y) - scaled(c.y)) * (scaled(b.x) - scaled(c.x));
             const int exact = (det > 0) - (det < 0);
             EXPECT_EQ(orientation(a, b, c), exact) << i << "," << j;
             const double naive = (a.x - c.x) * (b.y - c.y) - (a.y - c.y) * (b.x - c.x);
@@ -345,8 +222,8 @@ TEST(Geometry, SegmentTestsSeeCrossingsTouchesAndOverlaps) {
     EXPECT_TRUE(segments_cross_properly({0, 0}, {2, 2}, {0, 2}, {2, 0}));
     EXPECT_TRUE(segments_intersect({0, 0}, {2, 0}, {1, 0}, {1, 5}));  // T touch
     EXPECT_FALSE(segments_cross_properly({0, 0}, {2, 0}, {1, 0}, {1, 5}));
-    EXPECT_TRUE(segments_intersect({0, 0}, {2, 0}, {2, 0}, {3, 1}));  // shared end point
-    EXPECT_TRUE(segments_intersect({0, 0}, {2, 0}, {1, 0}, {3, 0}));  // collinear overlap
+    EXPECT_TRUE(segments_intersect({0, 0}, {2, 0}, {2, 0}, {3, 1}));   // shared end point
+    EXPECT_TRUE(segments_intersect({0, 0}, {2, 0}, {1, 0}, {3, 0}));   // collinear overlap
     EXPECT_FALSE(segments_intersect({0, 0}, {1, 0}, {2, 0}, {3, 0}));  // collinear apart
     EXPECT_FALSE(segments_intersect({0, 0}, {2, 0}, {0, 1}, {2, 1}));  // parallel
     EXPECT_FALSE(segments_intersect({0, 0}, {2, 2}, {3, 0}, {2, 0.9}));
@@ -422,9 +299,8 @@ TEST(LineSmoothing, SharedJaggedBorderKeepsBothAreasAndStaysOneLine) {
     EXPECT_LE(worst_area_change_by_geos(map, out), params.gamma);
     EXPECT_LE(report.worst_area_change, params.gamma);
     // The two regions still tile the square: their common border is the same line.
-    const Geos geos;
-    EXPECT_NEAR(geos.polygon_area(ring_of(out, out.regions[0])) +
-                    geos.polygon_area(ring_of(out, out.regions[1])),
+    EXPECT_NEAR(test::geos_ring_area(ring_of(out, out.regions[0])) +
+                    test::geos_ring_area(ring_of(out, out.regions[1])),
                 10000, 1e-6);
     EXPECT_LT(line_energy(out.lines[1], map.lines[1], params),
               0.5 * line_energy(map.lines[1], map.lines[1], params));
@@ -495,12 +371,13 @@ TEST(LineSmoothing, NoisyGridGainsNoCrossingAndKeepsEveryArea) {
     const PlanarMap out = smooth_lines(map, params, &report);
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("10x10 grid: %zu -> %zu vertices, %d passes, %llu/%llu kept, energy %.1f -> %.1f,"
-                " %.3f s\n",
-                report.vertices_before, report.vertices_after, report.iterations,
-                static_cast<unsigned long long>(report.accepted),
-                static_cast<unsigned long long>(report.attempted), report.energy.front(),
-                report.energy.back(), seconds);
+    std::printf(
+        "10x10 grid: %zu -> %zu vertices, %d passes, %llu/%llu kept, energy %.1f -> %.1f,"
+        " %.3f s\n",
+        report.vertices_before, report.vertices_after, report.iterations,
+        static_cast<unsigned long long>(report.accepted),
+        static_cast<unsigned long long>(report.attempted), report.energy.front(),
+        report.energy.back(), seconds);
     EXPECT_EQ(judge(out), before);
     EXPECT_LE(worst_area_change_by_geos(map, out), params.gamma);
     EXPECT_LE(report.worst_area_change, params.gamma);

@@ -19,9 +19,8 @@ TEST(SuperVoxelOctree, MatchesTheFoveatedOctreeAtEveryRate) {
             held.header, held.approximation, held.nodes);
         EXPECT_EQ(held.octree.rasterize(), reference.rasterize()) << rate;
         std::size_t leaves = 0;
-        held.octree.for_each_leaf([&](int, const common::Position3&, std::int64_t, std::int32_t) {
-            ++leaves;
-        });
+        held.octree.for_each_leaf(
+            [&](int, const common::Position3&, std::int64_t, std::int32_t) { ++leaves; });
         EXPECT_EQ(leaves, reference.leaves().size()) << rate;
         EXPECT_EQ(held.octree.node_count(), held.nodes.size());
     }

@@ -41,12 +41,11 @@ void expect_thick_equals_references(const Volume& v, const Position3& fovea,
             settings.view = view;
             settings.emphasis = emphasis;
             const auto thick = trace_thick_rays(held.octree, tf, settings, gamma);
-            const auto straight =
-                trace_straightforward<std::int32_t>(held.header, held.approximation, held.nodes,
-                                                    held.octree, tf, settings, gamma);
+            const auto straight = trace_straightforward<std::int32_t>(
+                held.header, held.approximation, held.nodes, held.octree, tf, settings, gamma);
             const auto leaves = trace_leaves(held.octree, tf, settings, gamma);
-            const std::string where = what + " rate " + std::to_string(rate) + " view " +
-                                      to_string(view);
+            const std::string where =
+                what + " rate " + std::to_string(rate) + " view " + to_string(view);
             EXPECT_LE(max_column_error(thick, straight), 1e-4) << where;
             EXPECT_LE(max_column_error(leaves, straight), 1e-4) << where;
             EXPECT_GT(test::max_column_value(straight), 0.05) << where << ": blank image";
@@ -107,13 +106,13 @@ TEST(ThickRays, VisitEverySuperVoxelExactlyOnceForACompleteRateSet) {
     const Volume v = common::make_phantom(common::parse_phantom_spec("phantom:shepp-logan:64"));
     const auto wv = common::WaveletVolume<std::int32_t>::forward(v);
     const auto tf = baked(v);
-    for (const Position3 fovea : {Position3{32, 32, 32}, Position3{5, 50, 20}, Position3{63, 0, 63}}) {
+    for (const Position3 fovea :
+         {Position3{32, 32, 32}, Position3{5, 50, 20}, Position3{63, 0, 63}}) {
         for (double rate : {1.0, 2.0, 4.0, 8.0}) {
             const auto held = hold_rate_set(wv, fovea, rate);
             std::uint64_t leaves = 0;
-            held.octree.for_each_leaf([&](int, const Position3&, std::int64_t, std::int32_t) {
-                ++leaves;
-            });
+            held.octree.for_each_leaf(
+                [&](int, const Position3&, std::int64_t, std::int32_t) { ++leaves; });
             for (ViewAxis view : all_views) {
                 RenderSettings settings;
                 settings.view = view;

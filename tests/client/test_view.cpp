@@ -61,12 +61,13 @@ TEST(View, ABrightCornerShowsWhereTheGeometrySays) {
     const auto wv = common::WaveletVolume<std::int32_t>::forward(v, 2);
     const auto held = test::hold_rate_set(wv, {8, 8, 8}, INFINITY);
     const BakedTransferFunction tf(
-        TransferFunction("white", {{0, 1, 1, 1}, {255, 1, 1, 1}}, {{0, 0}, {255, 0.9}}, 1), 0,
-        255, true);
+        TransferFunction("white", {{0, 1, 1, 1}, {255, 1, 1, 1}}, {{0, 0}, {255, 0.9}}, 1), 0, 255,
+        true);
     auto bright = [&](ViewAxis view, int x, int y) {
         RenderSettings s;
         s.view = view;
-        const Image img = render_thick_rays(held.octree, tf, s, common::fovea_from_voxel({8, 8, 8}));
+        const Image img =
+            render_thick_rays(held.octree, tf, s, common::fovea_from_voxel({8, 8, 8}));
         return img.pixel(x, y)[0] > 0.5f;
     };
     // +x: right = −y, so low y is on the right; high z at the top.

@@ -2,8 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include "common/util/errors.hpp"
 #include "common/util/bandwidth.hpp"
+#include "common/util/errors.hpp"
 
 namespace fovea::common {
 namespace {

@@ -1,12 +1,11 @@
 // The map tile pyramid on us-atlas and on synthetic maps (issue 5): nested simplification,
 // no crossings at any zoom, every vertex in exactly one tile.
 
-#include "common/geo/tile_pyramid.hpp"
-
 #include <gtest/gtest.h>
 
 #include <set>
 
+#include "common/geo/tile_pyramid.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace fovea::common::geo {
@@ -93,7 +92,7 @@ TEST(TilePyramid, ASimplificationThatWouldCrossIsUndone) {
     zig.push_back({0.2, 0});
     map.arcs.push_back(zig);
     map.arcs.push_back({{0.09, -0.001}, {0.09, 0.002}});  // crosses the chord, not the teeth
-    map.arcs.push_back({{0, 1}, {1, 1}});                  // sets the extent
+    map.arcs.push_back({{0, 1}, {1, 1}});                 // sets the extent
     const TilePyramid p = TilePyramid::build(map, {5, 256, 256});
     EXPECT_EQ(count_crossings({p.arcs()[0], p.arcs()[1]}), 0u) << "the finest zoom is clean";
     for (int z = 0; z < p.zooms(); ++z) EXPECT_EQ(p.crossings_at_zoom(z), 0u) << z;

@@ -45,10 +45,12 @@ ClientRun client(const std::string& args, const std::string& stdin_text = "") {
     return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(tmp / "out"), slurp(tmp / "err")};
 }
 
-std::string server_arg(const ServerProcess& s) { return "--server 127.0.0.1:" + std::to_string(s.port()); }
+std::string server_arg(const ServerProcess& s) {
+    return "--server 127.0.0.1:" + std::to_string(s.port());
+}
 
 class HeadlessClient : public ::testing::Test {
-protected:
+  protected:
     static void SetUpTestSuite() {
         s_data = new TempDir();
         for (const char* f : {"ch2.nii.gz", "brainsmall.den"}) {
@@ -68,9 +70,10 @@ ServerProcess* HeadlessClient::s_server = nullptr;
 
 TEST_F(HeadlessClient, WritesRefiningFramesAndAFinalEqualToTheFullStraightforwardRender) {
     TempDir out;
-    const ClientRun r = client(server_arg(*s_server) +
-                         " --dataset ch2 --fovea 90,108,90 --every 30ms --bandwidth 40M --out " +
-                         out.path().string());
+    const ClientRun r =
+        client(server_arg(*s_server) +
+               " --dataset ch2 --fovea 90,108,90 --every 30ms --bandwidth 40M --out " +
+               out.path().string());
     ASSERT_EQ(r.code, 0) << r.err;
     const auto frames = nlohmann::json::parse(slurp(out / "frames.json"));
     ASSERT_GE(frames.size(), 3u) << "a capped stream refines over several frames";
@@ -79,8 +82,8 @@ TEST_F(HeadlessClient, WritesRefiningFramesAndAFinalEqualToTheFullStraightforwar
         EXPECT_TRUE(fs::exists(out / f["file"].get<std::string>()));
         EXPECT_GE(f["nodes"].get<std::uint64_t>(), nodes) << "frames only refine";
         nodes = f["nodes"];
-        for (const char* key : {"t_ms", "bytes_wire", "bytes_coefficients", "rate", "render_ms",
-                                "visits"}) {
+        for (const char* key :
+             {"t_ms", "bytes_wire", "bytes_coefficients", "rate", "render_ms", "visits"}) {
             EXPECT_TRUE(f.contains(key)) << key;
         }
     }
@@ -105,7 +108,8 @@ TEST_F(HeadlessClient, WritesRefiningFramesAndAFinalEqualToTheFullStraightforwar
     const auto expected = client::to_rgb8(reference);
     const auto got = client::to_rgb8(final_image);
     int worst = 0;
-    for (std::size_t i = 0; i < got.size(); ++i) worst = std::max(worst, std::abs(got[i] - expected[i]));
+    for (std::size_t i = 0; i < got.size(); ++i)
+        worst = std::max(worst, std::abs(got[i] - expected[i]));
     EXPECT_LE(worst, 1) << "8-bit difference from the full-resolution straightforward render";
 }
 
@@ -113,7 +117,7 @@ void expect_replay_matches(const std::string& name, const std::string& options) 
     const fs::path data = test_data_dir() / "replay";
     TempDir out;
     const ClientRun r = client("replay " + (data / (name + ".fvs")).string() + " " + options +
-                         " --out " + out.path().string());
+                               " --out " + out.path().string());
     ASSERT_EQ(r.code, 0) << r.err;
     std::size_t compared = 0;
     for (const auto& golden : fs::directory_iterator(data / name)) {
@@ -124,21 +128,24 @@ void expect_replay_matches(const std::string& name, const std::string& options) 
     }
     EXPECT_GE(compared, 3u);
     std::size_t written = 0;
-    for (const auto& f : fs::directory_iterator(out.path())) written += f.path().extension() == ".png";
+    for (const auto& f : fs::directory_iterator(out.path()))
+        written += f.path().extension() == ".png";
     EXPECT_EQ(written, compared) << "the replay wrote the same set of frames";
 }
 
 TEST(Replay, CommittedRecordingsGiveTheLiveRunsFramesByteForByte) {
     expect_replay_matches("ch2-rate6", "--size 96 --every 40ms");
-    expect_replay_matches("brainsmall-rate10", "--size 64 --every 30ms --view -z --tf grayscale "
-                                               "--emphasis gain=3,radius=15");
+    expect_replay_matches("brainsmall-rate10",
+                          "--size 64 --every 30ms --view -z --tf grayscale "
+                          "--emphasis gain=3,radius=15");
 }
 
 TEST(Replay, ATruncatedRecordingRendersWhatItHoldsAndSaysWhereItEnds) {
     TempDir tmp;
     const std::string bytes = slurp(test_data_dir() / "replay" / "brainsmall-rate10.fvs");
     std::ofstream(tmp / "cut.fvs", std::ios::binary) << bytes.substr(0, bytes.size() * 2 / 3);
-    const ClientRun r = client("replay " + (tmp / "cut.fvs").string() + " --out " + (tmp / "o").string());
+    const ClientRun r =
+        client("replay " + (tmp / "cut.fvs").string() + " --out " + (tmp / "o").string());
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.err.find("recording ends inside record"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("(truncated)"), std::string::npos) << r.err;
@@ -148,12 +155,13 @@ TEST(Replay, ATruncatedRecordingRendersWhatItHoldsAndSaysWhereItEnds) {
 TEST_F(HeadlessClient, LiveRunAndItsRecordingGiveTheSameImages) {
     TempDir tmp;
     const std::string opts = " --size 80 --every 25ms --view +y --tf ct-soft-tissue";
-    const ClientRun live = client(server_arg(*s_server) + " --dataset brainsmall --fovea 20,100,40" +
-                            " --bandwidth 5M --record " + (tmp / "r.fvs").string() + opts +
-                            " --out " + (tmp / "live").string());
+    const ClientRun live =
+        client(server_arg(*s_server) + " --dataset brainsmall --fovea 20,100,40" +
+               " --bandwidth 5M --record " + (tmp / "r.fvs").string() + opts + " --out " +
+               (tmp / "live").string());
     ASSERT_EQ(live.code, 0) << live.err;
-    const ClientRun replay = client("replay " + (tmp / "r.fvs").string() + opts + " --out " +
-                              (tmp / "replay").string());
+    const ClientRun replay =
+        client("replay " + (tmp / "r.fvs").string() + opts + " --out " + (tmp / "replay").string());
     ASSERT_EQ(replay.code, 0) << replay.err;
     std::size_t n = 0;
     for (const auto& f : fs::directory_iterator(tmp / "live")) {
@@ -167,9 +175,10 @@ TEST_F(HeadlessClient, LiveRunAndItsRecordingGiveTheSameImages) {
 
 TEST_F(HeadlessClient, UntilRateHoldsExactlyTheRateRVolume) {
     TempDir tmp;
-    const ClientRun r = client(server_arg(*s_server) + " --dataset ch2 --fovea 60,120,90 --until rate=3 "
-                         "--save-volume " + (tmp / "held.nrrd").string() + " --out " +
-                         (tmp / "o").string());
+    const ClientRun r = client(server_arg(*s_server) +
+                               " --dataset ch2 --fovea 60,120,90 --until rate=3 "
+                               "--save-volume " +
+                               (tmp / "held.nrrd").string() + " --out " + (tmp / "o").string());
     ASSERT_EQ(r.code, 0) << r.err;
     const common::Volume ch2 = common::load_volume(require_dataset("ch2.nii.gz").string());
     const auto wv = common::WaveletVolume<std::int32_t>::forward(ch2);
@@ -182,9 +191,11 @@ TEST_F(HeadlessClient, UntilRateHoldsExactlyTheRateRVolume) {
 
 TEST_F(HeadlessClient, StandardInputMovesTheFovea) {
     TempDir tmp;
-    const ClientRun r = client(server_arg(*s_server) + " --dataset ch2 --fovea 10,10,10 --bandwidth 20M "
-                         "--every 50ms --out " + (tmp / "o").string(),
-                         "fovea 150,200,150\n");
+    const ClientRun r = client(server_arg(*s_server) +
+                                   " --dataset ch2 --fovea 10,10,10 --bandwidth 20M "
+                                   "--every 50ms --out " +
+                                   (tmp / "o").string(),
+                               "fovea 150,200,150\n");
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.out.find("1035837 nodes"), std::string::npos) << r.out;
     for (int i = 0; i < 50 && s_server->log().find("1 fovea moves") == std::string::npos; ++i) {
@@ -202,25 +213,30 @@ TEST_F(HeadlessClient, ListsTheDataSets) {
 
 TEST_F(HeadlessClient, WritesExrWhenAsked) {
     TempDir tmp;
-    const ClientRun r = client(server_arg(*s_server) + " --dataset brainsmall --fovea 1,2,3 --until "
-                         "rate=2 --format exr --out " + tmp.path().string());
+    const ClientRun r = client(server_arg(*s_server) +
+                               " --dataset brainsmall --fovea 1,2,3 --until "
+                               "rate=2 --format exr --out " +
+                               tmp.path().string());
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_TRUE(fs::exists(tmp / "final.exr"));
 }
 
 TEST_F(HeadlessClient, FailuresAreOneClearLineAndANonZeroExit) {
     TempDir tmp;
-    ClientRun r = client("--server 127.0.0.1:1 --dataset ch2 --fovea 1,1,1 --out " + tmp.path().string());
+    ClientRun r =
+        client("--server 127.0.0.1:1 --dataset ch2 --fovea 1,1,1 --out " + tmp.path().string());
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.err.find("cannot connect to fovea-server at 127.0.0.1:1"), std::string::npos)
         << r.err;
-    r = client(server_arg(*s_server) + " --dataset nope --fovea 1,1,1 --out " + tmp.path().string());
+    r = client(server_arg(*s_server) + " --dataset nope --fovea 1,1,1 --out " +
+               tmp.path().string());
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.err.find("no data set named 'nope'"), std::string::npos) << r.err;
     r = client(server_arg(*s_server) + " --dataset ch2 --fovea 1,1 --out " + tmp.path().string());
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("--fovea '1,1'"), std::string::npos) << r.err;
-    r = client(server_arg(*s_server) + " --dataset ch2 --fovea 500,1,1 --out " + tmp.path().string());
+    r = client(server_arg(*s_server) + " --dataset ch2 --fovea 500,1,1 --out " +
+               tmp.path().string());
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.err.find("not a voxel of the volume"), std::string::npos) << r.err;
 }
@@ -234,8 +250,10 @@ TEST(HeadlessClientAlone, ADroppedConnectionStillWritesWhatArrived) {
         server.stop();
     });
     // 2 Mbit/s: ch2 takes about 11 s, so the server goes away mid-stream.
-    const ClientRun r = client(server_arg(server) + " --dataset ch2 --fovea 90,108,90 --bandwidth 2M "
-                         "--every 200ms --out " + out.path().string());
+    const ClientRun r = client(server_arg(server) +
+                               " --dataset ch2 --fovea 90,108,90 --bandwidth 2M "
+                               "--every 200ms --out " +
+                               out.path().string());
     killer.join();
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.err.find("rendered and wrote what was received"), std::string::npos) << r.err;

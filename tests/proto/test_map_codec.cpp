@@ -1,8 +1,8 @@
 // Map payloads: topology and tile blocks round trip; bad blocks are refused with a reason.
 
-#include "proto/map_codec.hpp"
-
 #include <gtest/gtest.h>
+
+#include "proto/map_codec.hpp"
 
 namespace fovea::proto {
 namespace {
@@ -46,7 +46,8 @@ TEST(MapCodec, TilesRoundTrip) {
     const std::vector<TileContent> tiles{a, b};
     std::vector<TileContent> back;
     std::string why;
-    ASSERT_EQ(decode_tiles(encode_tiles(tiles), 2, t, 4, 1024, back, &why), DecodeStatus::ok) << why;
+    ASSERT_EQ(decode_tiles(encode_tiles(tiles), 2, t, 4, 1024, back, &why), DecodeStatus::ok)
+        << why;
     ASSERT_EQ(back.size(), 2u);
     EXPECT_EQ(back[0].key, a.key);
     EXPECT_EQ(back[0].runs[0].vertices, a.runs[0].vertices);
