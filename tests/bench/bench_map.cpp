@@ -115,8 +115,8 @@ int main(int argc, char** argv) {
             const char* where;
             double extent_km;
         };
-        for (const Case& k : {Case{"Connecticut", "counties,states", "id^=09", 90},
-                              Case{"all US counties", "counties,states", "", 4500}}) {
+        for (const Case& k : {Case{"Connecticut", "counties,states", "id^=09", 80},
+                              Case{"all US counties", "counties,states", "", 5000}}) {
             client::MapCommandOptions o;
             o.dataset = "counties-10m";
             o.lon = hartford_lon;
