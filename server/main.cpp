@@ -68,12 +68,14 @@ int main(int argc, char** argv) {
         for (const auto& entry : context->catalog.entries()) {
             try {
                 if (entry.kind == fovea::proto::DatasetKind::map) {
-                    // Maps are small next to volumes: the pyramid is rebuilt at each start.
-                    auto map = ServedMap::build(entry.source);
+                    auto map = ServedMap::load(entry.name, entry.source, cache_dir, log);
                     log("map " + entry.name + ": " +
                         std::to_string(map->topology().features.size()) + " features, " +
-                        std::to_string(map->opened().total_tiles) + " tiles, pyramid built in " +
-                        std::to_string(map->build_seconds()).substr(0, 5) + " s");
+                        std::to_string(map->opened().total_tiles) + " tiles" +
+                        (map->from_cache()
+                             ? " (cached)"
+                             : ", pyramid built in " +
+                                   std::to_string(map->build_seconds()).substr(0, 5) + " s"));
                     context->maps[entry.name] = std::move(map);
                 } else {
                     context->volumes[entry.name] = cache.load(entry, levels);

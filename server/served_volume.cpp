@@ -213,6 +213,10 @@ TransformCache::TransformCache(fs::path folder, Log log)
     : m_folder(std::move(folder)), m_log(std::move(log)) {}
 
 CacheKey TransformCache::key_for(const std::string& source, int levels) {
+    return key_for(source, "levels=" + std::to_string(levels));
+}
+
+CacheKey TransformCache::key_for(const std::string& source, const std::string& parameters) {
     const std::unique_ptr<XXH3_state_t, decltype(&XXH3_freeState)> state(XXH3_createState(),
                                                                          &XXH3_freeState);
     FOVEA_CHECK(state != nullptr);
@@ -221,7 +225,7 @@ CacheKey TransformCache::key_for(const std::string& source, int levels) {
         XXH3_128bits_update(state.get(), data, n);
     };
     const std::string params =
-        "fovea-cache/" + std::to_string(cache_format_version) + "/levels=" + std::to_string(levels);
+        "fovea-cache/" + std::to_string(cache_format_version) + "/" + parameters;
     update(params.data(), params.size());
     auto hash_file = [&](const fs::path& path) {
         std::ifstream in(path, std::ios::binary);

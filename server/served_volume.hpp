@@ -125,6 +125,8 @@ class TransformCache {
 
     /// The content key of a source (file bytes, slice folder, or phantom spec) and parameters.
     static CacheKey key_for(const std::string& source, int levels);
+    /// The same with any parameter text (maps use their pyramid options).
+    static CacheKey key_for(const std::string& source, const std::string& parameters);
 
   private:
     std::filesystem::path m_folder;

@@ -285,10 +285,10 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         for (const auto& entry : m_context->catalog.entries()) {
             const auto it = m_context->maps.find(entry.name);
             if (it == m_context->maps.end()) continue;
-            const auto& p = it->second->pyramid();
+            const auto& p = *it->second;
             // A map's "dims" are its finest zoom's tiles per side; its levels are the zooms.
             const std::int64_t tiles = std::int64_t{1} << (p.zooms() - 1);
-            const double tile_deg = p.side_deg() / double(tiles);
+            const double tile_deg = p.opened().side_deg / double(tiles);
             list.datasets.push_back({entry.name,
                                      proto::DatasetKind::map,
                                      {tiles, tiles, 1},
@@ -398,7 +398,7 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
                  "a map's fovea is a longitude and latitude in degrees");
             return std::nullopt;
         }
-        return map.pyramid().fovea_point({lon, lat});
+        return map.fovea_point({lon, lat});
     }
 
     void open_map(const proto::Open& open, const std::shared_ptr<const ServedMap>& map) {
@@ -413,7 +413,7 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
                                                          : std::min(server_cap, open.bandwidth_bps);
         const double stop =
             open.stop_rate > 0 ? open.stop_rate : std::numeric_limits<double>::infinity();
-        stream.tiles.emplace(map->pyramid().level_grid(), *fovea, stop);
+        stream.tiles.emplace(map->level_grid(), *fovea, stop);
         m_stream = std::move(stream);
         log("session " + std::to_string(m_id) + " (" + m_client + ") opened map " + open.dataset +
             " at " + std::to_string(open.fovea.value[0]) + "," +

@@ -101,14 +101,16 @@ int main(int argc, char** argv) {
         std::sort(first.begin(), first.end());
         std::sort(done.begin(), done.end());
         std::printf("\n## Streaming counties-10m on loopback, fovea in Hartford (median of 5)\n\n");
-        std::printf("| from connect to | ms |\n|---|---|\n| first tile batch | %.1f |\n"
-                    "| every tile (full detail) | %.1f |\n",
-                    first[2], done[2]);
+        std::printf(
+            "| from connect to | ms |\n|---|---|\n| first tile batch | %.1f |\n"
+            "| every tile (full detail) | %.1f |\n",
+            first[2], done[2]);
 
         std::printf("\n## Client pipeline, fovea in Hartford, d = 3, γ = 0.01, 512 px\n\n");
-        std::printf("| map | features | regions | vertices before → after | crossings before → "
-                    "after | worst ΔA/A | iterations | energy before → after | fisheye ms | "
-                    "smoothing ms | pipeline ms |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+        std::printf(
+            "| map | features | regions | vertices before → after | crossings before → "
+            "after | worst ΔA/A | iterations | energy before → after | fisheye ms | "
+            "smoothing ms | pipeline ms |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
         struct Case {
             const char* name;
             const char* layers;
@@ -127,17 +129,16 @@ int main(int argc, char** argv) {
             o.out_dir = out / (std::string(k.name) == "Connecticut" ? "connecticut" : "us");
             const auto j = nlohmann::json::parse(client::draw_map(data, o, 0, 0, 0));
             const auto& e = j["energy"];
-            std::printf("| %s | %d | %d | %d → %d | %d → %d | %.4f | %d | %.3g → %.3g | %.0f | %.0f | "
-                        "%.0f |\n",
-                        k.name, j["features"].get<int>(), j["regions"].get<int>(),
-                        j["vertices_before"].get<int>(), j["vertices_after"].get<int>(),
-                        j["crossings_before"].get<int>(), j["crossings_after"].get<int>(),
-                        j["worst_area_change"].get<double>(), j["iterations"].get<int>(),
-                        e.empty() ? 0.0 : e.front().get<double>(),
-                        e.empty() ? 0.0 : e.back().get<double>(),
-                        j["times_ms"]["filter_fisheye"].get<double>(),
-                        j["times_ms"]["smoothing"].get<double>(),
-                        j["times_ms"]["pipeline"].get<double>());
+            std::printf(
+                "| %s | %d | %d | %d → %d | %d → %d | %.4f | %d | %.3g → %.3g | %.0f | %.0f | "
+                "%.0f |\n",
+                k.name, j["features"].get<int>(), j["regions"].get<int>(),
+                j["vertices_before"].get<int>(), j["vertices_after"].get<int>(),
+                j["crossings_before"].get<int>(), j["crossings_after"].get<int>(),
+                j["worst_area_change"].get<double>(), j["iterations"].get<int>(),
+                e.empty() ? 0.0 : e.front().get<double>(), e.empty() ? 0.0 : e.back().get<double>(),
+                j["times_ms"]["filter_fisheye"].get<double>(),
+                j["times_ms"]["smoothing"].get<double>(), j["times_ms"]["pipeline"].get<double>());
         }
         std::printf("\npictures in %s\n", out.string().c_str());
         return 0;

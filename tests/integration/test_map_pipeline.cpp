@@ -24,7 +24,8 @@ using namespace client::map;
 constexpr double hartford_lon = -72.6851, hartford_lat = 41.7637;
 
 const common::geo::MapData& counties() {
-    static const common::geo::MapData m = common::geo::read_map(require_dataset("counties-10m.json"));
+    static const common::geo::MapData m =
+        common::geo::read_map(require_dataset("counties-10m.json"));
     return m;
 }
 
@@ -69,11 +70,12 @@ TEST(MapPipeline, FoveaClientMapWritesEveryOutput) {
     TempDir data, out;
     fs::create_symlink(require_dataset("counties-10m.json"), data / "counties-10m.json");
     ServerProcess server(FOVEA_SERVER_PATH, {"--data", data.path().string()});
-    const std::string cmd = std::string(FOVEA_CLIENT_PATH) + " map --server 127.0.0.1:" +
-                            std::to_string(server.port()) +
+    const std::string cmd = std::string(FOVEA_CLIENT_PATH) +
+                            " map --server 127.0.0.1:" + std::to_string(server.port()) +
                             " --dataset counties-10m --fovea -72.6851,41.7637 --d 3 --gamma 0.01 "
                             "--layers counties,states --where id^=09 --extent-km 80 --size 400 "
-                            "--out " + out.path().string() + " > " + (out / "log").string() + " 2>&1";
+                            "--out " +
+                            out.path().string() + " > " + (out / "log").string() + " 2>&1";
     ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(out / "log");
     for (const char* f : {"before.png", "after.png", "before.svg", "after.svg", "before.geojson",
                           "after.geojson", "map.json"}) {
@@ -91,7 +93,8 @@ TEST(MapPipeline, FoveaClientMapWritesEveryOutput) {
 
 TEST(MapPipeline, BadMapFilesGetAnErrorNamingTheFile) {
     TempDir data;
-    std::ofstream(data / "broken.json") << R"({"type": "Topology", "objects": {}, "arcs": [[[0,0]]]})";
+    std::ofstream(data / "broken.json")
+        << R"({"type": "Topology", "objects": {}, "arcs": [[[0,0]]]})";
     EXPECT_THROW(
         {
             try {

@@ -45,9 +45,7 @@ class Geos {
     GEOSContextHandle_t m_ctx;
 };
 
-
 }  // namespace
-
 
 void PrintTo(const Topology& t, std::ostream* os) {
     *os << t.non_simple << " lines not simple; contacts:";
@@ -129,8 +127,7 @@ Polyline ring_of(const PlanarMap& map, const Region& region) {
 }
 
 // The worst |ΔA| / A over the regions, areas from GEOS.
-double worst_area_change_by_geos(const PlanarMap& before, const PlanarMap& after,
-                                 double min_area) {
+double worst_area_change_by_geos(const PlanarMap& before, const PlanarMap& after, double min_area) {
     const Geos geos;
     double worst = 0;
     for (const Region& region : before.regions) {
