@@ -34,3 +34,6 @@ target_link_libraries(fovea_client_app PUBLIC fovea::client
 
 add_executable(fovea-client app/main_headless.cpp)
 target_link_libraries(fovea-client PRIVATE fovea::client_app)
+
+# The GLFW front end, fovea-view (optional: skipped without GLFW, OpenGL or Dear ImGui).
+add_subdirectory(app/view)

@@ -89,6 +89,16 @@ target_compile_definitions(test_headless_client PRIVATE
   FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
 add_dependencies(test_headless_client fovea-server fovea-client)
 
+# fovea-view under an Xvfb the test starts itself (only when fovea-view is built).
+if(TARGET fovea-view)
+  fovea_add_test(test_fovea_view integration/test_fovea_view.cpp LABELS integration
+                 LIBS fovea::client)
+  target_compile_definitions(test_fovea_view PRIVATE
+    FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_VIEW_PATH="$<TARGET_FILE:fovea-view>"
+    FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
+  add_dependencies(test_fovea_view fovea-server fovea-view fovea-client)
+endif()
+
 if(FOVEA_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

@@ -57,13 +57,7 @@ void Player::feed(const Arrival& a) {
                 }
             } else if constexpr (std::is_same_v<M, proto::Opened>) {
                 m_store.open(m);
-                const Vec3& s = m.spacing;
-                const double unit = m_options.opacity_unit > 0 ? m_options.opacity_unit
-                                                               : std::min({s[0], s[1], s[2]});
-                const auto tf =
-                    TransferFunction::from_spec(m_options.tf, m.value_min, m.value_max, unit);
-                m_tf.emplace(tf, m.value_min, m.value_max, m.type != ScalarType::f32);
-                m_changed = true;
+                bake_tf();
             } else if constexpr (std::is_same_v<M, proto::NodeBatch>) {
                 if (!m_store.is_open()) throw FormatError("NodeBatch before Opened");
                 if (m_store.apply(m) > 0) m_changed = true;
@@ -74,6 +68,41 @@ void Player::feed(const Arrival& a) {
             }
         },
         a.message);
+}
+
+void Player::bake_tf() {
+    const proto::Opened& m = m_store.opened();
+    const Vec3& s = m.spacing;
+    const double unit =
+        m_options.opacity_unit > 0 ? m_options.opacity_unit : std::min({s[0], s[1], s[2]});
+    const auto tf = TransferFunction::from_spec(m_options.tf, m.value_min, m.value_max, unit);
+    m_tf.emplace(tf, m.value_min, m.value_max, m.type != ScalarType::f32);
+    m_changed = true;
+}
+
+void Player::set_tf(const std::string& spec) {
+    const std::string previous = m_options.tf;
+    m_options.tf = spec;
+    if (!m_store.is_open()) return;
+    try {
+        bake_tf();
+    } catch (...) {
+        // Keep the previous function in force, so a bad spec leaves a working player.
+        m_options.tf = previous;
+        throw;
+    }
+}
+
+Image Player::render_now(RenderStats* stats) {
+    m_changed = false;
+    if (!m_store.is_open()) return Image();
+    RenderStats local;
+    const auto t0 = std::chrono::steady_clock::now();
+    m_last = render(local);
+    local.render_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (stats) *stats = local;
+    return m_last;
 }
 
 Image Player::render(RenderStats& stats) {

@@ -70,9 +70,25 @@ class Player {
     /// The last image rendered.
     const Image& last_image() const { return m_last; }
 
+    /// Renders the held volume without writing a file (an empty image before Opened); clears
+    /// changed(). `stats`, when given, receives the work counters and the time taken.
+    Image render_now(RenderStats* stats = nullptr);
+    /// The options in force; render settings and the renderer may be changed between renders
+    /// (a changed TF spec needs set_tf).
+    PlayerOptions& options() { return m_options; }
+    const PlayerOptions& options() const { return m_options; }
+    /// Switches the transfer function (preset name or ParaView JSON file) and rebakes it over
+    /// the stream's value range once open. Throws common::UsageError for an unknown spec.
+    void set_tf(const std::string& spec);
+    /// The baked transfer function; null before Opened.
+    const BakedTransferFunction* baked_tf() const { return m_tf ? &*m_tf : nullptr; }
+    /// The fovea the client last sent, in voxel coordinates (γ).
+    const common::FoveaPoint<3>& fovea() const { return m_fovea; }
+
   private:
     Image render(RenderStats& stats);
     void write_frame(const std::string& name, std::uint64_t t_us);
+    void bake_tf();
 
     PlayerOptions m_options;
     CoefficientStore m_store;

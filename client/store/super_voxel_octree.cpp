@@ -3,6 +3,7 @@
 #include <limits>
 
 #include "common/util/errors.hpp"
+#include "common/wavelet/foveated_octree.hpp"
 
 namespace fovea::client {
 
@@ -61,12 +62,7 @@ Volume SuperVoxelOctree<C>::rasterize() const {
     visit_samples(out, [&](auto& samples) {
         using T = typename std::decay_t<decltype(samples)>::value_type;
         for_each_leaf([&](int, const Position3& o, std::int64_t s, C value) {
-            const T v = sample_from_coefficient<T>(value);
-            for (std::int64_t z = o[2]; z < std::min(o[2] + s, d[2]); ++z)
-                for (std::int64_t y = o[1]; y < std::min(o[1] + s, d[1]); ++y) {
-                    T* row = samples.data() + d[0] * (y + d[1] * z);
-                    std::fill(row + o[0], row + std::min(o[0] + s, d[0]), v);
-                }
+            paint_cube<T>(samples, d, o, s, sample_from_coefficient<T>(value));
         });
     });
     return out;

@@ -87,16 +87,8 @@ Volume FoveatedOctree<C>::rasterize() const {
         using T = typename std::decay_t<decltype(samples)>::value_type;
         for (const auto& leaf : m_leaves) {
             const std::int64_t s = side(leaf);
-            const std::int64_t x0 = leaf.cell[0] * s, y0 = leaf.cell[1] * s, z0 = leaf.cell[2] * s;
-            const std::int64_t x1 = std::min(x0 + s, d[0]), y1 = std::min(y0 + s, d[1]),
-                               z1 = std::min(z0 + s, d[2]);
-            const T v = sample_from_coefficient<T>(leaf.value);
-            for (std::int64_t z = z0; z < z1; ++z) {
-                for (std::int64_t y = y0; y < y1; ++y) {
-                    T* row = samples.data() + d[0] * (y + d[1] * z);
-                    std::fill(row + x0, row + x1, v);
-                }
-            }
+            paint_cube<T>(samples, d, {leaf.cell[0] * s, leaf.cell[1] * s, leaf.cell[2] * s}, s,
+                          sample_from_coefficient<T>(leaf.value));
         }
     });
     return out;

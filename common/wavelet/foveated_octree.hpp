@@ -9,6 +9,7 @@
 //
 // Leaves wholly inside the padding are dropped: padding is never shown.
 
+#include <algorithm>
 #include <span>
 #include <vector>
 
@@ -26,6 +27,20 @@ struct SuperVoxel {
     C value{};
     bool operator==(const SuperVoxel&) const = default;
 };
+
+/// Fills the cube of side `side` at voxel `origin`, clipped to `dims`, with `value` in a
+/// flat x-fastest sample array: how a super-voxel is painted into a volume.
+template <class T>
+void paint_cube(std::span<T> samples, const Dims3& dims, const Position3& origin,
+                std::int64_t side, T value) {
+    const std::int64_t x1 = std::min(origin[0] + side, dims[0]);
+    for (std::int64_t z = origin[2]; z < std::min(origin[2] + side, dims[2]); ++z) {
+        for (std::int64_t y = origin[1]; y < std::min(origin[1] + side, dims[1]); ++y) {
+            T* row = samples.data() + dims[0] * (y + dims[1] * z);
+            std::fill(row + origin[0], row + x1, value);
+        }
+    }
+}
 
 template <Coefficient C>
 class FoveatedOctree {

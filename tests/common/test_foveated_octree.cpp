@@ -13,16 +13,7 @@
 namespace fovea::common {
 namespace {
 
-template <Coefficient C>
-NodeSet<C> rate_set(const WaveletVolume<C>& wv, const Position3& voxel, double rate) {
-    FovealScheduler<3> s(volume_level_grid(wv.layout()), fovea_from_voxel(voxel), rate);
-    std::vector<ScheduledNode<3>> order;
-    while (s.next(order, 4096) > 0) {
-    }
-    NodeSet<C> set;
-    for (const auto& n : order) set.insert({n.level, n.position}, wv.node({n.level, n.position}));
-    return set;
-}
+using test::rate_set;
 
 template <Coefficient C>
 void expect_octree_equals_full_grid(const WaveletVolume<C>& wv, const NodeSet<C>& set,

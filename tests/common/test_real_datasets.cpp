@@ -15,17 +15,7 @@
 namespace fovea::common {
 namespace {
 
-template <Coefficient C>
-NodeSet<C> rate_set(const WaveletVolume<C>& wv, const Position3& voxel, double rate) {
-    FovealScheduler<3> s(volume_level_grid(wv.layout()), fovea_from_voxel(voxel), rate);
-    std::vector<ScheduledNode<3>> order;
-    while (s.next(order, 1 << 16) > 0) {
-    }
-    NodeSet<C> set;
-    set.reserve(order.size());
-    for (const auto& n : order) set.insert({n.level, n.position}, wv.node({n.level, n.position}));
-    return set;
-}
+using test::rate_set;
 
 // Round trip, then octree == full grid at rates 1, 2, 4, 8 and exactness at rate ∞.
 void check_volume(const Volume& v, const Position3& fovea, int levels = -1) {

@@ -5,7 +5,10 @@
 #include <random>
 #include <string>
 
+#include "common/foveal/fovea.hpp"
+#include "common/foveal/foveal_scheduler.hpp"
 #include "common/volume/volume.hpp"
+#include "common/wavelet/wavelet_volume.hpp"
 
 namespace fovea::test {
 
@@ -35,6 +38,21 @@ class TempDir {
 /// range (f32: [-1000, 1000]).
 common::Volume random_volume(const common::Dims3& dims, common::ScalarType type,
                              std::uint32_t seed = 1);
+
+/// The rate-r set about `voxel` as the scheduler streams it (parents first), with details.
+template <common::Coefficient C>
+common::NodeSet<C> rate_set(const common::WaveletVolume<C>& wv, const common::Position3& voxel,
+                            double rate) {
+    common::FovealScheduler<3> s(common::volume_level_grid(wv.layout()),
+                                 common::fovea_from_voxel(voxel), rate);
+    std::vector<common::ScheduledNode<3>> order;
+    while (s.next(order, 1 << 16) > 0) {
+    }
+    common::NodeSet<C> set;
+    set.reserve(order.size());
+    for (const auto& n : order) set.insert({n.level, n.position}, wv.node({n.level, n.position}));
+    return set;
+}
 
 }  // namespace fovea::test
 

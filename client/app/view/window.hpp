@@ -1,0 +1,102 @@
+#pragma once
+// Window: the one place fovea-view touches GLFW and OpenGL. A GLFW window with a legacy
+// OpenGL 2.1 context (what Mesa's llvmpipe runs under Xvfb: no GPU needed) that shows a CPU
+// framebuffer through one texture on one quad, with an optional Dear ImGui panel to its
+// right. Input arrives as InputEvents, so a script and the keyboard drive the app alike.
+//
+// Thread safety: none; every call from the thread that opened the window (GLFW requires the
+// main thread).
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "client/render/image.hpp"
+
+namespace fovea::client::view {
+
+/// No window can be opened: no X display, or no GL context on it.
+class NoDisplay : public std::runtime_error {
+  public:
+    using std::runtime_error::runtime_error;
+};
+
+/// The keys fovea-view acts on (issue 6), whatever produced them.
+enum class Key {
+    view1,
+    view2,
+    view3,
+    view4,
+    view5,
+    view6,
+    tf,
+    emphasis,
+    filter,
+    renderer,
+    plus,
+    minus,
+    bandwidth,
+    screenshot,
+    help,
+    escape,
+};
+
+/// Parses a script key name (1..6, T, E, F, R, S, H, ESC, PLUS, MINUS, B; case-insensitive);
+/// nullopt for anything else.
+std::optional<Key> parse_key(const std::string& name);
+/// The script name of a key ("1", "T", "ESC", …).
+std::string to_string(Key key);
+
+/// One input: a key press, or a left click at window pixel (x, y) (row 0 at the top).
+struct InputEvent {
+    enum class Kind { key, click } kind = Kind::key;
+    Key key = Key::escape;
+    double x = 0, y = 0;
+};
+
+/// An 8-bit RGB picture of the window, row 0 at the top.
+struct Capture {
+    int width = 0, height = 0;
+    std::vector<std::uint8_t> rgb;
+};
+
+class Window {
+  public:
+    /// Opens a window of `width` × `height` pixels (the image area; `panel_width` more to its
+    /// right when > 0, where the ImGui panel lives). Throws NoDisplay when GLFW cannot start or
+    /// no window or context can be made.
+    Window(int width, int height, int panel_width, const std::string& title);
+    ~Window();
+    Window(const Window&) = delete;
+    Window& operator=(const Window&) = delete;
+
+    /// Resizes the image area (the window follows; the panel keeps its width).
+    void set_image_size(int width, int height);
+    int image_width() const;
+    int image_height() const;
+    /// True once the user closed the window.
+    bool should_close() const;
+
+    /// Handles pending window-system events; the input they carried is in take_events().
+    void poll();
+    /// The input gathered since the last call, oldest first. Clicks on the panel are left to
+    /// ImGui and not reported.
+    std::vector<InputEvent> take_events();
+
+    /// Replaces the picture shown (8-bit RGB, row 0 at the top, image_width × image_height).
+    void set_picture(int width, int height, const std::vector<std::uint8_t>& rgb);
+    /// Starts a frame: after this the caller may build ImGui widgets (when there is a panel).
+    void begin_frame();
+    /// Draws the picture and the panel and shows them; `capture`, when given, receives exactly
+    /// what was drawn (read back before the swap).
+    void end_frame(Capture* capture = nullptr);
+
+  private:
+    struct Impl;
+    std::unique_ptr<Impl> m;
+};
+
+}  // namespace fovea::client::view
