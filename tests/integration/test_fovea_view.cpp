@@ -44,9 +44,10 @@ class Xvfb {
             const std::string socket = "/tmp/.X11-unix/X" + std::to_string(display);
             if (fs::exists("/tmp/.X" + std::to_string(display) + "-lock") || fs::exists(socket))
                 continue;
+            // Built before the fork: the child only redirects and execs.
+            const std::string name = std::string(":").append(std::to_string(display));
             const pid_t pid = ::fork();
             if (pid == 0) {
-                const std::string name = ":" + std::to_string(display);
                 std::freopen("/dev/null", "w", stdout);
                 std::freopen("/dev/null", "w", stderr);
                 ::execlp("Xvfb", "Xvfb", name.c_str(), "-screen", "0", "1280x1024x24", "-nolisten",
@@ -59,7 +60,7 @@ class Xvfb {
                 if (::waitpid(pid, &status, WNOHANG) == pid) break;
                 if (fs::exists(socket)) {
                     m_pid = pid;
-                    m_display = ":" + std::to_string(display);
+                    m_display = name;
                     break;
                 }
                 std::this_thread::sleep_for(50ms);
