@@ -18,6 +18,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev libvolpack1-dev gnuplot-nox
   # later modules: maps (Cairo, GEOS judge), interactive client (ImGui), headless X
   libcairo2-dev libgeos-dev libimgui-dev libstb-dev xvfb xauth
+  # OpenGL for the window: Mesa's software renderer runs it without a GPU (and under Xvfb)
+  libgl-dev libgl1-mesa-dri libglx-mesa0
 )
 # us-atlas comes through `npm pack`; npm ships with the machine's nodejs package here, and
 # Debian's own npm package conflicts with it, so it is only added when no npm exists at all.

@@ -31,8 +31,8 @@ struct SuperVoxel {
 /// Fills the cube of side `side` at voxel `origin`, clipped to `dims`, with `value` in a
 /// flat x-fastest sample array: how a super-voxel is painted into a volume.
 template <class T>
-void paint_cube(std::span<T> samples, const Dims3& dims, const Position3& origin,
-                std::int64_t side, T value) {
+void paint_cube(std::span<T> samples, const Dims3& dims, const Position3& origin, std::int64_t side,
+                T value) {
     const std::int64_t x1 = std::min(origin[0] + side, dims[0]);
     for (std::int64_t z = origin[2]; z < std::min(origin[2] + side, dims[2]); ++z) {
         for (std::int64_t y = origin[1]; y < std::min(origin[1] + side, dims[1]); ++y) {

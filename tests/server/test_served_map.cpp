@@ -1,11 +1,10 @@
 // The map pyramid cache: built once, read back on later starts identically, rebuilt when damaged.
 
-#include "server/served_map.hpp"
-
 #include <gtest/gtest.h>
 
 #include <fstream>
 
+#include "server/served_map.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace fovea::server {

@@ -231,6 +231,10 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
     options.tf = initial.tf;
     Player player(options);
     std::uint64_t applied_generation = 0;
+    // Click-to-refined-picture figure: from the click to the first frame showing nodes that
+    // arrived after the SetFovea went out.
+    std::optional<Clock::time_point> click_time;
+    bool moved = false, refined_data = false;
     while (true) {
         std::deque<Arrival> due;
         Settings settings;
@@ -255,8 +259,12 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
         try {
             for (const auto& a : due) {
                 player.feed(a);
+                if (!a.sent && moved && std::holds_alternative<proto::NodeBatch>(a.message)) {
+                    refined_data = true;
+                }
                 if (a.sent) {
                     if (const auto* s = std::get_if<proto::SetFovea>(&a.message)) {
+                        moved = click_time.has_value();
                         const auto& v = s->fovea.value;
                         log.line("fovea " + std::to_string(std::int64_t(v[0])) + "," +
                                  std::to_string(std::int64_t(v[1])) + "," +
@@ -280,6 +288,10 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
                                       pick->first, pick->second);
                 });
                 if (!picked) err << "fovea-view: nothing visible under the click\n";
+                if (picked) {
+                    click_time = Clock::now();
+                    moved = refined_data = false;
+                }
             }
             std::shared_ptr<Frame> frame;
             if (player.is_open() && (player.changed() || redraw)) {
@@ -287,6 +299,15 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
                 frame->image = player.render_now(&frame->stats);
                 frame->rgb8 = to_rgb8(frame->image);
                 frame->render = player.options().render;
+                if (click_time && refined_data) {
+                    log.line("refined picture " +
+                             std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                                Clock::now() - *click_time)
+                                                .count()) +
+                             " ms after the click");
+                    click_time.reset();
+                    moved = refined_data = false;
+                }
             }
             std::lock_guard lock(sh.mutex);
             if (picked) sh.to_send.push_back(proto::SetFovea{voxel_spec(*picked)});
@@ -401,7 +422,10 @@ class App {
     // Runs until Esc, quit or the window closes.
     void run() {
         auto next = Clock::now();
+        const auto started = next;
+        std::uint64_t frames = 0;
         while (!m_quit && !m_window.should_close()) {
+            ++frames;
             m_window.poll();
             for (const InputEvent& e : m_window.take_events()) handle(e, false);
             run_script();
@@ -413,6 +437,12 @@ class App {
             if (next < now) next = now;  // a slow frame does not make the next ones hurry
             std::this_thread::sleep_until(next);
         }
+        const double seconds = std::chrono::duration<double>(Clock::now() - started).count();
+        char line[96];
+        std::snprintf(line, sizeof line, "ui: %llu frames in %.1f s (%.1f Hz)",
+                      static_cast<unsigned long long>(frames), seconds,
+                      seconds > 0 ? double(frames) / seconds : 0.0);
+        m_log.line(line);
     }
 
   private:
