@@ -94,6 +94,21 @@ Point2 Fisheye::image_on_circle(const Point2& q) const {
 
 Point2 Fisheye::map(const common::geo::LonLat& p) const { return image(plane_px(p)); }
 
+common::geo::LonLat Fisheye::unmap(const Point2& pixel) const {
+    // Pixels have y down, the plane y north.
+    const double qx = pixel.x - m_centre_px.x, qy = m_centre_px.y - pixel.y;
+    const double r_image = std::hypot(qx, qy);
+    if (r_image == 0) return m_projection.centre();
+    // Sarkar–Brown inverted: u' = (d+1)u / (du + 1)  ⇔  u = u' / (d + 1 − d u').
+    double r = r_image;
+    if (r_image <= m_radius_px) {
+        const double u1 = r_image / m_radius_px;
+        r = m_radius_px * u1 / (m_d + 1 - m_d * u1);
+    }
+    const double scale = r / r_image / m_px_per_m;
+    return m_projection.reverse({qx * scale, qy * scale});
+}
+
 bool Fisheye::inside(const common::geo::LonLat& p) const {
     const common::geo::PlaneXY xy = m_projection.forward(p);
     return std::hypot(xy.x, xy.y) <= m_extent_m;

@@ -35,6 +35,8 @@ class Fisheye {
     /// The pixel position of `p`. Beyond the extent the radius is left undistorted (ρ' = ρ,
     /// continuous at R), so outside points stay outside the circle.
     Point2 map(const common::geo::LonLat& p) const;
+    /// The lon/lat a window pixel shows: the inverse of map() (for picking a new fovea).
+    common::geo::LonLat unmap(const Point2& pixel) const;
     /// True when the ground distance of `p` from the fovea is at most the extent.
     bool inside(const common::geo::LonLat& p) const;
     /// The image of a polyline: each segment is taken as straight on the projection plane,

@@ -172,5 +172,15 @@ TEST(Fisheye, RefusesParametersOutsideTheirDomains) {
     EXPECT_THROW(f.map_polyline({hartford, hartford}, 0), common::UsageError);
 }
 
+TEST(Fisheye, UnmapInvertsMap) {
+    const Fisheye f({-72.6851, 41.7637}, 3, 80, 512);
+    for (const auto& p : {common::geo::LonLat{-72.6851, 41.7637}, common::geo::LonLat{-72.9, 41.5},
+                          common::geo::LonLat{-72.1, 42.0}, common::geo::LonLat{-73.5, 41.2}}) {
+        const auto back = f.unmap(f.map(p));
+        EXPECT_NEAR(back.lon, p.lon, 1e-9);
+        EXPECT_NEAR(back.lat, p.lat, 1e-9);
+    }
+}
+
 }  // namespace
 }  // namespace fovea::client::map

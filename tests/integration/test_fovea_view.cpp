@@ -226,5 +226,41 @@ TEST_F(FoveaView, WithoutADisplayNamesTheWaysOut) {
     EXPECT_TRUE(r.out.empty()) << r.out;
 }
 
+TEST(FoveaViewMap, AClickMovesTheMapFoveaAndPlusChangesTheDistortion) {
+    TempDir data, tmp;
+    fs::create_symlink(require_dataset("counties-10m.json"), data / "counties-10m.json");
+    ServerProcess server(FOVEA_SERVER_PATH, {"--data", data.path().string()});
+    Xvfb xvfb;
+    ASSERT_TRUE(xvfb.running()) << "Xvfb could not start (Debian package xvfb)";
+    std::ofstream(tmp / "script") << "wait 1500\nscreenshot " << (tmp / "a.png").string()
+                                  << "\nclick 150 300\nwait 1500\nscreenshot "
+                                  << (tmp / "b.png").string() << "\nkey PLUS\nwait 500\n"
+                                  << "screenshot " << (tmp / "c.png").string() << "\nquit\n";
+    const ProcessRun r = run_process(
+        "DISPLAY=" + xvfb.display() + " LIBGL_ALWAYS_SOFTWARE=1",
+        std::string(FOVEA_VIEW_PATH) + " map --server 127.0.0.1:" + std::to_string(server.port()) +
+            " --dataset counties-10m --fovea -72.6851,41.7637 --layers counties,states --where "
+            "id^=09 --extent-km 80 --size 400 --script " +
+            (tmp / "script").string());
+    ASSERT_EQ(r.code, 0) << r.out << r.err;
+    // The click, south-west of the centre, moves the fovea south-west, still in Connecticut.
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(r.out, m, std::regex(R"(fovea (-?[0-9.]+),(-?[0-9.]+))")))
+        << r.out;
+    const double lon = std::stod(m[1]), lat = std::stod(m[2]);
+    EXPECT_LT(lon, -72.6851);
+    EXPECT_LT(lat, 41.7637);
+    EXPECT_GT(lon, -73.8);
+    EXPECT_GT(lat, 40.9);
+    const auto a = client::read_image(tmp / "a.png");
+    const auto b = client::read_image(tmp / "b.png");
+    const auto c = client::read_image(tmp / "c.png");
+    EXPECT_GT(worst_difference(a, b), 0) << "the picture follows the new fovea";
+    EXPECT_GT(worst_difference(b, c), 0) << "+ changes d";
+    // Dark borders on a white ground: the map is drawn, not a blank window.
+    const float darkest = *std::min_element(a.rgb.begin(), a.rgb.end());
+    EXPECT_LT(darkest, 0.3f);
+}
+
 }  // namespace
 }  // namespace fovea::test
