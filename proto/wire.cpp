@@ -383,6 +383,11 @@ void encode_payload(ByteWriter& w, const TileBatch& m) {
     w.bytes(m.payload);
 }
 
+void encode_payload(ByteWriter& w, const SetLimits& m) {
+    w.u64(m.bandwidth_bps);
+    w.f64(m.stop_rate);
+}
+
 void encode_payload(ByteWriter& w, const Error& m) {
     w.u16(static_cast<std::uint16_t>(m.code));
     w.str(sendable_sentence(m.sentence));
@@ -626,6 +631,14 @@ bool decode_payload(PayloadReader& r, TileBatch& m) {
     return r.finish();
 }
 
+bool decode_payload(PayloadReader& r, SetLimits& m) {
+    if (!r.read("bandwidth_bps", m.bandwidth_bps) || !r.finite("stop_rate", m.stop_rate)) {
+        return false;
+    }
+    if (m.stop_rate < 0) return r.fail("stop_rate", number_text(m.stop_rate) + " is negative");
+    return r.finish();
+}
+
 template <class M>
 DecodeStatus decode_as(const Frame& frame, Message& message, std::string* why) {
     M m;
@@ -639,7 +652,7 @@ DecodeStatus decode_as(const Frame& frame, Message& message, std::string* why) {
 
 bool is_known_message_type(std::uint16_t type) {
     return type >= static_cast<std::uint16_t>(MessageType::hello) &&
-           type <= static_cast<std::uint16_t>(MessageType::tile_batch);
+           type <= static_cast<std::uint16_t>(MessageType::set_limits);
 }
 
 const char* message_type_name(MessageType type) {
@@ -674,6 +687,8 @@ const char* message_type_name(MessageType type) {
             return "MapOpened";
         case MessageType::tile_batch:
             return "TileBatch";
+        case MessageType::set_limits:
+            return "SetLimits";
     }
     return "unknown";
 }
@@ -800,7 +815,7 @@ std::optional<std::uint16_t> negotiate_version(const Hello& hello) {
 MessageType message_type(const Message& message) {
     // The variant's alternatives are in MessageType order, from hello = 1.
     static_assert(std::variant_size_v<Message> ==
-                  static_cast<std::size_t>(MessageType::tile_batch));
+                  static_cast<std::size_t>(MessageType::set_limits));
     return static_cast<MessageType>(message.index() + 1);
 }
 
@@ -856,6 +871,8 @@ DecodeStatus decode_message(const Frame& frame, Message& message, std::string* w
             return decode_as<MapOpened>(frame, message, why);
         case MessageType::tile_batch:
             return decode_as<TileBatch>(frame, message, why);
+        case MessageType::set_limits:
+            return decode_as<SetLimits>(frame, message, why);
     }
     if (why) *why = "frame: message type " + std::to_string(unsigned(frame.type)) + " is unknown";
     return DecodeStatus::unknown_type;

@@ -63,6 +63,7 @@ enum class MessageType : std::uint16_t {
     error = 13,
     map_opened = 14,
     tile_batch = 15,
+    set_limits = 16,
 };
 
 /// True for the numbers above.
@@ -301,8 +302,17 @@ struct TileBatch {
     bool operator==(const TileBatch&) const = default;
 };
 
-using Message = std::variant<Hello, Welcome, ListDatasets, DatasetList, Open, Opened, NodeBatch,
-                             SetFovea, Pause, Resume, Close, Done, Error, MapOpened, TileBatch>;
+/// Changes the running stream's limits (PROTOCOL.md §3.14): the bandwidth cap the client asks
+/// for (still at most the server's) and the stop rate. Nothing already sent is sent again.
+struct SetLimits {
+    std::uint64_t bandwidth_bps = 0;  ///< 0 = no cap asked
+    double stop_rate = 0;             ///< 0 = stream everything
+    bool operator==(const SetLimits&) const = default;
+};
+
+using Message =
+    std::variant<Hello, Welcome, ListDatasets, DatasetList, Open, Opened, NodeBatch, SetFovea,
+                 Pause, Resume, Close, Done, Error, MapOpened, TileBatch, SetLimits>;
 
 /// The protocol version a server speaks with a client that sent `hello`: the highest version
 /// both know, or nullopt (answer Error unsupported_version).

@@ -440,6 +440,30 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         m_wake.cancel();
     }
 
+    void on(const proto::SetLimits& limits) {
+        if (!require_stream("SetLimits")) return;
+        Stream& st = *m_stream;
+        const std::uint64_t server_cap = m_context->config.bandwidth_bps;
+        st.bandwidth_bps = server_cap == 0             ? limits.bandwidth_bps
+                           : limits.bandwidth_bps == 0 ? server_cap
+                                                       : std::min(server_cap, limits.bandwidth_bps);
+        st.batch_nodes = m_context->config.batch_nodes;
+        if (st.bandwidth_bps > 0) {
+            const double nodes = double(st.bandwidth_bps) / 8 * 0.020 / 12;
+            st.batch_nodes = static_cast<std::uint32_t>(
+                std::clamp(nodes, 32.0, double(m_context->config.batch_nodes)));
+        }
+        const double stop =
+            limits.stop_rate > 0 ? limits.stop_rate : std::numeric_limits<double>::infinity();
+        if (st.map) {
+            st.tiles->set_stop_rate(stop);
+        } else {
+            st.scheduler->set_stop_rate(stop);
+        }
+        st.done_sent = false;
+        m_wake.cancel();
+    }
+
     void on(const proto::Pause&) {
         if (!require_stream("Pause")) return;
         m_stream->paused = true;

@@ -157,12 +157,17 @@ TEST_F(FoveaView, ScriptedSessionPicksInTheBrainAndMatchesTheHeadlessClient) {
                                   << "key T\n"
                                   << "wait 1500\n"
                                   << "screenshot " << (tmp / "d.png").string() << "\n"
+                                  << "key PLUS\n"
+                                  << "key B\n"
                                   << "quit\n";
     const ProcessRun r = run_process("DISPLAY=" + s_xvfb->display() + " LIBGL_ALWAYS_SOFTWARE=1",
                                      std::string(FOVEA_VIEW_PATH) + " " + server_arg() +
                                          " --dataset ch2 --no-panel --size 256 --script " +
                                          (tmp / "script").string());
     ASSERT_EQ(r.code, 0) << r.out << r.err;
+    // + and B reach the server as the stream's new limits.
+    EXPECT_NE(r.out.find("limits stop_rate=1 bandwidth_bps=0"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("limits stop_rate=1 bandwidth_bps=100000000"), std::string::npos);
 
     // Every action is logged with its time.
     EXPECT_NE(r.out.find(" ms] click "), std::string::npos) << r.out;

@@ -160,6 +160,23 @@ TEST_F(Streaming, StopRateGivesExactlyTheRateRVolume) {
               common::reconstruct_volume<std::int32_t>(wv.header(), wv.approximation(), set));
 }
 
+TEST_F(Streaming, SetLimitsRaisesTheStopRateWithoutResending) {
+    auto c = connect_and_hello(s_server->port());
+    auto r = stream_dataset(*c, open_request("brainsmall", {64, 64, 40}, 2));
+    EXPECT_EQ(r.done.complete_rate, 2u);
+    c->send(proto::SetLimits{0, 4});
+    while (true) {
+        proto::Message m = c->receive(30s);
+        if (auto* done = std::get_if<proto::Done>(&m)) {
+            EXPECT_EQ(done->complete_rate, 4u);
+            break;
+        }
+        r.store.apply(std::get<proto::NodeBatch>(m));  // throws on a node sent twice
+    }
+    const auto wv = common::WaveletVolume<std::int32_t>::forward(s_data->load("brainsmall.den"));
+    EXPECT_EQ(r.store.node_count(), rate_set(wv, {64, 64, 40}, 4).size());
+}
+
 TEST_F(Streaming, ThirtyTwoConcurrentClientsAllCompleteExactly) {
     const std::vector<std::pair<std::string, std::string>> sets = {{"brainsmall", "brainsmall.den"},
                                                                    {"sl64", "sl64.nrrd"},

@@ -98,6 +98,7 @@ std::vector<Message> sample_messages() {
         Error{ErrorCode::unknown_dataset, "no data set named 'x'"},
         MapOpened{-179.2, 18.9, 250.5, 7, 4096, 1234, {1, 2, 3, 4}},
         TileBatch{3, 2, 17, {9, 8, 7}},
+        SetLimits{100'000'000, 6.5},
     };
 }
 
@@ -136,7 +137,7 @@ Bytes header(const char magic[4], std::uint16_t version, std::uint16_t type, std
 
 TEST(Messages, EveryTypeRoundTripsThroughAFrame) {
     const auto messages = sample_messages();
-    ASSERT_EQ(messages.size(), 15u);
+    ASSERT_EQ(messages.size(), 16u);
     for (const Message& m : messages) {
         FrameDecoder d;
         d.feed(frame_of(m));
@@ -163,7 +164,8 @@ TEST(Messages, TypesHaveTheirFixedNumbersAndNames) {
     EXPECT_TRUE(is_known_message_type(15));
     EXPECT_EQ(message_type(TileBatch{}), MessageType::tile_batch);
     EXPECT_FALSE(is_known_message_type(0));
-    EXPECT_FALSE(is_known_message_type(16));
+    EXPECT_TRUE(is_known_message_type(16));
+    EXPECT_FALSE(is_known_message_type(17));
 }
 
 TEST(Messages, ErrorKeepsAnUnknownCode) {
@@ -307,7 +309,7 @@ TEST(FrameDecoder, RefusesChecksumMismatch) {
 }
 
 TEST(FrameDecoder, RefusesUnknownMessageType) {
-    for (std::uint16_t type : {std::uint16_t{0}, std::uint16_t{16}, std::uint16_t{0xffff}}) {
+    for (std::uint16_t type : {std::uint16_t{0}, std::uint16_t{17}, std::uint16_t{0xffff}}) {
         Bytes frame;
         append_frame(frame, static_cast<MessageType>(type), {});
         FrameDecoder d;

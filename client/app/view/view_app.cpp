@@ -557,12 +557,15 @@ class App {
                 break;
             case Key::plus:
                 ++m_stop_rate;
+                send_limits();
                 break;
             case Key::minus:
                 m_stop_rate = std::max(0, m_stop_rate - 1);
+                send_limits();
                 break;
             case Key::bandwidth:
                 m_bandwidth_on = !m_bandwidth_on;
+                send_limits();
                 break;
             case Key::screenshot: {
                 char name[40];
@@ -582,6 +585,17 @@ class App {
     }
 
     // Shows the newest finished picture, resizing the window to it.
+    // +/− and B change the running stream: the server applies them to what is still unsent.
+    void send_limits() {
+        const std::uint64_t asked =
+            m_bandwidth_on ? 100'000'000
+                           : (m_args.bandwidth.empty() ? 0 : parse_bandwidth_bps(m_args.bandwidth));
+        std::lock_guard lock(m_sh.mutex);
+        m_sh.to_send.push_back(proto::SetLimits{asked, double(m_stop_rate)});
+        m_log.line("limits stop_rate=" + std::to_string(m_stop_rate) +
+                   " bandwidth_bps=" + std::to_string(asked));
+    }
+
     void pull_frame() {
         std::shared_ptr<const Frame> frame;
         {
@@ -684,13 +698,13 @@ class App {
         ImGui::Text("filter     %s", s.render.post_filter ? "on" : "off");
         ImGui::Text("renderer   %s", to_string(s.renderer).c_str());
         if (m_stop_rate > 0)
-            ImGui::Text("stop rate  %d (for the next stream)", m_stop_rate);
+            ImGui::Text("stop rate  %d", m_stop_rate);
         else
-            ImGui::Text("stop rate  none (for the next stream)");
-        ImGui::Text("bandwidth  %s", m_args.bandwidth.empty()
+            ImGui::Text("stop rate  none");
+        ImGui::Text("bandwidth  %s", m_bandwidth_on ? "100 Mbit/s asked (B)"
+                                     : m_args.bandwidth.empty()
                                          ? "no cap asked"
                                          : (m_args.bandwidth + " asked").c_str());
-        ImGui::Text("B hint     %s", m_bandwidth_on ? "100 Mbit/s (for the next stream)" : "off");
         if (!render_error.empty()) ImGui::TextWrapped("error: %s", render_error.c_str());
         if (m_help) {
             ImGui::Separator();
@@ -702,7 +716,7 @@ class App {
                 "F      low-pass filter\n"
                 "R      renderer\n"
                 "+ -    stop rate\n"
-                "B      bandwidth hint\n"
+                "B      toggle a 100 Mbit/s cap\n"
                 "S      screenshot\n"
                 "H      this help\n"
                 "Esc    quit");
