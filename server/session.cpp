@@ -322,6 +322,26 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         return fovea_from_voxel(voxel);
     }
 
+    // The pace a session gets: the smaller of the server's cap and the one asked (0: none);
+    // a capped batch takes about 20 ms on the wire (~12 bytes a node compressed), so a fovea
+    // move takes effect within one batch.
+    void set_pace(Stream& st, std::uint64_t asked_bps) const {
+        const std::uint64_t server_cap = m_context->config.bandwidth_bps;
+        st.bandwidth_bps = server_cap == 0  ? asked_bps
+                           : asked_bps == 0 ? server_cap
+                                            : std::min(server_cap, asked_bps);
+        st.batch_nodes = m_context->config.batch_nodes;
+        if (st.bandwidth_bps > 0) {
+            const double nodes = double(st.bandwidth_bps) / 8 * 0.020 / 12;
+            st.batch_nodes = static_cast<std::uint32_t>(
+                std::clamp(nodes, 32.0, double(m_context->config.batch_nodes)));
+        }
+    }
+
+    static double stop_rate_of(double asked) {
+        return asked > 0 ? asked : std::numeric_limits<double>::infinity();
+    }
+
     void on(const proto::Open& open) {
         if (!require_hello()) return;
         if (m_stream) return fail(proto::ErrorCode::unexpected_message, "Open sent twice");
@@ -345,21 +365,9 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         stream.dataset = open.dataset;
         stream.volume = it->second;
         stream.quantization_step = open.quantization_step;
-        const std::uint64_t server_cap = m_context->config.bandwidth_bps;
-        stream.bandwidth_bps = server_cap == 0           ? open.bandwidth_bps
-                               : open.bandwidth_bps == 0 ? server_cap
-                                                         : std::min(server_cap, open.bandwidth_bps);
-        // A capped batch takes about 20 ms on the wire (~12 bytes a node compressed), so a fovea
-        // move takes effect within one batch.
-        stream.batch_nodes = m_context->config.batch_nodes;
-        if (stream.bandwidth_bps > 0) {
-            const double nodes = double(stream.bandwidth_bps) / 8 * 0.020 / 12;
-            stream.batch_nodes = static_cast<std::uint32_t>(
-                std::clamp(nodes, 32.0, double(m_context->config.batch_nodes)));
-        }
-        const double stop =
-            open.stop_rate > 0 ? open.stop_rate : std::numeric_limits<double>::infinity();
-        stream.scheduler.emplace(volume_level_grid(header.layout), *fovea, stop);
+        set_pace(stream, open.bandwidth_bps);
+        stream.scheduler.emplace(volume_level_grid(header.layout), *fovea,
+                                 stop_rate_of(open.stop_rate));
 
         proto::Opened opened;
         opened.dims = header.layout.dims();
@@ -407,13 +415,8 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         Stream stream;
         stream.dataset = open.dataset;
         stream.map = map;
-        const std::uint64_t server_cap = m_context->config.bandwidth_bps;
-        stream.bandwidth_bps = server_cap == 0           ? open.bandwidth_bps
-                               : open.bandwidth_bps == 0 ? server_cap
-                                                         : std::min(server_cap, open.bandwidth_bps);
-        const double stop =
-            open.stop_rate > 0 ? open.stop_rate : std::numeric_limits<double>::infinity();
-        stream.tiles.emplace(map->level_grid(), *fovea, stop);
+        set_pace(stream, open.bandwidth_bps);
+        stream.tiles.emplace(map->level_grid(), *fovea, stop_rate_of(open.stop_rate));
         m_stream = std::move(stream);
         log("session " + std::to_string(m_id) + " (" + m_client + ") opened map " + open.dataset +
             " at " + std::to_string(open.fovea.value[0]) + "," +
@@ -443,18 +446,8 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
     void on(const proto::SetLimits& limits) {
         if (!require_stream("SetLimits")) return;
         Stream& st = *m_stream;
-        const std::uint64_t server_cap = m_context->config.bandwidth_bps;
-        st.bandwidth_bps = server_cap == 0             ? limits.bandwidth_bps
-                           : limits.bandwidth_bps == 0 ? server_cap
-                                                       : std::min(server_cap, limits.bandwidth_bps);
-        st.batch_nodes = m_context->config.batch_nodes;
-        if (st.bandwidth_bps > 0) {
-            const double nodes = double(st.bandwidth_bps) / 8 * 0.020 / 12;
-            st.batch_nodes = static_cast<std::uint32_t>(
-                std::clamp(nodes, 32.0, double(m_context->config.batch_nodes)));
-        }
-        const double stop =
-            limits.stop_rate > 0 ? limits.stop_rate : std::numeric_limits<double>::infinity();
+        set_pace(st, limits.bandwidth_bps);
+        const double stop = stop_rate_of(limits.stop_rate);
         if (st.map) {
             st.tiles->set_stop_rate(stop);
         } else {
