@@ -277,6 +277,8 @@ void check_params(const SmoothingParams& params) {
         throw common::UsageError("line smoothing: gamma must lie in (0, 1)");
     if (!(params.disc_radius_px > 0) || !std::isfinite(params.disc_radius_px))
         throw common::UsageError("line smoothing: disc_radius_px must be positive");
+    if (!(params.min_disc_radius_px > 0) || !std::isfinite(params.min_disc_radius_px))
+        throw common::UsageError("line smoothing: min_disc_radius_px must be positive");
     if (!(params.curvature_weight >= 0) || !(params.distortion_weight >= 0))
         throw common::UsageError("line smoothing: the energy weights must be >= 0");
     if (params.max_iterations < 1)
@@ -345,7 +347,12 @@ class Smoother {
             const double after = total_energy();
             report.energy.push_back(after);
             report.iterations = pass;
-            if (!(before - after > m_params.min_relative_drop * before)) break;
+            if (!(before - after > m_params.min_relative_drop * before)) {
+                // Converged at this scale: go on with discs half as wide, if allowed.
+                if (m_r / 2 < m_params.min_disc_radius_px) break;
+                m_r /= 2;
+                m_scale_start = pass;
+            }
         }
         report.attempted = m_attempted;
         report.accepted = m_accepted;
@@ -718,7 +725,8 @@ class Smoother {
     // Passes after the second skip a disc whose pieces and their neighbours have not changed
     // for two passes (both disc offsets): the same sub-problem would be solved again.
     bool recently_changed(const std::vector<Piece>& pieces) const {
-        if (m_pass <= 2) return true;
+        // A new scale starts afresh: every disc is a new sub-problem for two passes.
+        if (m_pass <= m_scale_start + 2) return true;
         const int since = m_pass - 2;
         auto fresh = [&](std::uint32_t v) { return v != none && m_v[v].stamp >= since; };
         for (const Piece& piece : pieces) {
@@ -1057,6 +1065,7 @@ class Smoother {
     std::vector<double> m_area0;
     std::vector<double> m_area;
     int m_pass = 0;
+    int m_scale_start = 0;  // the pass after which the current disc radius began
     std::uint64_t m_attempted = 0;
     std::uint64_t m_accepted = 0;
 };

@@ -25,6 +25,10 @@ struct SmoothingParams {
     double distortion_weight = 1;     ///< weight of the distortion term, >= 0
     int max_iterations = 30;          ///< passes over the whole map, >= 1
     double min_relative_drop = 1e-3;  ///< stop when a pass lowers the energy by less than this
+    /// Once the energy stops falling with discs of a radius, the radius halves (down to this
+    /// many pixels) and the passes go on: where the fisheye crowds curves together only small
+    /// discs hold at most two of them. Equal to disc_radius_px: a single scale.
+    double min_disc_radius_px = 1.5;
 };
 
 struct SmoothingReport {
