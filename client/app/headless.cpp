@@ -191,13 +191,9 @@ PlayerOptions resolve(CommonOptions& o) {
 int list_datasets(const std::string& server, std::ostream& out) {
     const auto [host, port] = parse_host_port(server);
     auto c = Connection::connect(host, port, 5s);
-    c->send(proto::Hello{proto::protocol_version, proto::protocol_version, "fovea-client", ""});
-    const proto::Message welcome = c->receive(10s);
-    if (const auto* e = std::get_if<proto::Error>(&welcome)) throw NetError(e->sentence, e->code);
+    say_hello(*c, "fovea-client");
     c->send(proto::ListDatasets{});
-    const proto::Message m = c->receive(10s);
-    if (const auto* e = std::get_if<proto::Error>(&m)) throw NetError(e->sentence, e->code);
-    for (const auto& d : std::get<proto::DatasetList>(m).datasets) {
+    for (const auto& d : expect_message<proto::DatasetList>(*c, 10s).datasets) {
         out << d.name << "  " << (d.kind == proto::DatasetKind::map ? "map" : "volume") << "  "
             << d.dims[0] << "x" << d.dims[1] << "x" << d.dims[2] << "  " << to_string(d.type)
             << "  spacing " << d.spacing[0] << "," << d.spacing[1] << "," << d.spacing[2]

@@ -103,18 +103,7 @@ int run_map_command(const MapCommandOptions& o, std::ostream& out) {
     const auto [host, port] = parse_host_port(o.server);
     const auto t0 = Clock::now();
     auto c = Connection::connect(host, port, 5s);
-    c->send(proto::Hello{proto::protocol_version, proto::protocol_version, "fovea-client", ""});
-    auto expect = [&](auto tag) {
-        using T = decltype(tag);
-        proto::Message m = c->receive(30s);
-        if (const auto* e = std::get_if<proto::Error>(&m)) throw NetError(e->sentence, e->code);
-        if (!std::holds_alternative<T>(m)) {
-            throw NetError(std::string("unexpected ") +
-                           proto::message_type_name(proto::message_type(m)) + " from the server");
-        }
-        return std::get<T>(m);
-    };
-    expect(proto::Welcome{});
+    say_hello(*c, "fovea-client");
     proto::Open open;
     open.dataset = o.dataset;
     open.fovea = {proto::FoveaKind::lon_lat, {o.lon, o.lat, 0}};

@@ -50,6 +50,26 @@ class Connection {
     virtual void close() = 0;
 };
 
+/// The next message, required to be a T: an Error from the server is thrown as NetError with
+/// its code and sentence, any other message as NetError naming it.
+template <class T>
+T expect_message(Connection& c, std::chrono::milliseconds timeout = std::chrono::seconds(30)) {
+    proto::Message m = c.receive(timeout);
+    if (const auto* e = std::get_if<proto::Error>(&m)) throw NetError(e->sentence, e->code);
+    if (!std::holds_alternative<T>(m)) {
+        throw NetError(std::string("unexpected ") +
+                       proto::message_type_name(proto::message_type(m)) + " from the server");
+    }
+    return std::get<T>(std::move(m));
+}
+
+/// Sends Hello (this protocol version, `client_name`, `token`) and returns the Welcome.
+inline proto::Welcome say_hello(Connection& c, const std::string& client_name,
+                                const std::string& token = "") {
+    c.send(proto::Hello{proto::protocol_version, proto::protocol_version, client_name, token});
+    return expect_message<proto::Welcome>(c, std::chrono::seconds(10));
+}
+
 /// Splits "HOST:PORT"; throws common::UsageError naming the text.
 std::pair<std::string, std::uint16_t> parse_host_port(const std::string& text);
 

@@ -20,19 +20,7 @@ inline std::unique_ptr<client::Connection> connect_and_hello(std::uint16_t port,
     return c;
 }
 
-template <class T>
-T expect_message(client::Connection& c, std::chrono::milliseconds timeout = 30s) {
-    proto::Message m = c.receive(timeout);
-    if (const auto* e = std::get_if<proto::Error>(&m)) {
-        throw client::NetError("server error " + std::to_string(int(e->code)) + ": " + e->sentence,
-                               e->code);
-    }
-    if (!std::holds_alternative<T>(m)) {
-        throw client::NetError(std::string("expected another message, got ") +
-                               proto::message_type_name(proto::message_type(m)));
-    }
-    return std::get<T>(m);
-}
+using client::expect_message;
 
 struct StreamResult {
     client::CoefficientStore store;

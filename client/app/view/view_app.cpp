@@ -748,16 +748,11 @@ class App {
 // start, so an unknown data set is one clear error.
 proto::Opened open_stream(Connection& c, const ViewArgs& args, std::uint64_t bandwidth_bps,
                           Position3& fovea_out) {
-    auto expect = [&](proto::Message m) {
-        if (const auto* e = std::get_if<proto::Error>(&m)) throw NetError(e->sentence, e->code);
-        return m;
-    };
-    c.send(proto::Hello{proto::protocol_version, proto::protocol_version, "fovea-view", ""});
-    expect(c.receive(10s));
+    say_hello(c, "fovea-view");
     Position3 fovea{};
     if (args.fovea.empty()) {
         c.send(proto::ListDatasets{});
-        const auto list = std::get<proto::DatasetList>(expect(c.receive(10s)));
+        const auto list = expect_message<proto::DatasetList>(c, 10s);
         bool found = false;
         for (const auto& d : list.datasets) {
             if (d.name != args.dataset) continue;
@@ -773,10 +768,9 @@ proto::Opened open_stream(Connection& c, const ViewArgs& args, std::uint64_t ban
     open.fovea = voxel_spec(fovea);
     open.bandwidth_bps = bandwidth_bps;
     c.send(open);
-    proto::Message opened = expect(c.receive(30s));
-    if (!std::holds_alternative<proto::Opened>(opened)) throw NetError("expected Opened");
+    const proto::Opened opened = expect_message<proto::Opened>(c, 30s);
     fovea_out = fovea;
-    return std::get<proto::Opened>(std::move(opened));
+    return opened;
 }
 
 int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
@@ -1055,10 +1049,7 @@ int run_map_view(int argc, const char* const* argv, std::ostream& out, std::ostr
         }
         const auto [host, port] = parse_host_port(a.server);
         auto connection = Connection::connect(host, port, 5s);
-        connection->send(
-            proto::Hello{proto::protocol_version, proto::protocol_version, "fovea-view", ""});
-        const proto::Message welcome = connection->receive(10s);
-        if (const auto* e = std::get_if<proto::Error>(&welcome)) throw NetError(e->sentence);
+        say_hello(*connection, "fovea-view");
         proto::Open open;
         open.dataset = a.dataset;
         open.fovea = {proto::FoveaKind::lon_lat, {ll[0], ll[1], 0}};
