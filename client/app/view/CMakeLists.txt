@@ -17,7 +17,8 @@ if(NOT IMGUI_FOUND)
   return()
 endif()
 
-add_library(fovea_view_app STATIC window.cpp view_app.cpp)
+add_library(fovea_view_app STATIC window.cpp view_app.cpp volume_view.cpp map_view.cpp
+            script.cpp picking.cpp)
 add_library(fovea::view_app ALIAS fovea_view_app)
 target_link_libraries(fovea_view_app PUBLIC fovea::client_app
                       PRIVATE fovea::client CLI11::CLI11 Threads::Threads PkgConfig::IMGUI

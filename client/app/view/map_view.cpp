@@ -1,0 +1,272 @@
+#include "client/app/view/map_view.hpp"
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <ostream>
+#include <thread>
+
+#include "client/app/view/script.hpp"
+#include "client/app/view/view_common.hpp"
+#include "client/app/view/window.hpp"
+#include "client/io/image_io.hpp"
+#include "client/map/line_smoothing.hpp"
+#include "client/map/map_drawing.hpp"
+#include "client/map/map_store.hpp"
+#include "client/map/map_view.hpp"
+#include "client/net/connection.hpp"
+#include "common/foveal/fovea.hpp"
+#include "common/util/errors.hpp"
+
+namespace fovea::client::view::detail {
+
+using namespace fovea::common;
+using namespace std::chrono_literals;
+
+namespace {
+
+struct MapViewArgs {
+    std::string server, dataset, fovea, layers, where, script;
+    double distortion = 3, gamma = 0.01, extent_km = 150;
+    int size = 512;
+};
+
+class MapView {
+  public:
+    MapView(const MapViewArgs& args, Window& window, Connection& connection, Log& log,
+            std::ostream& err, geo::LonLat fovea)
+        : m_args(args),
+          m_window(window),
+          m_connection(connection),
+          m_log(log),
+          m_err(err),
+          m_fovea(fovea),
+          m_filter(map::FeatureFilter::parse(args.layers, args.where)),
+          m_t0(Clock::now()) {
+        if (!args.script.empty()) m_script = read_script(args.script);
+    }
+
+    void open(const proto::MapOpened& opened) {
+        m_store.open(opened);
+        m_dirty = true;
+    }
+
+    void run() {
+        auto next = Clock::now();
+        while (!m_quit && !m_window.should_close()) {
+            receive_some();
+            m_window.poll();
+            for (const InputEvent& e : m_window.take_events()) handle(e);
+            run_script();
+            if (m_dirty) redraw();
+            m_window.begin_frame();
+            m_window.end_frame(nullptr);
+            next += ui_period;
+            const auto now = Clock::now();
+            if (next < now) next = now;
+            std::this_thread::sleep_until(next);
+        }
+    }
+
+  private:
+    // Takes what arrived without blocking the window for long.
+    void receive_some() {
+        if (m_lost) return;
+        try {
+            for (int i = 0; i < 16; ++i) {
+                const proto::Message m = m_connection.receive(2ms);
+                if (const auto* b = std::get_if<proto::TileBatch>(&m)) {
+                    if (m_store.apply(*b) > 0) m_dirty = true;
+                } else if (const auto* e = std::get_if<proto::Error>(&m)) {
+                    m_lost = true;
+                    m_err << "fovea-view: the server ended the stream: " << e->sentence << "\n";
+                    return;
+                }
+            }
+        } catch (const NetError& e) {
+            if (!e.timed_out()) {
+                m_lost = true;
+                m_err << "fovea-view: " << e.what() << " (the last picture stays)\n";
+            }
+        }
+    }
+
+    map::Fisheye fisheye() const {
+        return map::Fisheye(m_fovea, m_args.distortion, m_args.extent_km, m_args.size);
+    }
+
+    void redraw() {
+        m_dirty = false;
+        if (!m_store.is_open()) return;
+        map::SmoothingParams params;
+        params.gamma = m_args.gamma;
+        const map::PlanarMap view =
+            map::smooth_lines(map::fisheye_view(m_store.assemble(), m_filter, fisheye()), params);
+        map::DrawStyle style;
+        style.size_px = m_args.size;
+        style.layer_width["states"] = 1.6;
+        const std::vector<std::uint8_t> rgba = map::render_rgba(view, style);
+        m_rgb.resize(rgba.size() / 4 * 3);
+        for (std::size_t i = 0, j = 0; i < rgba.size(); i += 4, j += 3) {
+            m_rgb[j] = rgba[i];
+            m_rgb[j + 1] = rgba[i + 1];
+            m_rgb[j + 2] = rgba[i + 2];
+        }
+        m_window.set_picture(m_args.size, m_args.size, m_rgb);
+    }
+
+    void log_action(const std::string& what) {
+        char stamp[32];
+        const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - m_t0);
+        std::snprintf(stamp, sizeof stamp, "[%6lld ms] ", static_cast<long long>(ms.count()));
+        m_log.line(stamp + what);
+    }
+
+    void handle(const InputEvent& e) {
+        if (e.kind == InputEvent::Kind::click) {
+            m_fovea = fisheye().unmap({e.x, e.y});
+            char text[96];
+            std::snprintf(text, sizeof text, "fovea %.5f,%.5f", m_fovea.lon, m_fovea.lat);
+            m_log.line(text);
+            if (!m_lost) {
+                m_connection.send(
+                    proto::SetFovea{{proto::FoveaKind::lon_lat, {m_fovea.lon, m_fovea.lat, 0}}});
+            }
+            m_dirty = true;
+            return;
+        }
+        switch (e.key) {
+            case Key::plus:
+                m_args.distortion += 0.5;
+                m_dirty = true;
+                break;
+            case Key::minus:
+                m_args.distortion = std::max(0.0, m_args.distortion - 0.5);
+                m_dirty = true;
+                break;
+            case Key::screenshot: {
+                const std::string name = "fovea-view-map.png";
+                client::Image image(m_args.size, m_args.size);
+                for (std::size_t i = 0; i < m_rgb.size(); ++i) image.rgb[i] = m_rgb[i] / 255.f;
+                write_image(image, name);
+                m_log.line("screenshot " + name);
+                break;
+            }
+            case Key::escape:
+                m_quit = true;
+                break;
+            default:
+                break;
+        }
+    }
+
+    void run_script() {
+        while (m_next < m_script.size() && Clock::now() >= m_resume) {
+            const Action& act = m_script[m_next++];
+            log_action(act.kind == Action::Kind::screenshot ? "screenshot " + act.text : act.text);
+            switch (act.kind) {
+                case Action::Kind::wait:
+                    m_resume = Clock::now() + std::chrono::milliseconds(std::int64_t(act.a));
+                    return;
+                case Action::Kind::click:
+                    handle({InputEvent::Kind::click, Key::escape, act.a, act.b});
+                    break;
+                case Action::Kind::key:
+                    handle({InputEvent::Kind::key, act.key, 0, 0});
+                    break;
+                case Action::Kind::screenshot: {
+                    if (m_dirty) redraw();
+                    client::Image image(m_args.size, m_args.size);
+                    for (std::size_t i = 0; i < m_rgb.size(); ++i) image.rgb[i] = m_rgb[i] / 255.f;
+                    write_image(image, act.text);
+                    break;
+                }
+                case Action::Kind::quit:
+                    m_quit = true;
+                    return;
+            }
+        }
+    }
+
+    MapViewArgs m_args;
+    Window& m_window;
+    Connection& m_connection;
+    Log& m_log;
+    std::ostream& m_err;
+    geo::LonLat m_fovea;
+    map::FeatureFilter m_filter;
+    map::MapStore m_store;
+    std::vector<std::uint8_t> m_rgb;
+    std::vector<Action> m_script;
+    std::size_t m_next = 0;
+    Clock::time_point m_t0, m_resume = Clock::now();
+    bool m_dirty = false, m_quit = false, m_lost = false;
+};
+
+}  // namespace
+
+int run_map_view(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
+    CLI::App app{"fovea-view map: a fisheye map from fovea-server in a window"};
+    MapViewArgs a;
+    app.add_option("--server", a.server, "HOST:PORT of fovea-server")->required();
+    app.add_option("--dataset", a.dataset, "map data set name")->required();
+    app.add_option("--fovea", a.fovea, "map fovea LON,LAT in degrees")->required();
+    app.add_option("--d", a.distortion, "fisheye distortion factor (default 3)");
+    app.add_option("--gamma", a.gamma, "largest relative area change (default 0.01)");
+    app.add_option("--layers", a.layers, "layers to keep, comma-separated");
+    app.add_option("--where", a.where, "features to keep: KEY=V, KEY^=PREFIX, KEY!=V");
+    app.add_option("--extent-km", a.extent_km, "ground radius in the circle (default 150)");
+    app.add_option("--size", a.size, "window side in pixels (default 512)")
+        ->check(CLI::Range(64, 4096));
+    app.add_option("--script", a.script, "play timed input from FILE");
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e, out, err);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e, out, err) == 0 ? 0 : 2;
+    }
+    try {
+        const Vec3 ll = parse_vec3(a.fovea + ",0", "--fovea");
+        if (ll[0] < -180 || ll[0] > 180 || ll[1] < -90 || ll[1] > 90) {
+            throw UsageError("--fovea '" + a.fovea + "': expected LON,LAT in degrees");
+        }
+        if (!a.script.empty()) read_script(a.script);
+        std::unique_ptr<Window> window;
+        try {
+            window = std::make_unique<Window>(a.size, a.size, 0, "fovea-view map " + a.dataset);
+        } catch (const NoDisplay&) {
+            err << no_display_message << "\n";
+            return 1;
+        }
+        const auto [host, port] = parse_host_port(a.server);
+        auto connection = Connection::connect(host, port, 5s);
+        say_hello(*connection, "fovea-view");
+        proto::Open open;
+        open.dataset = a.dataset;
+        open.fovea = {proto::FoveaKind::lon_lat, {ll[0], ll[1], 0}};
+        connection->send(open);
+        const proto::Message opened = connection->receive(10s);
+        if (const auto* e = std::get_if<proto::Error>(&opened)) throw NetError(e->sentence);
+        if (!std::holds_alternative<proto::MapOpened>(opened)) {
+            throw UsageError("data set '" + a.dataset +
+                             "' is a volume: use fovea-view without map");
+        }
+        Log log(out);
+        MapView view(a, *window, *connection, log, err, {ll[0], ll[1]});
+        view.open(std::get<proto::MapOpened>(opened));
+        view.run();
+        connection->close();
+        return 0;
+    } catch (const UsageError& e) {
+        err << "fovea-view: " << e.what() << "\n";
+        return 2;
+    } catch (const std::exception& e) {
+        err << "fovea-view: " << e.what() << "\n";
+        return 1;
+    }
+}
+
+}  // namespace fovea::client::view::detail

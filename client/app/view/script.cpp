@@ -1,0 +1,58 @@
+#include "client/app/view/script.hpp"
+
+#include <fstream>
+#include <sstream>
+
+#include "common/util/errors.hpp"
+
+namespace fovea::client::view::detail {
+
+using namespace fovea::common;
+
+std::vector<Action> read_script(const std::filesystem::path& path) {
+    std::ifstream in(path);
+    if (!in) throw UsageError("--script " + path.string() + ": cannot read");
+    std::vector<Action> actions;
+    std::string line;
+    int number = 0;
+    while (std::getline(in, line)) {
+        ++number;
+        std::istringstream words(line);
+        std::string verb;
+        if (!(words >> verb) || verb[0] == '#') continue;
+        Action act;
+        bool ok = true;
+        if (verb == "wait") {
+            act.kind = Action::Kind::wait;
+            ok = bool(words >> act.a) && act.a >= 0;
+        } else if (verb == "click") {
+            act.kind = Action::Kind::click;
+            ok = bool(words >> act.a >> act.b);
+        } else if (verb == "key") {
+            std::string name;
+            ok = bool(words >> name);
+            const auto k = ok ? parse_key(name) : std::nullopt;
+            ok = k.has_value();
+            if (k) act.key = *k;
+            act.kind = Action::Kind::key;
+        } else if (verb == "screenshot") {
+            act.kind = Action::Kind::screenshot;
+            ok = bool(words >> act.text);
+        } else if (verb == "quit") {
+            act.kind = Action::Kind::quit;
+        } else {
+            ok = false;
+        }
+        std::string extra;
+        if (!ok || (words >> extra)) {
+            throw UsageError("--script " + path.string() + " line " + std::to_string(number) +
+                             ": '" + line +
+                             "': expected wait MS, click X Y, key NAME, screenshot FILE or quit");
+        }
+        if (act.kind != Action::Kind::screenshot) act.text = line.substr(line.find(verb));
+        actions.push_back(act);
+    }
+    return actions;
+}
+
+}  // namespace fovea::client::view::detail

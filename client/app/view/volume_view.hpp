@@ -1,0 +1,24 @@
+#pragma once
+// The volume view of fovea-view (issue 6): three threads — the receiver owns the socket, the
+// render thread owns the Player, the main thread runs the window, its input, the script and
+// the panel (see view_app.hpp for the whole picture).
+
+#include <iosfwd>
+#include <string>
+
+namespace fovea::client::view::detail {
+
+/// The volume view's command-line options (parsed by run_view).
+struct ViewArgs {
+    std::string server, dataset, fovea, view = "+x", tf = "mri-brain", renderer = "thick";
+    std::string bandwidth, script;
+    int size = 0;
+    bool no_panel = false;
+};
+
+/// Opens the window, connects, opens args.dataset and shows it refining until Esc, quit or the
+/// window closes; returns 0, or 1 when there is no display. Throws common::UsageError on a bad
+/// option or script, other exceptions when the server cannot be reached or refuses.
+int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err);
+
+}  // namespace fovea::client::view::detail
