@@ -10,6 +10,10 @@ add_library(fovea_client
   render/view.cpp
   render/thick_ray_renderer.cpp
   render/reference_renderers.cpp
+  render/world_view.cpp
+  render/oblique_renderer.cpp
+  render/render_view.cpp
+  render/picking.cpp
   net/connection.cpp
   io/image_io.cpp
   io/recording_file.cpp

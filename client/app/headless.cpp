@@ -174,7 +174,7 @@ struct CommonOptions {
 
 PlayerOptions resolve(CommonOptions& o) {
     PlayerOptions p = o.player;
-    p.render.view = parse_view(o.view);
+    p.render.view = parse_world_view(o.view);
     p.render.background = parse_color(o.background);
     if (!o.emphasis.empty()) p.render.emphasis = parse_emphasis(o.emphasis);
     p.render.post_filter = o.post_filter;
@@ -362,7 +362,9 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     app.add_option("--server", server, "HOST:PORT of fovea-server");
     app.add_option("--dataset", dataset, "data set name (see list)");
     app.add_option("--fovea", fovea, "fovea voxel i,j,k");
-    app.add_option("--view", o.view, "+x, -x, +y, -y, +z or -z (default +x)");
+    app.add_option("--view", o.view,
+                   "view in the world frame: left, right, anterior, posterior, superior, "
+                   "inferior, +x, -x, +y, -y, +z, -z or az=DEG,el=DEG[,roll=DEG] (default +x)");
     app.add_option("--size", o.player.render.size,
                    "longer image side in pixels (default: one "
                    "pixel per voxel column)");
@@ -370,7 +372,9 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     app.add_option("--opacity-unit", o.player.opacity_unit,
                    "length of material a point's opacity refers to (default: smallest spacing)");
     app.add_option("--background", o.background, "background r,g,b in [0, 1] (default 0,0,0)");
-    app.add_option("--renderer", o.renderer, "thick (default), straightforward or leaves");
+    app.add_option("--renderer", o.renderer,
+                   "thick (default: thick rays, adaptive exact rays off-axis), exact, "
+                   "leaves or straightforward");
     app.add_option("--emphasis", o.emphasis,
                    "fovea emphasis: gain=G,radius=MM,translucent[=F],cutaway[=MM] or on/off");
     app.add_flag("--post-filter", o.post_filter, "low-pass filter following super-voxel size");

@@ -14,24 +14,14 @@ namespace fovea::client {
 
 using namespace fovea::common;
 
-RendererKind parse_renderer(const std::string& text) {
-    if (text == "thick") return RendererKind::thick;
-    if (text == "straightforward") return RendererKind::straightforward;
-    if (text == "leaves") return RendererKind::leaves;
-    throw UsageError("--renderer '" + text + "': expected thick, straightforward or leaves");
+namespace {
+
+nlohmann::json view_json(const WorldView& v) {
+    return {{"name", v.name},     {"direction", v.direction}, {"up", v.up},
+            {"az_deg", v.az_deg}, {"el_deg", v.el_deg},       {"roll_deg", v.roll_deg}};
 }
 
-std::string to_string(RendererKind kind) {
-    switch (kind) {
-        case RendererKind::thick:
-            return "thick";
-        case RendererKind::straightforward:
-            return "straightforward";
-        case RendererKind::leaves:
-            return "leaves";
-    }
-    return "?";
-}
+}  // namespace
 
 Player::Player(PlayerOptions options) : m_options(std::move(options)) {
     std::filesystem::create_directories(m_options.out_dir);
@@ -106,24 +96,10 @@ Image Player::render_now(RenderStats* stats) {
 }
 
 Image Player::render(RenderStats& stats) {
-    const RenderSettings& settings = m_options.render;
     return m_store.visit([&](auto approximation, const auto& nodes, const auto& octree) {
         using C = std::decay_t<decltype(approximation[0])>;
-        const ViewGeometry geometry(m_store.header().layout.dims(), m_store.header().spacing,
-                                    settings.view, settings.size);
-        switch (m_options.renderer) {
-            case RendererKind::thick:
-                return render_thick_rays(octree, *m_tf, settings, m_fovea, &stats);
-            case RendererKind::straightforward:
-                return finish_image(
-                    trace_straightforward<C>(m_store.header(), approximation, nodes, octree, *m_tf,
-                                             settings, m_fovea, &stats),
-                    geometry, settings);
-            case RendererKind::leaves:
-                return finish_image(trace_leaves(octree, *m_tf, settings, m_fovea, &stats),
-                                    geometry, settings);
-        }
-        return Image();
+        return render_view<C>(m_store.header(), approximation, nodes, octree, *m_tf,
+                              m_options.render, m_options.renderer, m_fovea, &stats);
     });
 }
 
@@ -143,7 +119,12 @@ void Player::write_frame(const std::string& name, std::uint64_t t_us) {
                      {"rate", m_store.complete_rate()},
                      {"render_ms", render_ms},
                      {"visits", stats.visits},
-                     {"renderer", to_string(m_options.renderer)}});
+                     {"renderer", to_string(m_options.renderer)},
+                     {"view", view_json(m_options.render.view)},
+                     {"oblique", stats.oblique},
+                     {"rays", stats.rays},
+                     {"splits", stats.splits},
+                     {"warp_pixels", stats.warp_pixels}});
     m_changed = false;
 }
 

@@ -15,16 +15,13 @@
 #include <optional>
 #include <string>
 
+#include "client/render/render_view.hpp"
 #include "client/render/transfer_function.hpp"
 #include "client/render/view.hpp"
 #include "client/store/coefficient_store.hpp"
 #include "proto/wire.hpp"
 
 namespace fovea::client {
-
-enum class RendererKind { thick, straightforward, leaves };
-RendererKind parse_renderer(const std::string& text);
-std::string to_string(RendererKind kind);
 
 struct PlayerOptions {
     std::filesystem::path out_dir = "out";

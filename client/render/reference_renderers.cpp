@@ -45,7 +45,7 @@ ColumnImage trace_straightforward(const WaveletHeader& header, std::span<const C
                                   const FoveaPoint<3>& fovea, RenderStats* stats) {
     const auto t0 = std::chrono::steady_clock::now();
     const Volume full = reconstruct_volume<C>(header, approximation, nodes, settings.threads);
-    const ViewFrame f = view_frame(settings.view);
+    const ViewFrame f = view_frame(settings.index_view);
     const Dims3& d = header.layout.dims();
     // The emphasis weight belongs to a super-voxel: paint each leaf's weight into its voxels.
     std::vector<float> weight;
@@ -97,7 +97,7 @@ ColumnImage trace_leaves(const SuperVoxelOctree<C>& octree, const BakedTransferF
                          const RenderSettings& settings, const FoveaPoint<3>& fovea,
                          RenderStats* stats) {
     const auto t0 = std::chrono::steady_clock::now();
-    const ViewFrame f = view_frame(settings.view);
+    const ViewFrame f = view_frame(settings.index_view);
     const WaveletHeader& header = octree.header();
     const Dims3& d = header.layout.dims();
     const std::int64_t n_a = d[f.axis];

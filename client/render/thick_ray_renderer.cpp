@@ -29,7 +29,7 @@ class Tracer {
           m_tf(tf),
           m_settings(settings),
           m_fovea(fovea),
-          m_frame(view_frame(settings.view)),
+          m_frame(view_frame(settings.index_view)),
           m_dims(octree.header().layout.dims()),
           m_spacing(octree.header().spacing),
           m_out(out) {}
@@ -150,7 +150,7 @@ ColumnImage trace_thick_rays(const SuperVoxelOctree<C>& octree, const BakedTrans
                              const RenderSettings& settings, const FoveaPoint<3>& fovea,
                              RenderStats* stats) {
     const auto t0 = std::chrono::steady_clock::now();
-    const ViewFrame frame = view_frame(settings.view);
+    const ViewFrame frame = view_frame(settings.index_view);
     const Dims3& dims = octree.header().layout.dims();
     ColumnImage out(dims[frame.right_axis], dims[frame.up_axis]);
     const std::int64_t w0 = octree.header().layout.block_side(0);
@@ -189,7 +189,7 @@ Image render_thick_rays(const SuperVoxelOctree<C>& octree, const BakedTransferFu
     const auto t0 = std::chrono::steady_clock::now();
     const ColumnImage columns = trace_thick_rays(octree, tf, settings, fovea, stats);
     const ViewGeometry geometry(octree.header().layout.dims(), octree.header().spacing,
-                                settings.view, settings.size);
+                                settings.index_view, settings.size);
     Image image = finish_image(columns, geometry, settings);
     if (stats) {
         stats->render_ms =

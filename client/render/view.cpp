@@ -130,8 +130,55 @@ double emphasis_weight(const Emphasis& e, const ViewFrame& frame, const Vec3& sp
     return w;
 }
 
-Image finish_image(const ColumnImage& columns, const ViewGeometry& geometry,
-                   const RenderSettings& settings) {
+double EmphasisField::weight(const Position3& origin, std::int64_t side) const {
+    const Emphasis& e = emphasis;
+    if (!e.any()) return 1.0;
+    Vec3 g{};
+    for (int i = 0; i < 3; ++i) g[i] = double(origin[i]) + 0.5 * double(side) - fovea[i];
+    Vec3 w{};
+    for (int r = 0; r < 3; ++r)
+        w[r] = linear[3 * r] * g[0] + linear[3 * r + 1] * g[1] + linear[3 * r + 2] * g[2];
+    const double d2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
+    const double along = w[0] * direction[0] + w[1] * direction[1] + w[2] * direction[2];
+    const double across2 = std::max(0.0, d2 - along * along);
+    double weight = 1.0;
+    if (e.enabled) weight *= 1.0 + (e.gain - 1.0) * std::exp(-d2 / (2 * e.radius_mm * e.radius_mm));
+    if ((e.translucent || e.cutaway) && along < 0) {
+        if (e.translucent) weight *= e.occluder_factor;
+        if (e.cutaway && across2 < e.cutaway_radius_mm * e.cutaway_radius_mm) weight = 0;
+    }
+    return weight;
+}
+
+void variable_box_blur(std::vector<float>& rgb, std::int64_t R, std::int64_t U,
+                       const std::vector<std::int32_t>& half_width) {
+    // A box blur whose half-width follows the finest super-voxel behind each column
+    // (thesis §2.2.4), through a summed-area table: O(1) a column whatever the radius.
+    const std::vector<float>& composite = rgb;
+    std::vector<double> sat(static_cast<std::size_t>(3 * (R + 1) * (U + 1)), 0.0);
+    auto at = [&](std::int64_t r, std::int64_t u) { return 3 * (r + (R + 1) * u); };
+    for (std::int64_t u = 0; u < U; ++u)
+        for (std::int64_t r = 0; r < R; ++r)
+            for (int c = 0; c < 3; ++c)
+                sat[at(r + 1, u + 1) + c] = composite[3 * (r + R * u) + c] + sat[at(r, u + 1) + c] +
+                                            sat[at(r + 1, u) + c] - sat[at(r, u) + c];
+    for (std::int64_t u = 0; u < U; ++u) {
+        for (std::int64_t r = 0; r < R; ++r) {
+            const std::int64_t h = half_width[static_cast<std::size_t>(r + R * u)];
+            if (h <= 0) continue;
+            const std::int64_t r0 = std::max<std::int64_t>(0, r - h), r1 = std::min(R, r + h + 1);
+            const std::int64_t u0 = std::max<std::int64_t>(0, u - h), u1 = std::min(U, u + h + 1);
+            const double area = double((r1 - r0) * (u1 - u0));
+            for (int c = 0; c < 3; ++c) {
+                rgb[3 * (r + R * u) + c] = float((sat[at(r1, u1) + c] - sat[at(r0, u1) + c] -
+                                                  sat[at(r1, u0) + c] + sat[at(r0, u0) + c]) /
+                                                 area);
+            }
+        }
+    }
+}
+
+std::vector<float> composite_columns(const ColumnImage& columns, const RenderSettings& settings) {
     const std::int64_t R = columns.right, U = columns.up;
     // Pixel = C_near + T_near · (C_far + T_far · background).
     std::vector<float> composite(static_cast<std::size_t>(3 * R * U));
@@ -143,34 +190,17 @@ Image finish_image(const ColumnImage& columns, const ViewGeometry& geometry,
         composite[3 * i + 2] = float(n.b + n.t * (f.b + f.t * settings.background[2]));
     }
     if (settings.post_filter) {
-        // A box blur whose half-width follows the finest super-voxel behind each column
-        // (thesis §2.2.4), through a summed-area table: O(1) a column whatever the radius.
-        std::vector<double> sat(static_cast<std::size_t>(3 * (R + 1) * (U + 1)), 0.0);
-        auto at = [&](std::int64_t r, std::int64_t u) { return 3 * (r + (R + 1) * u); };
-        for (std::int64_t u = 0; u < U; ++u)
-            for (std::int64_t r = 0; r < R; ++r)
-                for (int c = 0; c < 3; ++c)
-                    sat[at(r + 1, u + 1) + c] = composite[3 * (r + R * u) + c] +
-                                                sat[at(r, u + 1) + c] + sat[at(r + 1, u) + c] -
-                                                sat[at(r, u) + c];
-        for (std::int64_t u = 0; u < U; ++u) {
-            for (std::int64_t r = 0; r < R; ++r) {
-                const std::int64_t h = columns.finest[columns.index(r, u)] / 2;
-                if (h == 0) continue;
-                const std::int64_t r0 = std::max<std::int64_t>(0, r - h),
-                                   r1 = std::min(R, r + h + 1);
-                const std::int64_t u0 = std::max<std::int64_t>(0, u - h),
-                                   u1 = std::min(U, u + h + 1);
-                const double area = double((r1 - r0) * (u1 - u0));
-                for (int c = 0; c < 3; ++c) {
-                    composite[3 * (r + R * u) + c] =
-                        float((sat[at(r1, u1) + c] - sat[at(r0, u1) + c] - sat[at(r1, u0) + c] +
-                               sat[at(r0, u0) + c]) /
-                              area);
-                }
-            }
-        }
+        std::vector<std::int32_t> half(columns.finest.size());
+        for (std::size_t i = 0; i < half.size(); ++i) half[i] = columns.finest[i] / 2;
+        variable_box_blur(composite, R, U, half);
     }
+    return composite;
+}
+
+Image finish_image(const ColumnImage& columns, const ViewGeometry& geometry,
+                   const RenderSettings& settings) {
+    const std::int64_t R = columns.right;
+    const std::vector<float> composite = composite_columns(columns, settings);
     Image image(geometry.width(), geometry.height());
     for (int y = 0; y < image.height; ++y) {
         for (int x = 0; x < image.width; ++x) {

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "client/render/image.hpp"
+#include "client/render/world_view.hpp"
 #include "common/foveal/foveal_scheduler.hpp"
 #include "common/volume/volume.hpp"
 #include "common/wavelet/wavelet_layout.hpp"
@@ -63,20 +64,29 @@ struct Emphasis {
 Emphasis parse_emphasis(std::string_view text);
 
 struct RenderSettings {
-    ViewAxis view = ViewAxis::pos_x;
+    /// The view in the data set's world frame (world_view.hpp); what users choose.
+    WorldView view;
+    /// The index axis the column renderers (thick rays, leaf caster, straightforward) look
+    /// along; render_view sets it from the camera when the world view is an index-axis view.
+    ViewAxis index_view = ViewAxis::pos_x;
     int size = 0;  ///< longer side in pixels; 0 = one pixel per voxel column
     std::array<float, 3> background{0, 0, 0};
     Emphasis emphasis;
     bool post_filter = false;  ///< low-pass filter following super-voxel size (thesis §2.2.4)
     int threads = 0;           ///< 0 = all cores
+    /// Oblique views: the largest colour difference (0..1, any channel) between the traced
+    /// corner rays of an image tile that the adaptive renderer still interpolates across.
+    double oblique_tolerance = 1.0 / 255;
 };
 
 /// Work counters of one render.
 struct RenderStats {
-    std::uint64_t visits = 0;  ///< ray × super-voxel steps (thick rays, leaf caster) or
-                               ///< voxel steps (straightforward)
-    std::uint64_t rays = 0;    ///< rays traced (thick rays count every bundle)
-    std::uint64_t splits = 0;  ///< thick-ray splits into four
+    std::uint64_t visits = 0;       ///< ray × super-voxel steps (thick rays, leaf caster) or
+                                    ///< voxel steps (straightforward)
+    std::uint64_t rays = 0;         ///< rays traced (thick rays count every bundle)
+    std::uint64_t splits = 0;       ///< thick-ray splits into four; oblique: image-tile splits
+    std::uint64_t warp_pixels = 0;  ///< oblique: pixels interpolated between traced rays
+    bool oblique = false;           ///< the view took the oblique path (no index axis)
     double render_ms = 0;
 };
 
@@ -120,6 +130,15 @@ struct ColumnImage {
     }
 };
 
+/// The low-pass post filter (thesis §2.2.4): a box blur of an interleaved RGB grid (x fastest,
+/// `width` × `height`) whose half-width at each point is `half_width` there (0: untouched).
+void variable_box_blur(std::vector<float>& rgb, std::int64_t width, std::int64_t height,
+                       const std::vector<std::int32_t>& half_width);
+
+/// Composites near over far over the background per column and applies the post filter when
+/// asked: 3 floats (r, g, b) per column, index ir + right · iu.
+std::vector<float> composite_columns(const ColumnImage& columns, const RenderSettings& settings);
+
 /// Composites near over far over the background per column, applies the post filter when
 /// asked, and samples the columns into the output image.
 Image finish_image(const ColumnImage& columns, const ViewGeometry& geometry,
@@ -130,6 +149,17 @@ Image finish_image(const ColumnImage& columns, const ViewGeometry& geometry,
 double emphasis_weight(const Emphasis& e, const ViewFrame& frame, const common::Vec3& spacing,
                        const common::FoveaPoint<3>& fovea, const common::Position3& origin,
                        std::int64_t side);
+
+/// The emphasis of a world view (any direction): the same weight as emphasis_weight, with
+/// "near" meaning the super-voxel's centre lies before the fovea along the view direction and
+/// distances measured in world mm through the affine's linear part.
+struct EmphasisField {
+    Emphasis emphasis;
+    std::array<double, 9> linear{1, 0, 0, 0, 1, 0, 0, 0, 1};  ///< mm per grid unit, row-major
+    common::Vec3 direction{1, 0, 0};                          ///< unit, world
+    common::FoveaPoint<3> fovea{};                            ///< grid coordinates (γ)
+    double weight(const common::Position3& origin, std::int64_t side) const;
+};
 
 /// True when a super-voxel (origin, side) lies before the fovea along the view: its centre
 /// is before γ on the view axis. Such super-voxels form a prefix of every column.

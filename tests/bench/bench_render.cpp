@@ -202,10 +202,10 @@ Row measure(const DataSet& d, double rate, const Options& opt) {
     row.octree_ms = h.octree_build_ms;
 
     client::RenderSettings settings;
-    settings.view = client::ViewAxis::pos_x;
+    settings.index_view = client::ViewAxis::pos_x;
     settings.size = image_size;
     const auto gamma = common::fovea_from_voxel(d.fovea);
-    const client::ViewGeometry geometry(d.volume.dims(), d.volume.spacing(), settings.view,
+    const client::ViewGeometry geometry(d.volume.dims(), d.volume.spacing(), settings.index_view,
                                         settings.size);
 
     // Thick rays: one frame to warm the caches and the thread pool, then the timed ones.

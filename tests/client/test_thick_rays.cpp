@@ -38,7 +38,7 @@ void expect_thick_equals_references(const Volume& v, const Position3& fovea,
         const auto held = hold_rate_set(wv, fovea, rate);
         for (ViewAxis view : all_views) {
             RenderSettings settings;
-            settings.view = view;
+            settings.index_view = view;
             settings.emphasis = emphasis;
             const auto thick = trace_thick_rays(held.octree, tf, settings, gamma);
             const auto straight = trace_straightforward<std::int32_t>(
@@ -93,7 +93,7 @@ TEST(ThickRays, EqualTheStraightforwardMethodOnFloatData) {
         const auto held = hold_rate_set(wv, {10, 10, 10}, rate);
         for (ViewAxis view : all_views) {
             RenderSettings settings;
-            settings.view = view;
+            settings.index_view = view;
             const auto thick = trace_thick_rays(held.octree, tf, settings, gamma);
             const auto straight = trace_straightforward<float>(
                 held.header, held.approximation, held.nodes, held.octree, tf, settings, gamma);
@@ -115,7 +115,7 @@ TEST(ThickRays, VisitEverySuperVoxelExactlyOnceForACompleteRateSet) {
                 [&](int, const Position3&, std::int64_t, std::int32_t) { ++leaves; });
             for (ViewAxis view : all_views) {
                 RenderSettings settings;
-                settings.view = view;
+                settings.index_view = view;
                 RenderStats stats;
                 trace_thick_rays(held.octree, tf, settings, common::fovea_from_voxel(fovea),
                                  &stats);
@@ -164,7 +164,7 @@ TEST(ThickRays, AfterAFoveaMoveTheRenderStillMatches) {
     const auto gamma = common::fovea_from_voxel({40, 40, 40});
     for (ViewAxis view : all_views) {
         RenderSettings settings;
-        settings.view = view;
+        settings.index_view = view;
         RenderStats stats;
         const auto thick = trace_thick_rays(held.octree, tf, settings, gamma, &stats);
         const auto straight = trace_straightforward<std::int32_t>(

@@ -65,7 +65,7 @@ TEST(View, ABrightCornerShowsWhereTheGeometrySays) {
         true);
     auto bright = [&](ViewAxis view, int x, int y) {
         RenderSettings s;
-        s.view = view;
+        s.index_view = view;
         const Image img =
             render_thick_rays(held.octree, tf, s, common::fovea_from_voxel({8, 8, 8}));
         return img.pixel(x, y)[0] > 0.5f;
@@ -125,7 +125,7 @@ TEST(PostFilter, LeavesFineColumnsAloneAndSmoothsCoarseOnes) {
         }
     const ViewGeometry g({8, 8, 8}, {1, 1, 1}, ViewAxis::neg_z, 0);  // right +x, up +y
     RenderSettings s;
-    s.view = ViewAxis::neg_z;
+    s.index_view = ViewAxis::neg_z;
     s.post_filter = true;
     const Image filtered = finish_image(c, g, s);
     s.post_filter = false;

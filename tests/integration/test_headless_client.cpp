@@ -101,7 +101,7 @@ TEST_F(HeadlessClient, WritesRefiningFramesAndAFinalEqualToTheFullStraightforwar
         held.header, held.approximation, held.nodes, held.octree, tf, settings,
         common::fovea_from_voxel({90, 108, 90}));
     const client::Image reference = client::finish_image(
-        columns, client::ViewGeometry(ch2.dims(), ch2.spacing(), settings.view, 0), settings);
+        columns, client::ViewGeometry(ch2.dims(), ch2.spacing(), settings.index_view, 0), settings);
     const client::Image final_image = client::read_image(out / "final.png");
     ASSERT_EQ(final_image.width, reference.width);
     ASSERT_EQ(final_image.height, reference.height);

@@ -1,6 +1,5 @@
 #pragma once
-// Picking (issue 6): the voxel a click on the volume picture means, found along the clicked
-// pixel's column through the super-voxel octree with the renderers' emission–absorption.
+// Picking for the window: client/render/picking.hpp over whichever octree the store holds.
 
 #include <optional>
 
@@ -12,11 +11,7 @@
 
 namespace fovea::client::view::detail {
 
-/// The voxel a click at image pixel (px, py) picks in a picture rendered with `settings`, `tf`
-/// and `fovea` (for the emphasis) from `store` (which must be open): front to back through
-/// the octree's leaves, the voxel where the accumulated opacity first passes one half; if it
-/// never does, the centre of the leaf that contributed most. nullopt for a pixel outside the
-/// picture or a column that shows nothing.
+/// client::pick_voxel on the store's octree (the store must be open).
 std::optional<common::Position3> pick_voxel(const CoefficientStore& store,
                                             const BakedTransferFunction& tf,
                                             const RenderSettings& settings,

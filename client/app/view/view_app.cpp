@@ -20,7 +20,9 @@ int run_view(int argc, const char* const* argv, std::ostream& out, std::ostream&
     app.add_option("--server", a.server, "HOST:PORT of fovea-server")->required();
     app.add_option("--dataset", a.dataset, "data set name")->required();
     app.add_option("--fovea", a.fovea, "first fovea voxel i,j,k (default: the centre)");
-    app.add_option("--view", a.view, "+x, -x, +y, -y, +z or -z (default +x)");
+    app.add_option("--view", a.view,
+                   "view in the world frame: left, right, anterior, posterior, superior, "
+                   "inferior, +x, -x, +y, -y, +z, -z or az=DEG,el=DEG[,roll=DEG] (default +x)");
     app.add_option("--size", a.size, "longer image side in pixels (default: one per column)");
     app.add_option("--tf", a.tf, "transfer function preset or ParaView JSON file");
     app.add_option("--renderer", a.renderer, "thick (default), straightforward or leaves");

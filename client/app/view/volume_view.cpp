@@ -374,8 +374,8 @@ class App {
             return;
         }
         if (!scripted) log_action("key " + to_string(e.key));
-        static const ViewAxis views[] = {ViewAxis::pos_x, ViewAxis::neg_x, ViewAxis::pos_y,
-                                         ViewAxis::neg_y, ViewAxis::pos_z, ViewAxis::neg_z};
+        static const char* const views[] = {"left",      "right",    "anterior",
+                                            "posterior", "superior", "inferior"};
         switch (e.key) {
             case Key::view1:
             case Key::view2:
@@ -383,7 +383,7 @@ class App {
             case Key::view4:
             case Key::view5:
             case Key::view6: {
-                const ViewAxis v = views[int(e.key) - int(Key::view1)];
+                const WorldView v = parse_world_view(views[int(e.key) - int(Key::view1)]);
                 change([&](Settings& s) { s.render.view = v; });
                 break;
             }
@@ -553,7 +553,7 @@ class App {
             ImGui::Text("           %.1f, %.1f, %.1f mm", mm[0], mm[1], mm[2]);
         }
         ImGui::Separator();
-        ImGui::Text("view       %s", to_string(s.render.view).c_str());
+        ImGui::Text("view       %s", s.render.view.name.c_str());
         ImGui::Text("TF         %s", s.tf.c_str());
         ImGui::Text("emphasis   %s", s.render.emphasis.any() ? "gain 3, radius 20 mm" : "off");
         ImGui::Text("filter     %s", s.render.post_filter ? "on" : "off");
@@ -638,7 +638,7 @@ proto::Opened open_stream(Connection& c, const ViewArgs& args, std::uint64_t ban
 
 int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
     Settings settings;
-    settings.render.view = parse_view(args.view);
+    settings.render.view = parse_world_view(args.view);
     settings.render.size = args.size;
     settings.renderer = parse_renderer(args.renderer);
     settings.tf = args.tf;

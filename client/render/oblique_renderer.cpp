@@ -1,0 +1,454 @@
+#include "client/render/oblique_renderer.hpp"
+
+#include <atomic>
+#include <chrono>
+#include <memory>
+#include <thread>
+
+#include "common/util/parallel.hpp"
+#include "common/wavelet/wavelet_volume.hpp"
+
+namespace fovea::client {
+
+using namespace fovea::common;
+
+namespace {
+
+double elapsed_ms(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+EmphasisField emphasis_field(const RenderSettings& settings, const Camera& camera,
+                             const FoveaPoint<3>& fovea) {
+    return {settings.emphasis, camera.linear(), camera.ray_world_direction(), fovea};
+}
+
+// The smallest voxel side in mm: how super-voxel sides (in voxels) compare with pixels.
+double voxel_mm(const Camera& camera) {
+    const auto& m = camera.linear();
+    double v = INFINITY;
+    for (int c = 0; c < 3; ++c) v = std::min(v, std::hypot(m[c], m[3 + c], m[6 + c]));
+    return v;
+}
+
+inline void composite(RaySample& s, const TfSample& ts, double sigma, double chord_mm) {
+    const double alpha = 1.0 - std::exp(-sigma * chord_mm);
+    s.r += s.t * ts.r * alpha;
+    s.g += s.t * ts.g * alpha;
+    s.b += s.t * ts.b * alpha;
+    s.t *= 1.0 - alpha;
+}
+
+// One exact ray through the octree leaves at pixel-space point (x, y).
+template <Coefficient C>
+RaySample trace_leaf_ray(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
+                         const EmphasisField& field, const Camera& camera, double x, double y) {
+    RaySample s;
+    const Vec3 g0 = camera.ray_origin(x, y);
+    const Vec3& e = camera.ray_direction();
+    const Dims3& dims = octree.header().layout.dims();
+    double t0 = 0, t1 = 0;
+    if (!clip_ray_to_box(g0, e, camera.depth_mm(), dims, t0, t1)) return s;
+    const auto& layout = octree.header().layout;
+    std::uint32_t cell = 0;
+    walk_cells(
+        g0, e, t0, t1, dims,
+        [&](const Position3& p) {
+            const auto found = octree.find(p[0], p[1], p[2]);
+            cell = found.cell;
+            return std::pair<Position3, std::int64_t>{found.origin, layout.block_side(found.level)};
+        },
+        [&](const Position3& origin, std::int64_t side, double chord_mm) {
+            const TfSample& ts = tf.lookup(double(octree.cell(cell).value));
+            composite(s, ts, ts.sigma * field.weight(origin, side), chord_mm);
+            s.finest = std::min(s.finest, side);
+            ++s.steps;
+        });
+    return s;
+}
+
+struct Pixel {
+    float rgb[3] = {0, 0, 0};
+    std::int32_t finest = 1;
+};
+
+Pixel to_pixel(const RaySample& s, const RenderSettings& settings) {
+    Pixel p;
+    p.rgb[0] = float(s.r + s.t * settings.background[0]);
+    p.rgb[1] = float(s.g + s.t * settings.background[1]);
+    p.rgb[2] = float(s.b + s.t * settings.background[2]);
+    p.finest = static_cast<std::int32_t>(std::min<std::int64_t>(s.finest, 1 << 30));
+    return p;
+}
+
+// The image from per-pixel results, with the post filter in image space: the half-width
+// follows the projected side of the finest super-voxel behind each pixel.
+Image finish_pixels(const std::vector<Pixel>& pixels, const Camera& camera,
+                    const RenderSettings& settings) {
+    Image image(camera.width(), camera.height());
+    for (std::size_t i = 0; i < pixels.size(); ++i) {
+        for (int c = 0; c < 3; ++c) image.rgb[3 * i + c] = pixels[i].rgb[c];
+    }
+    if (settings.post_filter) {
+        const double px_per_voxel =
+            voxel_mm(camera) / std::min(camera.pixel_mm_x(), camera.pixel_mm_y());
+        std::vector<std::int32_t> half(pixels.size());
+        for (std::size_t i = 0; i < pixels.size(); ++i) {
+            half[i] = static_cast<std::int32_t>(
+                std::min(1e6, std::floor(0.5 * double(pixels[i].finest) * px_per_voxel)));
+        }
+        variable_box_blur(image.rgb, image.width, image.height, half);
+    }
+    return image;
+}
+
+}  // namespace
+
+bool clip_ray_to_box(const Vec3& g0, const Vec3& e, double t_max, const Dims3& dims,
+                     double& t_enter, double& t_exit) {
+    t_enter = 0;
+    t_exit = t_max;
+    for (int k = 0; k < 3; ++k) {
+        if (e[k] == 0) {
+            if (!(g0[k] >= 0 && g0[k] <= double(dims[k]))) return false;
+            continue;
+        }
+        double a = (0 - g0[k]) / e[k], b = (double(dims[k]) - g0[k]) / e[k];
+        if (a > b) std::swap(a, b);
+        t_enter = std::max(t_enter, a);
+        t_exit = std::min(t_exit, b);
+    }
+    return t_enter < t_exit;
+}
+
+template <Coefficient C>
+Image render_exact(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
+                   const RenderSettings& settings, const Camera& camera, const FoveaPoint<3>& fovea,
+                   RenderStats* stats) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const EmphasisField field = emphasis_field(settings, camera, fovea);
+    const int W = camera.width(), H = camera.height();
+    std::vector<Pixel> pixels(static_cast<std::size_t>(W) * H);
+    std::atomic<std::uint64_t> visits{0};
+    parallel_for(
+        0, H,
+        [&](std::int64_t r0, std::int64_t r1) {
+            std::uint64_t local = 0;
+            for (std::int64_t r = r0; r < r1; ++r) {
+                for (int c = 0; c < W; ++c) {
+                    const RaySample s = trace_leaf_ray(octree, tf, field, camera, c + 0.5, r + 0.5);
+                    pixels[static_cast<std::size_t>(r * W + c)] = to_pixel(s, settings);
+                    local += s.steps;
+                }
+            }
+            visits += local;
+        },
+        settings.threads);
+    Image image = finish_pixels(pixels, camera, settings);
+    if (stats) {
+        *stats = {};
+        stats->visits = visits;
+        stats->rays = static_cast<std::uint64_t>(W) * H;
+        stats->oblique = !camera.index_axis();
+        stats->render_ms = elapsed_ms(t0);
+    }
+    return image;
+}
+
+namespace {
+
+// The traced rays of one frame, shared by the tiles: a ray on an edge between two tiles is
+// traced once, by whichever tile needs it first (the other waits for it if it is in flight).
+class TracedRays {
+  public:
+    TracedRays(int columns, int rows)
+        : m_columns(columns),
+          m_points(static_cast<std::size_t>(columns) * rows),
+          m_state(new std::atomic<std::uint8_t>[m_points.size()]) {
+        for (std::size_t i = 0; i < m_points.size(); ++i) m_state[i].store(0);
+    }
+    // The ray at lattice point (x, y), tracing it with `trace()` when nobody has yet; true in
+    // `traced_here` when this call traced it.
+    template <class Trace>
+    const Pixel& get(int x, int y, Trace&& trace, bool& traced_here) {
+        const std::size_t i = static_cast<std::size_t>(y) * m_columns + x;
+        traced_here = false;
+        std::uint8_t state = m_state[i].load(std::memory_order_acquire);
+        if (state == done) return m_points[i];
+        std::uint8_t expected = none;
+        if (m_state[i].compare_exchange_strong(expected, busy, std::memory_order_acq_rel)) {
+            m_points[i] = trace();
+            m_state[i].store(done, std::memory_order_release);
+            traced_here = true;
+            return m_points[i];
+        }
+        while (m_state[i].load(std::memory_order_acquire) != done) std::this_thread::yield();
+        return m_points[i];
+    }
+
+  private:
+    static constexpr std::uint8_t none = 0, busy = 1, done = 2;
+    int m_columns;
+    std::vector<Pixel> m_points;
+    std::unique_ptr<std::atomic<std::uint8_t>[]> m_state;
+};
+
+// One tile of the adaptive lattice: a (w0 + 1)² grid of points, traced or interpolated.
+template <Coefficient C>
+class TileRefiner {
+  public:
+    TileRefiner(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
+                const EmphasisField& field, const Camera& camera, const RenderSettings& settings,
+                int w0, double px_per_voxel, TracedRays& traced)
+        : m_traced(traced),
+          m_octree(octree),
+          m_tf(tf),
+          m_field(field),
+          m_camera(camera),
+          m_settings(settings),
+          m_w0(w0),
+          m_px_per_voxel(px_per_voxel),
+          m_points(static_cast<std::size_t>(w0 + 1) * (w0 + 1)),
+          m_state(m_points.size()) {}
+
+    // Fills the tile whose top-left lattice point is pixel (x0, y0).
+    void fill(int x0, int y0, std::vector<Pixel>& out) {
+        std::fill(m_state.begin(), m_state.end(), State::none);
+        m_x0 = x0;
+        m_y0 = y0;
+        trace(0, 0);
+        trace(m_w0, 0);
+        trace(0, m_w0);
+        trace(m_w0, m_w0);
+        refine(0, 0, m_w0);
+        // Write the pixels this tile owns: [x0, x0 + w0) × [y0, y0 + w0) within the image.
+        const int W = m_camera.width(), H = m_camera.height();
+        for (int j = 0; j < m_w0 && y0 + j < H; ++j) {
+            for (int i = 0; i < m_w0 && x0 + i < W; ++i) {
+                out[static_cast<std::size_t>(y0 + j) * W + (x0 + i)] = point(i, j);
+                if (state(i, j) == State::interpolated) ++warp_pixels;
+            }
+        }
+    }
+
+    std::uint64_t visits = 0, rays = 0, splits = 0, warp_pixels = 0;
+
+  private:
+    enum class State : std::uint8_t { none, interpolated, traced };
+
+    std::size_t at(int i, int j) const { return static_cast<std::size_t>(j) * (m_w0 + 1) + i; }
+    Pixel& point(int i, int j) { return m_points[at(i, j)]; }
+    State state(int i, int j) const { return m_state[at(i, j)]; }
+    void set(int i, int j, const Pixel& p, State s) {
+        m_points[at(i, j)] = p;
+        m_state[at(i, j)] = s;
+    }
+    void trace(int i, int j) {
+        if (state(i, j) == State::traced) return;
+        bool traced_here = false;
+        const Pixel& p = m_traced.get(
+            m_x0 + i, m_y0 + j,
+            [&] {
+                const RaySample s = trace_leaf_ray(m_octree, m_tf, m_field, m_camera,
+                                                   m_x0 + i + 0.5, m_y0 + j + 0.5);
+                visits += s.steps;
+                return to_pixel(s, m_settings);
+            },
+            traced_here);
+        if (traced_here) ++rays;
+        set(i, j, p, State::traced);
+    }
+
+    void refine(int i0, int j0, int w) {
+        if (w <= 1) return;
+        const Pixel& a = point(i0, j0);
+        const Pixel& b = point(i0 + w, j0);
+        const Pixel& c = point(i0, j0 + w);
+        const Pixel& d = point(i0 + w, j0 + w);
+        const std::int32_t finest = std::min({a.finest, b.finest, c.finest, d.finest});
+        bool smooth = double(w) <= double(finest) * m_px_per_voxel;
+        for (int k = 0; k < 3 && smooth; ++k) {
+            const float lo = std::min({a.rgb[k], b.rgb[k], c.rgb[k], d.rgb[k]});
+            const float hi = std::max({a.rgb[k], b.rgb[k], c.rgb[k], d.rgb[k]});
+            smooth = double(hi - lo) <= m_settings.oblique_tolerance;
+        }
+        if (smooth) {
+            const Pixel pa = a, pb = b, pc = c, pd = d;
+            const float inv = 1.0f / float(w);
+            for (int j = 0; j <= w; ++j) {
+                for (int i = 0; i <= w; ++i) {
+                    if (state(i0 + i, j0 + j) != State::none) continue;
+                    const float u = float(i) * inv, v = float(j) * inv;
+                    Pixel p;
+                    for (int k = 0; k < 3; ++k) {
+                        p.rgb[k] = (1 - v) * ((1 - u) * pa.rgb[k] + u * pb.rgb[k]) +
+                                   v * ((1 - u) * pc.rgb[k] + u * pd.rgb[k]);
+                    }
+                    p.finest = finest;
+                    set(i0 + i, j0 + j, p, State::interpolated);
+                }
+            }
+            return;
+        }
+        ++splits;
+        const int h = w / 2;
+        trace(i0 + h, j0);
+        trace(i0, j0 + h);
+        trace(i0 + h, j0 + h);
+        trace(i0 + w, j0 + h);
+        trace(i0 + h, j0 + w);
+        refine(i0, j0, h);
+        refine(i0 + h, j0, h);
+        refine(i0, j0 + h, h);
+        refine(i0 + h, j0 + h, h);
+    }
+
+    TracedRays& m_traced;
+    const SuperVoxelOctree<C>& m_octree;
+    const BakedTransferFunction& m_tf;
+    const EmphasisField& m_field;
+    const Camera& m_camera;
+    const RenderSettings& m_settings;
+    int m_w0;
+    double m_px_per_voxel;
+    int m_x0 = 0, m_y0 = 0;
+    std::vector<Pixel> m_points;
+    std::vector<State> m_state;
+};
+
+}  // namespace
+
+template <Coefficient C>
+Image render_adaptive(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
+                      const RenderSettings& settings, const Camera& camera,
+                      const FoveaPoint<3>& fovea, RenderStats* stats) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const EmphasisField field = emphasis_field(settings, camera, fovea);
+    const int W = camera.width(), H = camera.height();
+    const double px_per_voxel =
+        voxel_mm(camera) / std::max(camera.pixel_mm_x(), camera.pixel_mm_y());
+    // The first lattice: one point per level-0 super-voxel side (a power of two, ≤ 64 px).
+    const double side0_px = double(octree.header().layout.block_side(0)) * px_per_voxel;
+    int w0 = 1;
+    while (w0 * 2 <= std::min(64.0, side0_px)) w0 *= 2;
+    const int tiles_x = (W + w0 - 1) / w0;
+    const int tiles_y = (H + w0 - 1) / w0;
+    TracedRays traced(tiles_x * w0 + 1, tiles_y * w0 + 1);
+    std::vector<Pixel> pixels(static_cast<std::size_t>(W) * H);
+    std::atomic<std::uint64_t> visits{0}, rays{0}, splits{0}, warp{0};
+    // Tiles own disjoint pixels, so rows of tiles run in parallel without sharing writes; the
+    // rays on their shared edges are traced once through `traced`.
+    parallel_for(
+        0, tiles_y,
+        [&](std::int64_t j0, std::int64_t j1) {
+            TileRefiner<C> refiner(octree, tf, field, camera, settings, w0, px_per_voxel, traced);
+            for (std::int64_t j = j0; j < j1; ++j) {
+                for (int i = 0; i < tiles_x; ++i)
+                    refiner.fill(i * w0, static_cast<int>(j) * w0, pixels);
+            }
+            visits += refiner.visits;
+            rays += refiner.rays;
+            splits += refiner.splits;
+            warp += refiner.warp_pixels;
+        },
+        settings.threads);
+    Image image = finish_pixels(pixels, camera, settings);
+    if (stats) {
+        *stats = {};
+        stats->visits = visits;
+        stats->rays = rays;
+        stats->splits = splits;
+        stats->warp_pixels = warp;
+        stats->oblique = !camera.index_axis();
+        stats->render_ms = elapsed_ms(t0);
+    }
+    return image;
+}
+
+template <Coefficient C>
+Image render_straightforward_world(const WaveletHeader& header, std::span<const C> approximation,
+                                   const NodeSet<C>& nodes, const SuperVoxelOctree<C>& octree,
+                                   const BakedTransferFunction& tf, const RenderSettings& settings,
+                                   const Camera& camera, const FoveaPoint<3>& fovea,
+                                   RenderStats* stats) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const Volume full = reconstruct_volume<C>(header, approximation, nodes, settings.threads);
+    const Dims3& d = header.layout.dims();
+    const EmphasisField field = emphasis_field(settings, camera, fovea);
+    // The emphasis weight belongs to a super-voxel: paint each leaf's weight into its voxels.
+    std::vector<float> weight;
+    if (settings.emphasis.any()) {
+        weight.assign(static_cast<std::size_t>(full.voxel_count()), 1.f);
+        octree.for_each_leaf([&](int, const Position3& o, std::int64_t s, C) {
+            const auto w = static_cast<float>(field.weight(o, s));
+            for (std::int64_t z = o[2]; z < std::min(o[2] + s, d[2]); ++z)
+                for (std::int64_t y = o[1]; y < std::min(o[1] + s, d[1]); ++y)
+                    for (std::int64_t x = o[0]; x < std::min(o[0] + s, d[0]); ++x)
+                        weight[full.index(x, y, z)] = w;
+        });
+    }
+    const int W = camera.width(), H = camera.height();
+    std::vector<Pixel> pixels(static_cast<std::size_t>(W) * H);
+    std::atomic<std::uint64_t> visits{0};
+    const Vec3& e = camera.ray_direction();
+    parallel_for(
+        0, H,
+        [&](std::int64_t r0, std::int64_t r1) {
+            std::uint64_t local = 0;
+            visit_samples(full, [&](const auto& samples) {
+                for (std::int64_t r = r0; r < r1; ++r) {
+                    for (int c = 0; c < W; ++c) {
+                        RaySample s;
+                        const Vec3 g0 = camera.ray_origin(c + 0.5, r + 0.5);
+                        double ta = 0, tb = 0;
+                        if (clip_ray_to_box(g0, e, camera.depth_mm(), d, ta, tb)) {
+                            std::size_t i = 0;
+                            walk_cells(
+                                g0, e, ta, tb, d,
+                                [&](const Position3& p) {
+                                    i = static_cast<std::size_t>(full.index(p[0], p[1], p[2]));
+                                    return std::pair<Position3, std::int64_t>{p, 1};
+                                },
+                                [&](const Position3&, std::int64_t, double chord_mm) {
+                                    const TfSample& ts = tf.lookup(double(samples[i]));
+                                    const double w = weight.empty() ? 1.0 : double(weight[i]);
+                                    composite(s, ts, ts.sigma * w, chord_mm);
+                                    ++s.steps;
+                                });
+                        }
+                        s.finest = 1;
+                        pixels[static_cast<std::size_t>(r * W + c)] = to_pixel(s, settings);
+                        local += s.steps;
+                    }
+                }
+            });
+            visits += local;
+        },
+        settings.threads);
+    Image image = finish_pixels(pixels, camera, settings);
+    if (stats) {
+        *stats = {};
+        stats->visits = visits;
+        stats->rays = static_cast<std::uint64_t>(W) * H;
+        stats->oblique = !camera.index_axis();
+        stats->render_ms = elapsed_ms(t0);
+    }
+    return image;
+}
+
+#define FOVEA_OBLIQUE_INSTANTIATE(C)                                                              \
+    template Image render_exact(const SuperVoxelOctree<C>&, const BakedTransferFunction&,         \
+                                const RenderSettings&, const Camera&, const FoveaPoint<3>&,       \
+                                RenderStats*);                                                    \
+    template Image render_adaptive(const SuperVoxelOctree<C>&, const BakedTransferFunction&,      \
+                                   const RenderSettings&, const Camera&, const FoveaPoint<3>&,    \
+                                   RenderStats*);                                                 \
+    template Image render_straightforward_world(                                                  \
+        const WaveletHeader&, std::span<const C>, const NodeSet<C>&, const SuperVoxelOctree<C>&,  \
+        const BakedTransferFunction&, const RenderSettings&, const Camera&, const FoveaPoint<3>&, \
+        RenderStats*);
+FOVEA_OBLIQUE_INSTANTIATE(std::int32_t)
+FOVEA_OBLIQUE_INSTANTIATE(float)
+#undef FOVEA_OBLIQUE_INSTANTIATE
+
+}  // namespace fovea::client

@@ -1,0 +1,112 @@
+#include "client/render/render_view.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "common/util/errors.hpp"
+
+namespace fovea::client {
+
+using namespace fovea::common;
+
+RendererKind parse_renderer(const std::string& text) {
+    if (text == "thick") return RendererKind::thick;
+    if (text == "straightforward") return RendererKind::straightforward;
+    if (text == "leaves") return RendererKind::leaves;
+    if (text == "exact") return RendererKind::exact;
+    throw UsageError("--renderer '" + text + "': expected thick, straightforward, leaves or exact");
+}
+
+std::string to_string(RendererKind kind) {
+    switch (kind) {
+        case RendererKind::thick:
+            return "thick";
+        case RendererKind::straightforward:
+            return "straightforward";
+        case RendererKind::leaves:
+            return "leaves";
+        case RendererKind::exact:
+            return "exact";
+    }
+    return "?";
+}
+
+Camera make_camera(const WaveletHeader& header, const RenderSettings& settings) {
+    return Camera(header.layout.dims(), header.affine, settings.view, settings.size);
+}
+
+ViewAxis view_axis(const IndexAxis& a) {
+    static constexpr ViewAxis pos[] = {ViewAxis::pos_x, ViewAxis::pos_y, ViewAxis::pos_z};
+    static constexpr ViewAxis neg[] = {ViewAxis::neg_x, ViewAxis::neg_y, ViewAxis::neg_z};
+    return a.sign > 0 ? pos[a.axis] : neg[a.axis];
+}
+
+Image place_columns(const ColumnImage& columns, const Camera& camera, ViewAxis axis,
+                    const RenderSettings& settings) {
+    const ViewFrame f = view_frame(axis);
+    const std::vector<float> composite = composite_columns(columns, settings);
+    Image image(camera.width(), camera.height());
+    for (int y = 0; y < image.height; ++y) {
+        for (int x = 0; x < image.width; ++x) {
+            const Vec3 g = camera.ray_origin(x + 0.5, y + 0.5);
+            const double gr = std::floor(g[f.right_axis]), gu = std::floor(g[f.up_axis]);
+            float* dst = image.pixel(x, y);
+            if (gr >= 0 && gr < double(columns.right) && gu >= 0 && gu < double(columns.up)) {
+                const float* src =
+                    composite.data() + 3 * columns.index(std::int64_t(gr), std::int64_t(gu));
+                dst[0] = src[0];
+                dst[1] = src[1];
+                dst[2] = src[2];
+            } else {
+                dst[0] = settings.background[0];
+                dst[1] = settings.background[1];
+                dst[2] = settings.background[2];
+            }
+        }
+    }
+    return image;
+}
+
+template <Coefficient C>
+Image render_view(const WaveletHeader& header, std::span<const C> approximation,
+                  const NodeSet<C>& nodes, const SuperVoxelOctree<C>& octree,
+                  const BakedTransferFunction& tf, const RenderSettings& settings,
+                  RendererKind kind, const FoveaPoint<3>& fovea, RenderStats* stats) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const Camera camera = make_camera(header, settings);
+    RenderStats local;
+    Image image;
+    if (const auto axis = camera.index_axis(); axis && kind != RendererKind::exact) {
+        RenderSettings s = settings;
+        s.index_view = view_axis(*axis);
+        ColumnImage columns = kind == RendererKind::straightforward
+                                  ? trace_straightforward<C>(header, approximation, nodes, octree,
+                                                             tf, s, fovea, &local)
+                              : kind == RendererKind::leaves
+                                  ? trace_leaves(octree, tf, s, fovea, &local)
+                                  : trace_thick_rays(octree, tf, s, fovea, &local);
+        image = place_columns(columns, camera, s.index_view, s);
+    } else if (kind == RendererKind::straightforward) {
+        image = render_straightforward_world<C>(header, approximation, nodes, octree, tf, settings,
+                                                camera, fovea, &local);
+    } else if (kind == RendererKind::thick) {
+        image = render_adaptive(octree, tf, settings, camera, fovea, &local);
+    } else {
+        image = render_exact(octree, tf, settings, camera, fovea, &local);
+    }
+    local.oblique = !camera.index_axis();
+    local.render_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (stats) *stats = local;
+    return image;
+}
+
+template Image render_view(const WaveletHeader&, std::span<const std::int32_t>,
+                           const NodeSet<std::int32_t>&, const SuperVoxelOctree<std::int32_t>&,
+                           const BakedTransferFunction&, const RenderSettings&, RendererKind,
+                           const FoveaPoint<3>&, RenderStats*);
+template Image render_view(const WaveletHeader&, std::span<const float>, const NodeSet<float>&,
+                           const SuperVoxelOctree<float>&, const BakedTransferFunction&,
+                           const RenderSettings&, RendererKind, const FoveaPoint<3>&, RenderStats*);
+
+}  // namespace fovea::client

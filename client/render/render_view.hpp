@@ -1,0 +1,50 @@
+#pragma once
+// render_view: the one entry point that turns the held volume and a world view into a
+// picture (issue 9). It builds the Camera for the view and picks the path:
+//
+//   the view runs along an index axis   the column renderers (thick rays by default, exact
+//                                       for piecewise-constant data), their column image
+//                                       placed on the world image plane pixel by pixel —
+//                                       so a file and its flipped-storage twin agree;
+//   any other direction                 the adaptive lattice of exact rays by default, or
+//                                       the exact leaf caster / the straightforward method.
+
+#include <string>
+
+#include "client/render/oblique_renderer.hpp"
+#include "client/render/reference_renderers.hpp"
+#include "client/render/thick_ray_renderer.hpp"
+#include "client/render/world_view.hpp"
+#include "common/wavelet/node_set.hpp"
+
+namespace fovea::client {
+
+/// Which renderer draws a frame. `thick`, the default, means thick rays on index-axis views
+/// and the adaptive lattice elsewhere; `exact` the per-pixel leaf caster on every view;
+/// `leaves` the per-column leaf caster on index-axis views (exact elsewhere);
+/// `straightforward` the full inverse transform and a voxel-by-voxel ray per pixel.
+enum class RendererKind { thick, straightforward, leaves, exact };
+/// Parses "thick", "straightforward", "leaves", "exact"; throws common::UsageError.
+RendererKind parse_renderer(const std::string& text);
+std::string to_string(RendererKind kind);
+
+/// The camera of settings.view over this volume (original dims, affine).
+Camera make_camera(const common::WaveletHeader& header, const RenderSettings& settings);
+
+/// The index-axis view of an index axis.
+ViewAxis view_axis(const IndexAxis& axis);
+
+/// Renders the held volume for settings.view. `fovea` in grid coordinates (γ).
+template <common::Coefficient C>
+Image render_view(const common::WaveletHeader& header, std::span<const C> approximation,
+                  const common::NodeSet<C>& nodes, const SuperVoxelOctree<C>& octree,
+                  const BakedTransferFunction& tf, const RenderSettings& settings,
+                  RendererKind kind, const common::FoveaPoint<3>& fovea,
+                  RenderStats* stats = nullptr);
+
+/// Places a column image (traced along camera.index_axis()) on the camera's image: each pixel
+/// takes the column its centre ray runs down, or the background where the ray misses the box.
+Image place_columns(const ColumnImage& columns, const Camera& camera, ViewAxis axis,
+                    const RenderSettings& settings);
+
+}  // namespace fovea::client

@@ -1,0 +1,187 @@
+// Oblique views (issue 9): the exact leaf caster against the straightforward method (full
+// inverse, voxel-by-voxel DDA) at many angles and rates; the adaptive lattice against the exact
+// caster with the floors of the issue (PSNR ≥ 40 dB in the fovea window, ≥ 30 dB over the
+// image, 8-bit) at every angle from 0 to 90° in 15° steps; emphasis and the post filter at
+// every angle; the walker alone.
+
+#include <gtest/gtest.h>
+
+#include "client/render/oblique_renderer.hpp"
+#include "common/volume/phantom.hpp"
+#include "tests/client/oblique_fixtures.hpp"
+
+namespace fovea::client {
+namespace {
+
+using common::Volume;
+using test::psnr_8bit;
+using test::psnr_fovea_window;
+using test::render_held;
+
+BakedTransferFunction baked(const Volume& v, const std::string& preset = "mri-brain") {
+    const auto [lo, hi] = v.value_range();
+    const double unit = std::min({v.spacing()[0], v.spacing()[1], v.spacing()[2]});
+    return BakedTransferFunction(TransferFunction::preset(preset, lo, hi, unit), lo, hi,
+                                 common::is_integer(v.type()));
+}
+
+std::vector<std::string> sweep_views() {
+    std::vector<std::string> views;
+    for (int a = 0; a <= 90; a += 15) views.push_back("az=" + std::to_string(a) + ",el=0");
+    for (int e = 15; e <= 90; e += 15) views.push_back("az=0,el=" + std::to_string(e));
+    views.push_back("az=-120,el=-35,roll=10");
+    return views;
+}
+
+TEST(WalkCells, CutsChordsAtEveryFaceAndSumsToTheBoxChord) {
+    const common::Dims3 dims{5, 4, 3};
+    const common::Vec3 g0{-1.0, 0.3, 0.2};
+    const common::Vec3 e{0.8, 0.45, 0.31};
+    double t0 = 0, t1 = 0;
+    ASSERT_TRUE(clip_ray_to_box(g0, e, 100, dims, t0, t1));
+    double total = 0;
+    int steps = 0;
+    common::Position3 last{-1, -1, -1};
+    walk_cells(
+        g0, e, t0, t1, dims,
+        [](const common::Position3& p) {
+            return std::pair<common::Position3, std::int64_t>{p, 1};
+        },
+        [&](const common::Position3& o, std::int64_t, double chord) {
+            // Every step moves to a face neighbour and lies on the ray.
+            if (last[0] >= 0) {
+                EXPECT_EQ(
+                    std::abs(o[0] - last[0]) + std::abs(o[1] - last[1]) + std::abs(o[2] - last[2]),
+                    1);
+            }
+            last = o;
+            total += chord;
+            ++steps;
+        });
+    EXPECT_NEAR(total, t1 - t0, 1e-12);
+    EXPECT_GE(steps, 3);
+}
+
+TEST(ExactRenderer, EqualsTheStraightforwardMethodAtManyAnglesAndRates) {
+    const Volume v = common::make_phantom(common::parse_phantom_spec("phantom:shepp-logan:40"));
+    const auto wv = common::WaveletVolume<std::int32_t>::forward(v);
+    const auto tf = baked(v);
+    const common::Position3 fovea{14, 22, 19};
+    const auto gamma = common::fovea_from_voxel(fovea);
+    for (double rate : {1.0, 3.0, 8.0, double(INFINITY)}) {
+        const auto held = test::hold_rate_set(wv, fovea, rate);
+        for (const auto& view : sweep_views()) {
+            for (bool emphasis : {false, true}) {
+                RenderSettings s;
+                s.view = parse_world_view(view);
+                s.size = 48;
+                if (emphasis) s.emphasis = parse_emphasis("gain=4,radius=8,translucent,cutaway=6");
+                const Image exact = render_held(held, tf, s, RendererKind::exact, gamma);
+                const Image straight =
+                    render_held(held, tf, s, RendererKind::straightforward, gamma);
+                double worst = 0;
+                for (std::size_t i = 0; i < exact.rgb.size(); ++i) {
+                    worst = std::max(worst, double(std::abs(exact.rgb[i] - straight.rgb[i])));
+                }
+                EXPECT_LE(worst, 1e-6) << view << " rate " << rate << " emphasis " << emphasis;
+                EXPECT_GT(test::max_value(exact), 0.05) << view << ": blank";
+            }
+        }
+    }
+}
+
+TEST(ExactRenderer, VisitsFewerLeavesThanTheStraightforwardMethodVisitsVoxels) {
+    const Volume v = common::make_phantom(common::parse_phantom_spec("phantom:shepp-logan:64"));
+    const auto wv = common::WaveletVolume<std::int32_t>::forward(v);
+    const auto held = test::hold_rate_set(wv, {30, 30, 30}, 4);
+    RenderSettings s;
+    s.view = parse_world_view("az=30,el=20");
+    s.size = 64;
+    RenderStats exact, straight;
+    const auto gamma = common::fovea_from_voxel({30, 30, 30});
+    render_held(held, baked(v), s, RendererKind::exact, gamma, &exact);
+    render_held(held, baked(v), s, RendererKind::straightforward, gamma, &straight);
+    EXPECT_TRUE(exact.oblique);
+    EXPECT_LT(exact.visits * 3, straight.visits);
+}
+
+void expect_adaptive_meets_the_floors(const Volume& v, const common::Position3& fovea, int size,
+                                      const std::vector<double>& rates, const std::string& what) {
+    const auto wv = common::WaveletVolume<std::int32_t>::forward(v);
+    const auto tf = baked(v);
+    const auto gamma = common::fovea_from_voxel(fovea);
+    for (double rate : rates) {
+        const auto held = test::hold_rate_set(wv, fovea, rate);
+        for (const auto& view : sweep_views()) {
+            RenderSettings s;
+            s.view = parse_world_view(view);
+            s.size = size;
+            RenderStats stats;
+            const Image fast = render_held(held, tf, s, RendererKind::thick, gamma, &stats);
+            const Image exact = render_held(held, tf, s, RendererKind::exact, gamma);
+            const Camera camera = make_camera(held.header, s);
+            const std::string where = what + " " + view + " rate " + std::to_string(rate);
+            EXPECT_GE(psnr_8bit(fast, exact), 30) << where;
+            EXPECT_GE(psnr_fovea_window(fast, exact, camera, gamma), 40) << where;
+            if (stats.oblique) {
+                // Interpolation does part of the work: fewer rays than pixels.
+                EXPECT_GT(stats.warp_pixels, 0u) << where;
+                EXPECT_LT(stats.rays, std::uint64_t(fast.width) * fast.height) << where;
+            }
+        }
+    }
+}
+
+TEST(AdaptiveRenderer, MeetsTheFloorsAgainstTheExactCasterOnSheppLogan) {
+    const Volume v = common::make_phantom(common::parse_phantom_spec("phantom:shepp-logan:64"));
+    expect_adaptive_meets_the_floors(v, {40, 24, 30}, 192, {8, INFINITY}, "shepp-logan 64");
+}
+
+TEST(AdaptiveRenderer, MeetsTheFloorsAgainstTheExactCasterOnMarschnerLobb) {
+    const Volume v = common::make_phantom(common::parse_phantom_spec("phantom:marschner-lobb:48"));
+    expect_adaptive_meets_the_floors(v, {20, 30, 24}, 160, {8}, "marschner-lobb 48");
+}
+
+TEST(AdaptiveRenderer, EmphasisAndThePostFilterWorkAtEveryAngle) {
+    const Volume v = common::make_phantom(common::parse_phantom_spec("phantom:shepp-logan:48"));
+    const auto wv = common::WaveletVolume<std::int32_t>::forward(v);
+    const auto tf = baked(v);
+    const common::Position3 fovea{24, 30, 24};
+    const auto gamma = common::fovea_from_voxel(fovea);
+    const auto held = test::hold_rate_set(wv, fovea, 4);
+    for (const auto& view : sweep_views()) {
+        RenderSettings plain;
+        plain.view = parse_world_view(view);
+        plain.size = 96;
+        const Image base = render_held(held, tf, plain, RendererKind::thick, gamma);
+        RenderSettings cut = plain;
+        cut.emphasis = parse_emphasis("gain=4,radius=10,cutaway=8");
+        const Image emphasised = render_held(held, tf, cut, RendererKind::thick, gamma);
+        const Image emphasised_exact = render_held(held, tf, cut, RendererKind::exact, gamma);
+        EXPECT_LT(psnr_8bit(base, emphasised), 40) << view << ": emphasis changed nothing";
+        EXPECT_GE(psnr_8bit(emphasised, emphasised_exact), 30) << view;
+        RenderSettings filtered = plain;
+        filtered.post_filter = true;
+        const Image blurred = render_held(held, tf, filtered, RendererKind::thick, gamma);
+        EXPECT_LT(psnr_8bit(base, blurred), 60) << view << ": the post filter changed nothing";
+        EXPECT_GE(psnr_8bit(base, blurred), 20) << view;
+    }
+}
+
+TEST(AdaptiveRenderer, OneThreadEqualsMany) {
+    const Volume v = common::make_phantom(common::parse_phantom_spec("phantom:shepp-logan:48"));
+    const auto wv = common::WaveletVolume<std::int32_t>::forward(v);
+    const auto held = test::hold_rate_set(wv, {20, 20, 20}, 4);
+    RenderSettings one;
+    one.view = parse_world_view("az=30,el=20");
+    one.size = 100;
+    one.threads = 1;
+    RenderSettings many = one;
+    many.threads = 4;
+    const auto gamma = common::fovea_from_voxel({20, 20, 20});
+    EXPECT_EQ(render_held(held, baked(v), one, RendererKind::thick, gamma),
+              render_held(held, baked(v), many, RendererKind::thick, gamma));
+}
+
+}  // namespace
+}  // namespace fovea::client
