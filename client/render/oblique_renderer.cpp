@@ -136,7 +136,9 @@ Image render_exact(const SuperVoxelOctree<C>& octree, const BakedTransferFunctio
             std::uint64_t local = 0;
             for (std::int64_t r = r0; r < r1; ++r) {
                 for (int c = 0; c < W; ++c) {
-                    const RaySample s = trace_leaf_ray(octree, tf, field, camera, c + 0.5, r + 0.5);
+                    const RaySample s =
+                        trace_leaf_ray(octree, tf, field, camera, c + 0.5 + pixel_tie_nudge,
+                                       r + 0.5 + pixel_tie_nudge);
                     pixels[static_cast<std::size_t>(r * W + c)] = to_pixel(s, settings);
                     local += s.steps;
                 }
@@ -250,7 +252,8 @@ class TileRefiner {
             m_x0 + i, m_y0 + j,
             [&] {
                 const RaySample s = trace_leaf_ray(m_octree, m_tf, m_field, m_camera,
-                                                   m_x0 + i + 0.5, m_y0 + j + 0.5);
+                                                   m_x0 + i + 0.5 + pixel_tie_nudge,
+                                                   m_y0 + j + 0.5 + pixel_tie_nudge);
                 visits += s.steps;
                 return to_pixel(s, m_settings);
             },
@@ -399,7 +402,8 @@ Image render_straightforward_world(const WaveletHeader& header, std::span<const 
                 for (std::int64_t r = r0; r < r1; ++r) {
                     for (int c = 0; c < W; ++c) {
                         RaySample s;
-                        const Vec3 g0 = camera.ray_origin(c + 0.5, r + 0.5);
+                        const Vec3 g0 =
+                            camera.ray_origin(c + 0.5 + pixel_tie_nudge, r + 0.5 + pixel_tie_nudge);
                         double ta = 0, tb = 0;
                         if (clip_ray_to_box(g0, e, camera.depth_mm(), d, ta, tb)) {
                             std::size_t i = 0;

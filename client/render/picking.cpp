@@ -18,7 +18,7 @@ std::optional<Position3> pick_voxel(const SuperVoxelOctree<C>& octree,
     const Dims3& d = header.layout.dims();
     const Camera camera(d, header.affine, settings.view, settings.size);
     if (px < 0 || py < 0 || px >= camera.width() || py >= camera.height()) return std::nullopt;
-    const Vec3 g0 = camera.ray_origin(px + 0.5, py + 0.5);
+    const Vec3 g0 = camera.ray_origin(px + 0.5 + pixel_tie_nudge, py + 0.5 + pixel_tie_nudge);
     const Vec3& e = camera.ray_direction();
     double t0 = 0, t1 = 0;
     if (!clip_ray_to_box(g0, e, camera.depth_mm(), d, t0, t1)) return std::nullopt;

@@ -48,7 +48,7 @@ Image place_columns(const ColumnImage& columns, const Camera& camera, ViewAxis a
     Image image(camera.width(), camera.height());
     for (int y = 0; y < image.height; ++y) {
         for (int x = 0; x < image.width; ++x) {
-            const Vec3 g = camera.ray_origin(x + 0.5, y + 0.5);
+            const Vec3 g = camera.ray_origin(x + 0.5 + pixel_tie_nudge, y + 0.5 + pixel_tie_nudge);
             const double gr = std::floor(g[f.right_axis]), gu = std::floor(g[f.up_axis]);
             float* dst = image.pixel(x, y);
             if (gr >= 0 && gr < double(columns.right) && gu >= 0 && gu < double(columns.up)) {

@@ -15,7 +15,10 @@
 //   projected corners of the box on (right, up); its longer side is `size` pixels (0: the
 //   smallest voxel spacing per pixel), the other side round(extent / pixel) pixels, each side
 //   stretched to cover its extent exactly; pixel (c, r), row 0 on top, samples the ray through
-//   its centre.
+//   its centre. A centre that falls exactly on a voxel face (even ratios of voxels to pixels
+//   do that) takes the voxel to its right and below: every renderer samples at
+//   (c + ½ + pixel_tie_nudge, r + ½ + pixel_tie_nudge), a rule stated in image terms so that a
+//   file and its flipped-storage twin break ties alike.
 //
 // Camera turns that into rays in grid coordinates, which is where the renderers work: the ray
 // of pixel-space point (x, y) (pixel centres at c + ½, r + ½) is
@@ -32,6 +35,9 @@
 #include "common/volume/volume.hpp"
 
 namespace fovea::client {
+
+/// How far (pixels) right and down of its centre every renderer samples a pixel (see above).
+constexpr double pixel_tie_nudge = 1e-9;
 
 /// A viewing direction in world coordinates.
 struct WorldView {

@@ -13,3 +13,8 @@ add_executable(bench_render bench_render.cpp volpack_renderer.cpp)
 target_include_directories(bench_render SYSTEM PRIVATE ${VOLPACK_INCLUDE_DIR})
 target_link_libraries(bench_render PRIVATE fovea::client ${VOLPACK_LIBRARY} m)
 target_compile_definitions(bench_render PRIVATE FOVEA_DATASETS_DIR="${PROJECT_SOURCE_DIR}/datasets")
+
+# The oblique figures of issue 9 (thesis Fig. 2.10 b): time against the viewing angle.
+add_executable(bench_oblique bench_oblique.cpp volpack_renderer.cpp)
+target_include_directories(bench_oblique SYSTEM PRIVATE ${VOLPACK_INCLUDE_DIR})
+target_link_libraries(bench_oblique PRIVATE fovea::client ${VOLPACK_LIBRARY} m)

@@ -82,6 +82,7 @@ VolpackRenderer::VolpackRenderer(const common::Volume& volume,
 }
 
 void VolpackRenderer::configure(const common::Vec3& sp, double max_ray_opacity) {
+    m_spacing = sp;
     check(vpSetVolumeSize(m_context, int(m_dims[0]), int(m_dims[1]), int(m_dims[2])),
           "vpSetVolumeSize");
     const int bytes = int(sizeof(Voxel));
@@ -165,6 +166,41 @@ double VolpackRenderer::render() {
     const auto t0 = Clock::now();
     check(vpRenderClassifiedVolume(m_context), "vpRenderClassifiedVolume");
     return ms_since(t0);
+}
+
+void VolpackRenderer::set_view(const common::Vec3& d, const common::Vec3& up, int width,
+                               int height) {
+    const common::Vec3 right{d[1] * up[2] - d[2] * up[1], d[2] * up[0] - d[0] * up[2],
+                             d[0] * up[1] - d[1] * up[0]};
+    // Eye coordinates: x_eye = right, y_eye = up, z_eye = −d (VolPack's eye looks down −z).
+    vpMatrix4 view = {{right[0], right[1], right[2], 0},
+                      {up[0], up[1], up[2], 0},
+                      {-d[0], -d[1], -d[2], 0},
+                      {0, 0, 0, 1}};
+    check(vpCurrentMatrix(m_context, VP_VIEW), "vpCurrentMatrix(VP_VIEW)");
+    check(vpSetMatrix(m_context, view), "vpSetMatrix");
+    // The box in VolPack's model units (the longest physical extent spans 1), projected.
+    const common::Vec3 half{0.5 * double(m_dims[0]) * m_spacing[0],
+                            0.5 * double(m_dims[1]) * m_spacing[1],
+                            0.5 * double(m_dims[2]) * m_spacing[2]};
+    const double longest = 2 * std::max({half[0], half[1], half[2]});
+    double hx = 0, hy = 0;
+    for (int c = 0; c < 8; ++c) {
+        const common::Vec3 p{(c & 1 ? 1 : -1) * half[0] / longest,
+                             (c & 2 ? 1 : -1) * half[1] / longest,
+                             (c & 4 ? 1 : -1) * half[2] / longest};
+        hx = std::max(hx, std::abs(p[0] * right[0] + p[1] * right[1] + p[2] * right[2]));
+        hy = std::max(hy, std::abs(p[0] * up[0] + p[1] * up[1] + p[2] * up[2]));
+    }
+    check(vpCurrentMatrix(m_context, VP_PROJECT), "vpCurrentMatrix(VP_PROJECT)");
+    check(vpIdentityMatrix(m_context), "vpIdentityMatrix");
+    check(vpWindow(m_context, VP_PARALLEL, -hx, hx, -hy, hy, -1.0, 1.0), "vpWindow");
+    check(vpCurrentMatrix(m_context, VP_MODEL), "vpCurrentMatrix(VP_MODEL)");
+    m_width = width;
+    m_height = height;
+    m_pixels.assign(static_cast<std::size_t>(3) * m_width * m_height, 0);
+    check(vpSetImage(m_context, m_pixels.data(), m_width, m_height, 3 * m_width, VP_RGB),
+          "vpSetImage");
 }
 
 void VolpackRenderer::set_max_ray_opacity(double max_ray_opacity) {

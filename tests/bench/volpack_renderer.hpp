@@ -48,6 +48,10 @@ class VolpackRenderer {
     double classify();
     /// One frame from the classified volume (classify() first). Returns its wall time in ms.
     double render();
+    /// Looks along world direction `direction` with `up` (unit, perpendicular; identity-affine
+    /// volumes, world = index × spacing), the window fitted to the projected box as
+    /// client::Camera frames it. `width` × `height` must be the camera's image size.
+    void set_view(const common::Vec3& direction, const common::Vec3& up, int width, int height);
     /// Changes the early-ray-termination threshold for the next frames (no reclassification).
     void set_max_ray_opacity(double max_ray_opacity);
     /// The last frame as a linear float image, row 0 at the top.
@@ -63,6 +67,7 @@ class VolpackRenderer {
     void check(int result, const char* what) const;
 
     _vp_context* m_context = nullptr;
+    common::Vec3 m_spacing{1, 1, 1};
     common::Dims3 m_dims{0, 0, 0};
     double m_lo = 0, m_hi = 0;               // sample values mapped to densities 0 and 255
     std::vector<std::uint16_t> m_densities;  // VolPack's raw voxels: one density each
