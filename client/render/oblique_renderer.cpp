@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
 #include <memory>
 #include <thread>
 
@@ -40,9 +41,16 @@ inline void composite(RaySample& s, const TfSample& ts, double sigma, double cho
 }
 
 // One exact ray through the octree leaves at pixel-space point (x, y).
+// The adaptive path stops a ray once less than 1/1024 of the light gets through: what it
+// leaves out is below a quarter of one 8-bit step.
+constexpr double adaptive_min_transmittance = 1.0 / 1024;
+
+// One exact ray through the octree leaves at pixel-space point (x, y). `min_transmittance` > 0
+// ends the ray once less light than that gets through (the adaptive path); 0 is exact.
 template <Coefficient C>
 RaySample trace_leaf_ray(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
-                         const EmphasisField& field, const Camera& camera, double x, double y) {
+                         const EmphasisField& field, const Camera& camera, double x, double y,
+                         double min_transmittance = 0) {
     RaySample s;
     const Vec3 g0 = camera.ray_origin(x, y);
     const Vec3& e = camera.ray_direction();
@@ -51,10 +59,11 @@ RaySample trace_leaf_ray(const SuperVoxelOctree<C>& octree, const BakedTransferF
     if (!clip_ray_to_box(g0, e, camera.depth_mm(), dims, t0, t1)) return s;
     const auto& layout = octree.header().layout;
     std::uint32_t cell = 0;
+    typename SuperVoxelOctree<C>::LeafCursor cursor(octree);
     walk_cells(
         g0, e, t0, t1, dims,
         [&](const Position3& p) {
-            const auto found = octree.find(p[0], p[1], p[2]);
+            const auto found = cursor.find(p[0], p[1], p[2]);
             cell = found.cell;
             return std::pair<Position3, std::int64_t>{found.origin, layout.block_side(found.level)};
         },
@@ -63,6 +72,7 @@ RaySample trace_leaf_ray(const SuperVoxelOctree<C>& octree, const BakedTransferF
             composite(s, ts, ts.sigma * field.weight(origin, side), chord_mm);
             s.finest = std::min(s.finest, side);
             ++s.steps;
+            return s.t >= min_transmittance;
         });
     return s;
 }
@@ -251,9 +261,9 @@ class TileRefiner {
         const Pixel& p = m_traced.get(
             m_x0 + i, m_y0 + j,
             [&] {
-                const RaySample s = trace_leaf_ray(m_octree, m_tf, m_field, m_camera,
-                                                   m_x0 + i + 0.5 + pixel_tie_nudge,
-                                                   m_y0 + j + 0.5 + pixel_tie_nudge);
+                const RaySample s = trace_leaf_ray(
+                    m_octree, m_tf, m_field, m_camera, m_x0 + i + 0.5 + pixel_tie_nudge,
+                    m_y0 + j + 0.5 + pixel_tie_nudge, adaptive_min_transmittance);
                 visits += s.steps;
                 return to_pixel(s, m_settings);
             },
@@ -269,11 +279,26 @@ class TileRefiner {
         const Pixel& c = point(i0, j0 + w);
         const Pixel& d = point(i0 + w, j0 + w);
         const std::int32_t finest = std::min({a.finest, b.finest, c.finest, d.finest});
+        // Smooth enough to interpolate: no corner ray met a super-voxel smaller than the
+        // tile, and either the corners agree or the traced centre lies where the bilinear
+        // patch puts it (a gradient is fine, a bump is not).
+        const double tol = m_settings.oblique_tolerance;
         bool smooth = double(w) <= double(finest) * m_px_per_voxel;
-        for (int k = 0; k < 3 && smooth; ++k) {
+        bool flat = smooth;
+        for (int k = 0; k < 3 && flat; ++k) {
             const float lo = std::min({a.rgb[k], b.rgb[k], c.rgb[k], d.rgb[k]});
             const float hi = std::max({a.rgb[k], b.rgb[k], c.rgb[k], d.rgb[k]});
-            smooth = double(hi - lo) <= m_settings.oblique_tolerance;
+            flat = double(hi - lo) <= tol;
+        }
+        const int h = w / 2;
+        if (smooth && !flat) {
+            trace(i0 + h, j0 + h);
+            const Pixel& m = point(i0 + h, j0 + h);
+            for (int k = 0; k < 3 && smooth; ++k) {
+                const double mean = 0.25 * (double(a.rgb[k]) + b.rgb[k] + c.rgb[k] + d.rgb[k]);
+                smooth = std::abs(double(m.rgb[k]) - mean) <= tol &&
+                         std::min(m.finest, finest) == finest;
+            }
         }
         if (smooth) {
             const Pixel pa = a, pb = b, pc = c, pd = d;
@@ -294,7 +319,6 @@ class TileRefiner {
             return;
         }
         ++splits;
-        const int h = w / 2;
         trace(i0 + h, j0);
         trace(i0, j0 + h);
         trace(i0 + h, j0 + h);

@@ -27,6 +27,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "client/render/transfer_function.hpp"
 #include "client/render/view.hpp"
@@ -73,9 +74,10 @@ bool clip_ray_to_box(const common::Vec3& g0, const common::Vec3& e, double t_max
                      const common::Dims3& dims, double& t_enter, double& t_exit);
 
 /// Walks the ray g0 + t·e, t in [t_enter, t_exit], through axis-aligned cubic cells: `cell(p)`
-/// returns {origin, side} of the cell holding grid cell index p, and `shade(sample, cell,
-/// chord_mm)` composites one segment. Each chord is cut at the cell's faces. Used by every
-/// world-view renderer (leaves and voxels alike).
+/// returns {origin, side} of the cell holding grid cell index p, and `shade(origin, side,
+/// chord_mm)` composites one segment and may return false to end the walk (or return void).
+/// Each chord is cut at the cell's faces. Used by every world-view renderer (leaves and voxels
+/// alike).
 template <class CellAt, class Shade>
 void walk_cells(const common::Vec3& g0, const common::Vec3& e, double t_enter, double t_exit,
                 const common::Dims3& dims, CellAt&& cell_at, Shade&& shade) {
@@ -85,6 +87,8 @@ void walk_cells(const common::Vec3& g0, const common::Vec3& e, double t_enter, d
         auto i = static_cast<std::int64_t>(e[k] >= 0 ? std::floor(x) : std::ceil(x) - 1);
         p[k] = std::clamp<std::int64_t>(i, 0, dims[k] - 1);
     }
+    const common::Vec3 inv{e[0] != 0 ? 1 / e[0] : 0, e[1] != 0 ? 1 / e[1] : 0,
+                           e[2] != 0 ? 1 / e[2] : 0};
     double t = t_enter;
     while (true) {
         const auto [origin, side] = cell_at(p);
@@ -93,13 +97,18 @@ void walk_cells(const common::Vec3& g0, const common::Vec3& e, double t_enter, d
         for (int k = 0; k < 3; ++k) {
             if (e[k] == 0) continue;
             const double face = double(e[k] > 0 ? origin[k] + side : origin[k]);
-            const double tk = (face - g0[k]) / e[k];
+            const double tk = (face - g0[k]) * inv[k];
             if (tk < t_next) {
                 t_next = tk;
                 exit_axis = k;
             }
         }
-        shade(origin, side, std::max(0.0, t_next - t));
+        using Result = decltype(shade(origin, side, 0.0));
+        if constexpr (std::is_same_v<Result, bool>) {
+            if (!shade(origin, side, std::max(0.0, t_next - t))) break;
+        } else {
+            shade(origin, side, std::max(0.0, t_next - t));
+        }
         if (exit_axis < 0) break;
         common::Position3 q{};
         for (int k = 0; k < 3; ++k) {

@@ -76,7 +76,7 @@ struct RenderSettings {
     int threads = 0;           ///< 0 = all cores
     /// Oblique views: the largest colour difference (0..1, any channel) between the traced
     /// corner rays of an image tile that the adaptive renderer still interpolates across.
-    double oblique_tolerance = 1.0 / 255;
+    double oblique_tolerance = 2.0 / 255;
 };
 
 /// Work counters of one render.

@@ -167,12 +167,11 @@ Camera::Camera(const Dims3& dims, const Affine& affine, const WorldView& view, i
     if (!(pixel > 0) || !std::isfinite(pixel)) throw FormatError("view: degenerate volume box");
     m_width = std::max(1, static_cast<int>(std::lround(extent_x / pixel)));
     m_height = std::max(1, static_cast<int>(std::lround(extent_y / pixel)));
-    m_pixel_x = extent_x / m_width;
-    m_pixel_y = extent_y / m_height;
-    if (!(m_pixel_x > 0)) m_pixel_x = pixel;
-    if (!(m_pixel_y > 0)) m_pixel_y = pixel;
-    m_r_min = r_min;
-    m_u_max = u_max;
+    const double zoom = view.zoom > 0 && std::isfinite(view.zoom) ? view.zoom : 1.0;
+    m_pixel_x = (extent_x > 0 ? extent_x / m_width : pixel) / zoom;
+    m_pixel_y = (extent_y > 0 ? extent_y / m_height : pixel) / zoom;
+    m_r_min = 0.5 * (r_min + r_max) + view.pan_right_mm - 0.5 * m_width * m_pixel_x;
+    m_u_max = 0.5 * (u_min + u_max) + view.pan_up_mm + 0.5 * m_height * m_pixel_y;
     m_d_min = d_min;
     m_depth_mm = d_max - d_min;
 

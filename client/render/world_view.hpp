@@ -14,7 +14,8 @@
 //   of voxel i is i + ½), world = A·(g − ½). The image covers the bounding rectangle of the
 //   projected corners of the box on (right, up); its longer side is `size` pixels (0: the
 //   smallest voxel spacing per pixel), the other side round(extent / pixel) pixels, each side
-//   stretched to cover its extent exactly; pixel (c, r), row 0 on top, samples the ray through
+//   stretched to cover its extent exactly (zoom and pan then scale that window about its
+//   centre and move it along right and up); pixel (c, r), row 0 on top, samples the ray through
 //   its centre. A centre that falls exactly on a voxel face (even ratios of voxels to pixels
 //   do that) takes the voxel to its right and below: every renderer samples at
 //   (c + ½ + pixel_tie_nudge, r + ½ + pixel_tie_nudge), a rule stated in image terms so that a
@@ -45,6 +46,10 @@ struct WorldView {
     common::Vec3 up{0, 0, 1};         ///< unit, perpendicular to direction
     std::string name = "left";        ///< as given (a named view or az=…,el=…[,roll=…])
     double az_deg = 0, el_deg = 0, roll_deg = 0;  ///< the same view as angles
+    /// Magnification (> 0): the image shows 1/zoom of the bounding rectangle, about its
+    /// centre moved by the pan; the image size in pixels does not change.
+    double zoom = 1;
+    double pan_right_mm = 0, pan_up_mm = 0;  ///< pan of the image centre, world mm
     bool operator==(const WorldView&) const = default;
 };
 

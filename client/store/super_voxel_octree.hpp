@@ -69,6 +69,56 @@ class SuperVoxelOctree {
                 m_cells[c].children != 0};
     }
 
+    /// Successive leaf lookups along a path (a ray's DDA): each lookup climbs from the last
+    /// leaf only as far as the first ancestor that holds the new point, then descends, so a
+    /// step to a neighbour costs O(1) levels on average instead of O(L). Same answers as
+    /// find(x, y, z). One cursor per thread; the octree must not change while it is used.
+    class LeafCursor {
+      public:
+        explicit LeafCursor(const SuperVoxelOctree& octree) : m_octree(octree) {}
+        Found find(std::int64_t x, std::int64_t y, std::int64_t z) {
+            const int L = m_octree.m_header.layout.levels();
+            while (m_depth >= 0) {
+                const Entry& e = m_path[m_depth];
+                const int shift = L - m_depth;
+                if ((x >> shift) == (e.origin[0] >> shift) &&
+                    (y >> shift) == (e.origin[1] >> shift) &&
+                    (z >> shift) == (e.origin[2] >> shift)) {
+                    break;
+                }
+                --m_depth;
+            }
+            if (m_depth < 0) {
+                const auto& n0 = m_octree.m_level0;
+                const auto c =
+                    static_cast<std::uint32_t>((x >> L) + n0[0] * ((y >> L) + n0[1] * (z >> L)));
+                m_path[0] = {c, {(x >> L) << L, (y >> L) << L, (z >> L) << L}};
+                m_depth = 0;
+            }
+            while (m_octree.m_cells[m_path[m_depth].cell].children != 0) {
+                const Entry& e = m_path[m_depth];
+                const int shift = L - m_depth - 1;
+                const int o =
+                    int((x >> shift) & 1) | int((y >> shift) & 1) << 1 | int((z >> shift) & 1) << 2;
+                m_path[m_depth + 1] = {
+                    m_octree.m_cells[e.cell].children + std::uint32_t(o),
+                    {(x >> shift) << shift, (y >> shift) << shift, (z >> shift) << shift}};
+                ++m_depth;
+            }
+            const Entry& leaf = m_path[m_depth];
+            return {leaf.cell, m_depth, leaf.origin, false};
+        }
+
+      private:
+        struct Entry {
+            std::uint32_t cell = 0;
+            common::Position3 origin{0, 0, 0};
+        };
+        const SuperVoxelOctree& m_octree;
+        std::array<Entry, 64> m_path{};
+        int m_depth = -1;
+    };
+
     const Cell& cell(std::uint32_t index) const { return m_cells[index]; }
     const common::WaveletHeader& header() const { return m_header; }
     std::size_t node_count() const { return m_nodes; }

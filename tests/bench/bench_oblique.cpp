@@ -6,6 +6,7 @@
 // as a Markdown table; medians of repetitions; run on demand, never as a test.
 //
 //   bench_oblique [--size N] [--rate R] [--repetitions N] [--data SPEC] [--images DIR]
+//                 [--views "az=30,el=0;az=0,el=45"]
 //
 // SPEC is a volume file or a phantom spec (default phantom:shepp-logan:512). VolPack renders
 // the held volume voxel for voxel (rasterised), classified once; its preprocessing is not in
@@ -68,6 +69,8 @@ int main(int argc, char** argv) {
     double rate = 8;
     std::string data = "phantom:shepp-logan:512";
     std::optional<std::filesystem::path> images;
+    double tolerance = -1;   // < 0: the renderer's default
+    std::string only_views;  // views separated by ';'
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string key = argv[i], value = argv[i + 1];
         if (key == "--size")
@@ -80,6 +83,10 @@ int main(int argc, char** argv) {
             data = value;
         else if (key == "--images")
             images = value;
+        else if (key == "--views")
+            only_views = value;
+        else if (key == "--tolerance")
+            tolerance = std::stod(value);
         else {
             std::fprintf(stderr, "bench_oblique: unknown option %s\n", key.c_str());
             return 2;
@@ -118,6 +125,7 @@ int main(int argc, char** argv) {
 
     client::RenderSettings settings;
     settings.size = size;
+    if (tolerance >= 0) settings.oblique_tolerance = tolerance;
     const auto render = [&](client::RendererKind kind, client::RenderStats* stats) {
         return client::render_view<C>(wv.header(), approximation, nodes, octree, tf, settings, kind,
                                       gamma, stats);
@@ -152,6 +160,16 @@ int main(int argc, char** argv) {
     std::vector<std::string> views;
     for (int a = 0; a <= 90; a += 15) views.push_back("az=" + std::to_string(a) + ",el=0");
     for (int e = 15; e <= 90; e += 15) views.push_back("az=0,el=" + std::to_string(e));
+    if (!only_views.empty()) {
+        views.clear();
+        std::size_t start = 0;
+        while (start <= only_views.size()) {
+            const std::size_t semi = only_views.find(';', start);
+            views.push_back(
+                only_views.substr(start, semi == std::string::npos ? semi : semi - start));
+            start = semi == std::string::npos ? only_views.size() + 1 : semi + 1;
+        }
+    }
     for (const auto& view : views) {
         std::fprintf(stderr, "  %s ...\n", view.c_str());
         settings.view = client::parse_world_view(view);

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "common/util/errors.hpp"
 #include "common/wavelet/foveated_octree.hpp"
 #include "tests/client/render_fixtures.hpp"
@@ -25,6 +27,33 @@ TEST(SuperVoxelOctree, MatchesTheFoveatedOctreeAtEveryRate) {
         EXPECT_EQ(held.octree.node_count(), held.nodes.size());
     }
     EXPECT_EQ(test::hold_rate_set(wv, {0, 0, 0}, INFINITY).octree.rasterize(), v);
+}
+
+TEST(SuperVoxelOctree, ALeafCursorFindsWhatFindFindsAlongAnyPath) {
+    const auto v = test::random_volume({37, 29, 21}, common::ScalarType::u8, 7);
+    const auto wv = common::WaveletVolume<std::int32_t>::forward(v, 3);
+    const auto held = test::hold_rate_set(wv, {10, 20, 5}, 2);
+    SuperVoxelOctree<std::int32_t>::LeafCursor cursor(held.octree);
+    std::mt19937 rng(3);
+    std::int64_t x = 0, y = 0, z = 0;
+    for (int i = 0; i < 20000; ++i) {
+        // Mostly neighbour steps (a DDA), sometimes a jump anywhere.
+        if (i % 50 == 0) {
+            x = rng() % 37;
+            y = rng() % 29;
+            z = rng() % 21;
+        } else {
+            const int axis = int(rng() % 3), step = rng() % 2 ? 1 : -1;
+            std::int64_t* c[] = {&x, &y, &z};
+            const std::int64_t n[] = {37, 29, 21};
+            *c[axis] = std::clamp<std::int64_t>(*c[axis] + step, 0, n[axis] - 1);
+        }
+        const auto a = cursor.find(x, y, z);
+        const auto b = held.octree.find(x, y, z);
+        ASSERT_EQ(a.cell, b.cell) << x << "," << y << "," << z;
+        ASSERT_EQ(a.level, b.level);
+        ASSERT_EQ(a.origin, b.origin);
+    }
 }
 
 TEST(SuperVoxelOctree, RefusesANodeBeforeItsParentTwiceOrOutside) {
