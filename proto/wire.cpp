@@ -218,7 +218,7 @@ class PayloadReader {
     bool fovea(FoveaSpec& f) {
         std::uint8_t kind = 0;
         if (!read("fovea.kind", kind)) return false;
-        if (kind > static_cast<std::uint8_t>(FoveaKind::lon_lat)) {
+        if (kind > static_cast<std::uint8_t>(FoveaKind::world_mm)) {
             return fail("fovea.kind", std::to_string(kind) + " is not a known fovea kind");
         }
         f.kind = static_cast<FoveaKind>(kind);

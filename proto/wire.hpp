@@ -195,12 +195,14 @@ struct DatasetList {
 };
 
 /// How a fovea is named: a voxel index (volumes) or longitude/latitude in degrees (maps).
-enum class FoveaKind : std::uint8_t { voxel = 0, lon_lat = 1 };
+/// What a fovea's three numbers are (PROTOCOL.md §3.5); world_mm is for volumes, resolved
+/// through the data set's affine.
+enum class FoveaKind : std::uint8_t { voxel = 0, lon_lat = 1, world_mm = 2 };
 
 /// A fovea as sent on the wire: its kind and three finite numbers.
 struct FoveaSpec {
     FoveaKind kind = FoveaKind::voxel;
-    std::array<double, 3> value{0, 0, 0};  ///< voxel i, j, k (integers) or lon, lat, 0
+    std::array<double, 3> value{0, 0, 0};  ///< voxel i, j, k (integers), lon, lat, 0, or mm
     bool operator==(const FoveaSpec&) const = default;
 };
 

@@ -7,6 +7,7 @@
 
 #include "common/foveal/fovea.hpp"
 #include "common/foveal/foveal_scheduler.hpp"
+#include "common/util/errors.hpp"
 #include "proto/node_codec.hpp"
 
 namespace fovea::server {
@@ -301,9 +302,21 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         send(list);
     }
 
-    std::optional<FoveaPoint<3>> fovea_point(const proto::FoveaSpec& spec, const Dims3& dims) {
+    std::optional<FoveaPoint<3>> fovea_point(const proto::FoveaSpec& spec,
+                                             const WaveletHeader& header) {
+        const Dims3& dims = header.layout.dims();
+        if (spec.kind == proto::FoveaKind::world_mm) {
+            try {
+                return fovea_from_voxel(voxel_from_world(
+                    {spec.value[0], spec.value[1], spec.value[2]}, header.affine, dims, "fovea"));
+            } catch (const UsageError& e) {
+                fail(proto::ErrorCode::bad_fovea, e.what());
+                return std::nullopt;
+            }
+        }
         if (spec.kind != proto::FoveaKind::voxel) {
-            fail(proto::ErrorCode::bad_fovea, "a volume's fovea is a voxel index i,j,k");
+            fail(proto::ErrorCode::bad_fovea,
+                 "a volume's fovea is a voxel index i,j,k or a world position in mm");
             return std::nullopt;
         }
         Position3 voxel{};
@@ -358,7 +371,7 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         }
         const ServedVolume& volume = *it->second;
         const WaveletHeader& header = volume.header();
-        const auto fovea = fovea_point(open.fovea, header.layout.dims());
+        const auto fovea = fovea_point(open.fovea, header);
         if (!fovea) return;
 
         Stream stream;
@@ -435,7 +448,7 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
             m_wake.cancel();
             return;
         }
-        const auto fovea = fovea_point(set.fovea, m_stream->volume->header().layout.dims());
+        const auto fovea = fovea_point(set.fovea, m_stream->volume->header());
         if (!fovea) return;
         m_stream->scheduler->set_fovea(*fovea);
         m_stream->done_sent = false;

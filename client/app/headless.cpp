@@ -243,12 +243,11 @@ int replay(const std::string& file, PlayerOptions options, std::ostream& out, st
     return 0;
 }
 
-int stream(const std::string& server, const std::string& dataset, const std::string& fovea_text,
+int stream(const std::string& server, const std::string& dataset, const proto::FoveaSpec& fovea,
            const Until& until, std::uint64_t bandwidth_bps, double quantize,
            const std::string& record_path, PlayerOptions options, std::istream& in,
            std::ostream& out, std::ostream& err) {
     const auto [host, port] = parse_host_port(server);
-    const Position3 fovea = parse_voxel(fovea_text, "--fovea");
     const auto t0 = Clock::now();
     auto connection = Connection::connect(host, port, 5s);
     std::optional<RecordingFile> recording;
@@ -277,7 +276,7 @@ int stream(const std::string& server, const std::string& dataset, const std::str
     receive();
     proto::Open open;
     open.dataset = dataset;
-    open.fovea = voxel_spec(fovea);
+    open.fovea = fovea;
     open.bandwidth_bps = bandwidth_bps;
     open.quantization_step = quantize;
     if (until.kind == Until::rate) open.stop_rate = until.value;
@@ -357,11 +356,18 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     app.fallthrough();
     app.require_subcommand(0, 1);
     CommonOptions o;
-    std::string server, dataset, fovea, until_text = "done", record, bandwidth, replay_file;
+    std::string server, dataset, fovea, fovea_mm, until_text = "done", record, bandwidth,
+                                                  replay_file;
     double quantize = 0;
     app.add_option("--server", server, "HOST:PORT of fovea-server");
     app.add_option("--dataset", dataset, "data set name (see list)");
     app.add_option("--fovea", fovea, "fovea voxel i,j,k");
+    app.add_option("--fovea-mm", fovea_mm,
+                   "fovea in world mm x,y,z (RAS; the nearest voxel under the data set's affine)");
+    app.add_option("--turntable", o.player.turntable,
+                   "after the stream, N pictures of the final volume turning once about the "
+                   "view's up axis (turn_000.png …)")
+        ->check(CLI::Range(0, 3600));
     app.add_option("--view", o.view,
                    "view in the world frame: left, right, anterior, posterior, superior, "
                    "inferior, +x, -x, +y, -y, +z, -z or az=DEG,el=DEG[,roll=DEG] (default +x)");
@@ -440,13 +446,20 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
         }
         PlayerOptions options = resolve(o);
         if (replay_cmd->parsed()) return replay(replay_file, options, out, err);
-        if (server.empty() || dataset.empty() || fovea.empty()) {
+        if (server.empty() || dataset.empty() || (fovea.empty() == fovea_mm.empty())) {
             throw UsageError(
-                "streaming needs --server HOST:PORT, --dataset NAME and --fovea i,j,k");
+                "streaming needs --server HOST:PORT, --dataset NAME and one of --fovea i,j,k or "
+                "--fovea-mm x,y,z");
         }
         const Until until = parse_until(until_text);
         const std::uint64_t bps = bandwidth.empty() ? 0 : parse_bandwidth_bps(bandwidth);
-        return stream(server, dataset, fovea, until, bps, quantize, record, options, in, out, err);
+        // A world fovea goes to the server as it is (PROTOCOL.md §3.5, kind 2): the server
+        // and the player both resolve it through the data set's affine.
+        const proto::FoveaSpec spec =
+            fovea_mm.empty()
+                ? voxel_spec(parse_voxel(fovea, "--fovea"))
+                : proto::FoveaSpec{proto::FoveaKind::world_mm, parse_vec3(fovea_mm, "--fovea-mm")};
+        return stream(server, dataset, spec, until, bps, quantize, record, options, in, out, err);
     } catch (const UsageError& e) {
         err << "fovea-client: " << e.what() << "\n";
         return 2;

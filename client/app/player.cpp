@@ -1,7 +1,10 @@
 #include "client/app/player.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <numbers>
+#include <utility>
 
 #include "client/io/image_io.hpp"
 #include "client/render/reference_renderers.hpp"
@@ -33,21 +36,16 @@ void Player::feed(const Arrival& a) {
         [&](const auto& m) {
             using M = std::decay_t<decltype(m)>;
             if constexpr (std::is_same_v<M, proto::Open>) {
-                if (a.sent) {
-                    m_fovea = fovea_from_voxel({std::int64_t(m.fovea.value[0]),
-                                                std::int64_t(m.fovea.value[1]),
-                                                std::int64_t(m.fovea.value[2])});
-                }
+                if (a.sent) set_fovea(m.fovea);
             } else if constexpr (std::is_same_v<M, proto::SetFovea>) {
                 if (a.sent) {
-                    m_fovea = fovea_from_voxel({std::int64_t(m.fovea.value[0]),
-                                                std::int64_t(m.fovea.value[1]),
-                                                std::int64_t(m.fovea.value[2])});
+                    set_fovea(m.fovea);
                     m_changed = m_changed || m_options.render.emphasis.any();
                 }
             } else if constexpr (std::is_same_v<M, proto::Opened>) {
                 m_store.open(m);
                 bake_tf();
+                if (m_pending_fovea) set_fovea(*std::exchange(m_pending_fovea, std::nullopt));
             } else if constexpr (std::is_same_v<M, proto::NodeBatch>) {
                 if (!m_store.is_open()) throw FormatError("NodeBatch before Opened");
                 if (m_store.apply(m) > 0) m_changed = true;
@@ -58,6 +56,23 @@ void Player::feed(const Arrival& a) {
             }
         },
         a.message);
+}
+
+void Player::set_fovea(const proto::FoveaSpec& spec) {
+    if (spec.kind == proto::FoveaKind::world_mm) {
+        // The server resolves it the same way (PROTOCOL.md §3.5); before Opened the affine is
+        // not known yet.
+        if (!m_store.is_open()) {
+            m_pending_fovea = spec;
+            return;
+        }
+        const auto& h = m_store.header();
+        m_fovea = fovea_from_voxel(voxel_from_world({spec.value[0], spec.value[1], spec.value[2]},
+                                                    h.affine, h.layout.dims(), "fovea"));
+        return;
+    }
+    m_fovea = fovea_from_voxel(
+        {std::int64_t(spec.value[0]), std::int64_t(spec.value[1]), std::int64_t(spec.value[2])});
 }
 
 void Player::bake_tf() {
@@ -128,6 +143,32 @@ void Player::write_frame(const std::string& name, std::uint64_t t_us) {
     m_changed = false;
 }
 
+void Player::write_turntable(std::uint64_t t_us) {
+    const int n = m_options.turntable;
+    if (n <= 0) return;
+    const WorldView start = m_options.render.view;
+    const Vec3& d = start.direction;
+    const Vec3& up = start.up;
+    const Vec3 right{d[1] * up[2] - d[2] * up[1], d[2] * up[0] - d[0] * up[2],
+                     d[0] * up[1] - d[1] * up[0]};
+    for (int k = 0; k < n; ++k) {
+        // Turn the eye about the view's up axis, through the volume's centre.
+        const double a = 2 * std::numbers::pi * k / n;
+        WorldView v = view_from_vectors({std::cos(a) * d[0] + std::sin(a) * right[0],
+                                         std::cos(a) * d[1] + std::sin(a) * right[1],
+                                         std::cos(a) * d[2] + std::sin(a) * right[2]},
+                                        up);
+        v.zoom = start.zoom;
+        v.pan_right_mm = start.pan_right_mm;
+        v.pan_up_mm = start.pan_up_mm;
+        m_options.render.view = v;
+        char name[32];
+        std::snprintf(name, sizeof name, "turn_%03d", k);
+        write_frame(name, t_us);
+    }
+    m_options.render.view = start;
+}
+
 void Player::frame(std::uint64_t tick_us) {
     if (!m_store.is_open() || !m_options.write_frames) {
         m_changed = false;
@@ -141,6 +182,7 @@ void Player::frame(std::uint64_t tick_us) {
 void Player::finish(std::uint64_t t_us) {
     if (m_store.is_open()) {
         write_frame("final", t_us);
+        write_turntable(t_us);
         if (!m_options.save_volume.empty()) {
             write_volume(m_store.foveated_volume(), m_options.save_volume);
         }

@@ -33,6 +33,7 @@ struct PlayerOptions {
     std::filesystem::path save_volume;  ///< empty: none
     std::chrono::milliseconds every{100};
     bool write_frames = true;  ///< false: only final.png (and frames.json)
+    int turntable = 0;         ///< > 0: finish() also writes this many turn_NNN pictures
 };
 
 /// One timed message: received from the server, or sent by the client (Open, SetFovea).
@@ -85,12 +86,16 @@ class Player {
   private:
     Image render(RenderStats& stats);
     void write_frame(const std::string& name, std::uint64_t t_us);
+    void write_turntable(std::uint64_t t_us);
     void bake_tf();
 
     PlayerOptions m_options;
     CoefficientStore m_store;
     std::optional<BakedTransferFunction> m_tf;
+    void set_fovea(const proto::FoveaSpec& spec);
+
     common::FoveaPoint<3> m_fovea{0.5, 0.5, 0.5};
+    std::optional<proto::FoveaSpec> m_pending_fovea;  ///< a world-mm fovea sent before Opened
     bool m_changed = false;
     bool m_done = false;
     std::optional<proto::Error> m_error;

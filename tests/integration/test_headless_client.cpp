@@ -241,6 +241,73 @@ TEST_F(HeadlessClient, FailuresAreOneClearLineAndANonZeroExit) {
     EXPECT_NE(r.err.find("not a voxel of the volume"), std::string::npos) << r.err;
 }
 
+TEST_F(HeadlessClient, AWorldFoveaStreamsExactlyAsItsVoxel) {
+    // ch2's affine is RAS mm; the server and the client resolve the point to the same voxel.
+    const common::Volume ch2 = common::load_volume(require_dataset("ch2.nii.gz").string());
+    const common::Vec3 mm = ch2.affine().apply({70, 130, 95});
+    char mm_text[96];
+    std::snprintf(mm_text, sizeof mm_text, "%.6f,%.6f,%.6f", mm[0] + 0.3, mm[1] - 0.2, mm[2]);
+    TempDir tmp;
+    const std::string common_args = " --dataset ch2 --until rate=4 --size 96 --emphasis on";
+    const ClientRun by_mm = client(server_arg(*s_server) + common_args + " --fovea-mm " + mm_text +
+                                   " --out " + (tmp / "mm").string());
+    ASSERT_EQ(by_mm.code, 0) << by_mm.err;
+    const ClientRun by_voxel = client(server_arg(*s_server) + common_args + " --fovea 70,130,95" +
+                                      " --out " + (tmp / "voxel").string());
+    ASSERT_EQ(by_voxel.code, 0) << by_voxel.err;
+    // The same nodes in the same order, and the emphasis about the same fovea.
+    EXPECT_EQ(slurp(tmp / "mm" / "final.png"), slurp(tmp / "voxel" / "final.png"));
+    const auto a = nlohmann::json::parse(slurp(tmp / "mm" / "frames.json"));
+    const auto b = nlohmann::json::parse(slurp(tmp / "voxel" / "frames.json"));
+    EXPECT_EQ(a.back()["nodes"], b.back()["nodes"]);
+
+    const ClientRun outside =
+        client(server_arg(*s_server) + " --dataset ch2 --fovea-mm 0,-900,20 --out " +
+               (tmp / "x").string());
+    EXPECT_EQ(outside.code, 1);
+    EXPECT_NE(outside.err.find("outside the volume"), std::string::npos) << outside.err;
+    const ClientRun both =
+        client(server_arg(*s_server) + " --dataset ch2 --fovea 1,1,1 --fovea-mm 0,0,0 --out " +
+               (tmp / "y").string());
+    EXPECT_EQ(both.code, 2);
+    EXPECT_NE(both.err.find("one of --fovea i,j,k or --fovea-mm x,y,z"), std::string::npos)
+        << both.err;
+}
+
+TEST_F(HeadlessClient, ATurntableCirclesTheFinalVolumeAboutTheUpAxis) {
+    TempDir tmp;
+    const ClientRun r = client(server_arg(*s_server) +
+                               " --dataset brainsmall --fovea 64,64,40 --until rate=4 --size 64 "
+                               "--view az=20,el=10 --turntable 4 --out " +
+                               tmp.path().string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    for (const char* f : {"turn_000.png", "turn_001.png", "turn_002.png", "turn_003.png"}) {
+        EXPECT_TRUE(fs::exists(tmp / f)) << f;
+    }
+    EXPECT_FALSE(fs::exists(tmp / "turn_004.png"));
+    // Turn 0 is the view itself; a half turn shows the other side.
+    EXPECT_EQ(slurp(tmp / "turn_000.png"), slurp(tmp / "final.png"));
+    EXPECT_NE(slurp(tmp / "turn_002.png"), slurp(tmp / "final.png"));
+    const auto frames = nlohmann::json::parse(slurp(tmp / "frames.json"));
+    const auto& last = frames.back().at("view");
+    EXPECT_EQ(frames.back()["file"], "turn_003.png");
+    // Turn k looks along cos(a) d + sin(a) right, a = k · 360° / N: the eye circles toward
+    // its right, so three quarters of a turn from az 20 looks along az 110.
+    EXPECT_NEAR(last["az_deg"].get<double>(), 110, 1e-9);
+}
+
+TEST(Replay, RendersARecordingFromAnotherViewThanTheLiveRun) {
+    TempDir tmp;
+    const ClientRun r = client("replay " + (test_data_dir() / "replay" / "ch2-rate6.fvs").string() +
+                               " --size 96 --view az=35,el=25 --out " + tmp.path().string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto frames = nlohmann::json::parse(slurp(tmp / "frames.json"));
+    EXPECT_TRUE(frames.back()["oblique"].get<bool>());
+    EXPECT_EQ(frames.back()["view"]["name"], "az=35,el=25");
+    EXPECT_NE(slurp(tmp / "final.png"),
+              slurp(test_data_dir() / "replay" / "ch2-rate6" / "final.png"));
+}
+
 TEST(HeadlessClientAlone, ADroppedConnectionStillWritesWhatArrived) {
     TempDir data, out;
     fs::create_symlink(require_dataset("ch2.nii.gz"), data / "ch2.nii.gz");

@@ -153,6 +153,19 @@ TEST(Messages, EveryTypeRoundTripsThroughAFrame) {
     }
 }
 
+TEST(Messages, AWorldMillimetreFoveaRoundTrips) {
+    for (const Message& m : {Message{SetFovea{{FoveaKind::world_mm, {-12.5, 30.25, 7}}}},
+                             Message{Open{"ch2", {FoveaKind::world_mm, {0, -18, 20}}, 0, 0, 0}}}) {
+        FrameDecoder d;
+        d.feed(frame_of(m));
+        Frame f;
+        ASSERT_EQ(d.next(f), DecodeStatus::ok);
+        Message back;
+        ASSERT_EQ(decode_message(f, back), DecodeStatus::ok);
+        EXPECT_EQ(back, m);
+    }
+}
+
 TEST(Messages, TypesHaveTheirFixedNumbersAndNames) {
     EXPECT_EQ(message_type(Hello{}), MessageType::hello);
     EXPECT_EQ(message_type(Error{}), MessageType::error);
@@ -417,9 +430,9 @@ TEST(Messages, RefusesUnknownKindsTypesAndEncodings) {
     EXPECT_EQ(why_of(MessageType::open, p), "Open.fovea.kind: 7 is not a known fovea kind");
 
     p = payload_of(SetFovea{});
-    p[0] = 2;
+    p[0] = 3;
     EXPECT_EQ(why_of(MessageType::set_fovea, p),
-              "SetFovea.fovea.kind: 2 is not a known fovea kind");
+              "SetFovea.fovea.kind: 3 is not a known fovea kind");
 
     p = payload_of(sample_dataset_list());
     p[4 + 2 + 3] = 2;  // count, then the first name "ch2", then its kind
