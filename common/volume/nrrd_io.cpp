@@ -261,6 +261,28 @@ Volume read_nrrd(const std::filesystem::path& path) {
         if (nrrdSpaceVecExists(3, nrrd->spaceOrigin)) {
             for (int r = 0; r < 3; ++r) affine.m[r * 4 + 3] = nrrd->spaceOrigin[r];
         }
+        // fovea's world is RAS (NIfTI's): an LPS file's x and y, an LAS file's x, point the
+        // other way. scanner-xyz is the scanner's frame, which DICOM's patient frame (LPS)
+        // inherited; a bare 3-D space without a name is taken as it is.
+        bool flip_x = false, flip_y = false;
+        switch (nrrd->space) {
+            case nrrdSpaceLeftPosteriorSuperior:
+            case nrrdSpaceLeftPosteriorSuperiorTime:
+            case nrrdSpaceScannerXYZ:
+            case nrrdSpaceScannerXYZTime:
+                flip_x = flip_y = true;
+                break;
+            case nrrdSpaceLeftAnteriorSuperior:
+            case nrrdSpaceLeftAnteriorSuperiorTime:
+                flip_x = true;
+                break;
+            default:
+                break;
+        }
+        for (int c = 0; c < 4; ++c) {
+            if (flip_x) affine.m[c] = -affine.m[c];
+            if (flip_y) affine.m[4 + c] = -affine.m[4 + c];
+        }
     }
     volume.set_affine(affine);
     volume.set_source(name);
@@ -279,15 +301,21 @@ void write_nrrd(const Volume& volume, const std::filesystem::path& path) {
         throw FormatError(name + ": cannot describe the volume to Teem: " + biff_message());
     }
 
-    // Space directions (the affine's columns) and origin; these carry the spacing too.
-    if (nrrdSpaceDimensionSet(nrrd.get(), 3) != 0) {
+    // Space directions (the affine's columns) and origin, which carry the spacing too, in
+    // left-posterior-superior: the frame ITK and 3D Slicer write and assume. The affine is RAS,
+    // so x and y change sign.
+    if (nrrdSpaceSet(nrrd.get(), nrrdSpaceLeftPosteriorSuperior) != 0) {
         throw FormatError(name + ": cannot set the NRRD space: " + biff_message());
     }
     const auto& m = volume.affine().m;
+    const double lps[3] = {-1, -1, 1};
     for (int i = 0; i < 3; ++i) {
-        for (int r = 0; r < 3; ++r) nrrd->axis[i].spaceDirection[r] = m[r * 4 + i];
+        // "+ 0.0" keeps a negated zero from being written as "-0".
+        for (int r = 0; r < 3; ++r) {
+            nrrd->axis[i].spaceDirection[r] = lps[r] * m[r * 4 + i] + 0.0;
+        }
         nrrd->axis[i].kind = nrrdKindSpace;
-        nrrd->spaceOrigin[i] = m[i * 4 + 3];
+        nrrd->spaceOrigin[i] = lps[i] * m[i * 4 + 3] + 0.0;
     }
 
     OwnedIoState nio(nrrdIoStateNew());

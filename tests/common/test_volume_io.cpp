@@ -630,6 +630,46 @@ TEST(NrrdIo, TakesTheAffineFromSpaceDirectionsAndOrigin) {
     EXPECT_EQ(back.spacing(), (Vec3{0.5, 1.5, 2}));
 }
 
+TEST(NrrdIo, ConvertsLpsLasAndScannerSpacesToRasWorld) {
+    TempDir dir;
+    const auto v = random_volume(odd_dims, ScalarType::u8, 44);
+    // The tilted affine, written in each frame as that frame's numbers.
+    const struct {
+        const char* space;
+        double sx, sy;  // sign of the file's x and y against RAS
+    } cases[] = {{"left-posterior-superior", -1, -1},
+                 {"left-anterior-superior", -1, 1},
+                 {"scanner-xyz", -1, -1},
+                 {"right-anterior-superior", 1, 1}};
+    for (const auto& c : cases) {
+        char header[512];
+        std::snprintf(header, sizeof header,
+                      "space: %s\nspace directions: (0,%g,0) (%g,0,0) (0,0,2)\n"
+                      "space origin: (%g,%g,3.75)\n",
+                      c.space, 0.5 * c.sy, -1.5 * c.sx, 10.25 * c.sx, -20.5 * c.sy);
+        std::string text = nrrd_header(v, "raw", header) + "\n";
+        Bytes file(text.begin(), text.end());
+        append(file, sample_bytes(v));
+        write_file(dir / "s.nrrd", file);
+        EXPECT_EQ(read_nrrd(dir / "s.nrrd").affine(), tilted_affine()) << c.space;
+    }
+}
+
+TEST(NrrdIo, WritesLeftPosteriorSuperiorAsSlicerAndItkExpect) {
+    TempDir dir;
+    auto v = random_volume(odd_dims, ScalarType::u8, 45);
+    v.set_affine(tilted_affine());
+    write_nrrd(v, dir / "w.nhdr");
+    const auto bytes = read_file(dir / "w.nhdr");
+    const std::string header(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+    EXPECT_NE(header.find("space: left-posterior-superior"), std::string::npos) << header;
+    // RAS (0, 0.5, 0) is LPS (0, -0.5, 0); the origin (10.25, -20.5, 3.75) is (-10.25, 20.5, 3.75).
+    EXPECT_NE(header.find("space directions: (0,-0.5,0) (1.5,0,0) (0,0,2)"), std::string::npos)
+        << header;
+    EXPECT_NE(header.find("space origin: (-10.25,20.5,3.75)"), std::string::npos) << header;
+    EXPECT_EQ(read_nrrd(dir / "w.nhdr").affine(), tilted_affine());
+}
+
 TEST(NrrdIo, AcceptsALeadingAxisOfSizeOne) {
     TempDir dir;
     const auto v = random_volume(odd_dims, ScalarType::u16, 43);
