@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "client/render/oblique_renderer.hpp"
+#include "client/render/picking.hpp"
 #include "common/volume/phantom.hpp"
 #include "tests/client/oblique_fixtures.hpp"
 
@@ -181,6 +182,68 @@ TEST(AdaptiveRenderer, OneThreadEqualsMany) {
     const auto gamma = common::fovea_from_voxel({20, 20, 20});
     EXPECT_EQ(render_held(held, baked(v), one, RendererKind::thick, gamma),
               render_held(held, baked(v), many, RendererKind::thick, gamma));
+}
+
+// The distance from a grid point to the centre ray of pixel (px, py).
+double distance_to_ray(const Camera& camera, int px, int py, const common::Vec3& point) {
+    const common::Vec3 o = camera.ray_origin(px + 0.5, py + 0.5);
+    const common::Vec3& e = camera.ray_direction();
+    const common::Vec3 d{point[0] - o[0], point[1] - o[1], point[2] - o[2]};
+    const double ee = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+    const double t = (d[0] * e[0] + d[1] * e[1] + d[2] * e[2]) / ee;
+    const common::Vec3 q{d[0] - t * e[0], d[1] - t * e[1], d[2] - t * e[2]};
+    return std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
+}
+
+TEST(Picking, ThePickedVoxelLiesOnTheClickedPixelsRayAtEveryAngle) {
+    const Volume v = common::make_phantom(common::parse_phantom_spec("phantom:shepp-logan:48"));
+    const auto wv = common::WaveletVolume<std::int32_t>::forward(v);
+    const auto tf = baked(v);
+    const auto held = test::hold_rate_set(wv, {24, 24, 24}, INFINITY);
+    const auto gamma = common::fovea_from_voxel({24, 24, 24});
+    int picked = 0;
+    for (const auto& view : sweep_views()) {
+        RenderSettings s;
+        s.view = parse_world_view(view);
+        s.size = 64;
+        const Camera camera = make_camera(held.header, s);
+        for (int py = 4; py < camera.height(); py += 9) {
+            for (int px = 4; px < camera.width(); px += 9) {
+                const auto voxel = pick_voxel(held.octree, tf, s, gamma, px, py);
+                if (!voxel) continue;
+                ++picked;
+                // The voxel's cube meets the ray: its centre is within √3/2 of it.
+                const common::Vec3 centre{(*voxel)[0] + 0.5, (*voxel)[1] + 0.5, (*voxel)[2] + 0.5};
+                EXPECT_LE(distance_to_ray(camera, px, py, centre), std::sqrt(3.0) / 2 + 1e-9)
+                    << view << " pixel " << px << "," << py;
+            }
+        }
+        // A pixel off the picture picks nothing.
+        EXPECT_FALSE(pick_voxel(held.octree, tf, s, gamma, camera.width(), 0));
+    }
+    EXPECT_GT(picked, 100);
+}
+
+TEST(Picking, FollowsZoomAndPan) {
+    const Volume v = common::make_phantom(common::parse_phantom_spec("phantom:shepp-logan:48"));
+    const auto held =
+        test::hold_rate_set(common::WaveletVolume<std::int32_t>::forward(v), {24, 24, 24}, 4);
+    RenderSettings s;
+    s.view = parse_world_view("az=40,el=25");
+    s.view.zoom = 2.5;
+    s.view.pan_right_mm = 6;
+    s.view.pan_up_mm = -4;
+    s.size = 64;
+    const Camera camera = make_camera(held.header, s);
+    const auto voxel =
+        pick_voxel(held.octree, baked(v), s, common::fovea_from_voxel({24, 24, 24}), 32, 30);
+    ASSERT_TRUE(voxel);
+    const common::Vec3 centre{(*voxel)[0] + 0.5, (*voxel)[1] + 0.5, (*voxel)[2] + 0.5};
+    EXPECT_LE(distance_to_ray(camera, 32, 30, centre), std::sqrt(3.0) / 2 + 1e-9);
+    // The zoomed camera's pixel is smaller than the plain one's by the zoom.
+    RenderSettings plain = s;
+    plain.view.zoom = 1;
+    EXPECT_NEAR(make_camera(held.header, plain).pixel_mm_x() / camera.pixel_mm_x(), 2.5, 1e-12);
 }
 
 }  // namespace
