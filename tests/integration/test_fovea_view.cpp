@@ -7,15 +7,20 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <array>
 #include <chrono>
+#include <cmath>
 #include <fstream>
+#include <optional>
 #include <random>
 #include <regex>
 #include <sstream>
 #include <thread>
 
 #include "client/io/image_io.hpp"
+#include "client/render/oblique_renderer.hpp"
 #include "client/render/view.hpp"
+#include "client/render/world_view.hpp"
 #include "common/volume/volume_io.hpp"
 #include "tests/support/server_process.hpp"
 
@@ -146,9 +151,11 @@ TEST_F(FoveaView, ScriptedSessionPicksInTheBrainAndMatchesTheHeadlessClient) {
     const client::ViewGeometry geometry(ch2.dims(), ch2.spacing(), client::ViewAxis::pos_x, 256);
     TempDir tmp;
     std::ofstream(tmp / "script") << "wait 3000\n"
-                                  << "screenshot " << (tmp / "a.png").string() << "\n"
+                                  << "screenshot " << (tmp / "a.png").string()
+                                  << "\n"
+                                  // The picture sits centred in the 256² image area.
                                   << "click " << geometry.width() / 2 << " "
-                                  << geometry.height() / 2 << "\n"
+                                  << (256 - geometry.height()) / 2 + geometry.height() / 2 << "\n"
                                   << "wait 3000\n"
                                   << "screenshot " << (tmp / "b.png").string() << "\n"
                                   << "key 3\n"
@@ -218,6 +225,259 @@ TEST_F(FoveaView, ScriptedSessionPicksInTheBrainAndMatchesTheHeadlessClient) {
     EXPECT_GE(worst, 0) << "sizes differ: " << final_image.width << "x" << final_image.height
                         << " vs " << b.width << "x" << b.height;
     EXPECT_LE(worst, 1) << "8-bit difference from fovea-client's final.png";
+}
+
+// A `view …` or `pick …` line's view, as the app logs it (%.17g: the same Camera).
+struct LoggedView {
+    client::WorldView view;
+    std::size_t line = 0;  // its line number in the output
+};
+
+std::optional<client::WorldView> parse_view(const std::string& text) {
+    static const std::regex view_text(
+        R"(az=(\S+),el=(\S+),roll=(\S+) zoom=(\S+) pan=(\S+),(\S+) direction=(\S+),(\S+),(\S+) )"
+        R"(up=(\S+),(\S+),(\S+) name=.*$)");
+    std::smatch m;
+    if (!std::regex_search(text, m, view_text)) return std::nullopt;
+    client::WorldView v;
+    v.az_deg = std::stod(m[1]);
+    v.el_deg = std::stod(m[2]);
+    v.roll_deg = std::stod(m[3]);
+    v.zoom = std::stod(m[4]);
+    v.pan_right_mm = std::stod(m[5]);
+    v.pan_up_mm = std::stod(m[6]);
+    v.direction = {std::stod(m[7]), std::stod(m[8]), std::stod(m[9])};
+    v.up = {std::stod(m[10]), std::stod(m[11]), std::stod(m[12])};
+    return v;
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+    std::vector<std::string> lines;
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);) lines.push_back(line);
+    return lines;
+}
+
+// The first line at or after `from` that contains `what`; lines.size() when none does.
+std::size_t find_line(const std::vector<std::string>& lines, const std::string& what,
+                      std::size_t from = 0) {
+    for (std::size_t i = from; i < lines.size(); ++i)
+        if (lines[i].find(what) != std::string::npos) return i;
+    return lines.size();
+}
+
+// The last `view …` line in [from, to).
+std::optional<client::WorldView> last_view(const std::vector<std::string>& lines, std::size_t from,
+                                           std::size_t to) {
+    std::optional<client::WorldView> v;
+    for (std::size_t i = from; i < std::min(to, lines.size()); ++i)
+        if (lines[i].rfind("view ", 0) == 0) v = parse_view(lines[i]);
+    return v;
+}
+
+// Distance (grid units) from point p to the line g0 + t·e.
+double distance_to_line(const common::Vec3& g0, const common::Vec3& e, const common::Vec3& p) {
+    const common::Vec3 w{p[0] - g0[0], p[1] - g0[1], p[2] - g0[2]};
+    const double ee = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+    const double t = (w[0] * e[0] + w[1] * e[1] + w[2] * e[2]) / ee;
+    const common::Vec3 q{w[0] - t * e[0], w[1] - t * e[1], w[2] - t * e[2]};
+    return std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
+}
+
+// Mouse (issue 10): a left-drag turns the view, the wheel zooms, a shift-drag pans so the
+// picture follows the mouse, a click after all that picks a voxel on that pixel's ray, and
+// the view keys snap (keeping the zoom) and reset.
+TEST_F(FoveaView, DragTurnsWheelZoomsShiftDragPansAndAClickPicksAlongTheObliqueRay) {
+    ASSERT_TRUE(s_xvfb->running()) << "Xvfb could not start (Debian package xvfb)";
+    const common::Volume ch2 = common::load_volume(require_dataset("ch2.nii.gz").string());
+    TempDir tmp;
+    std::ofstream(tmp / "script") << "wait 2500\n"
+                                  << "screenshot " << (tmp / "a.png").string() << "\n"
+                                  << "drag 128 128 188 148 300\n"
+                                  << "screenshot " << (tmp / "b.png").string() << "\n"
+                                  << "wheel 2\n"
+                                  << "drag 128 128 148 128 200 shift\n"
+                                  << "screenshot " << (tmp / "c.png").string() << "\n"
+                                  << "click 100 140\n"
+                                  << "wait 1500\n"
+                                  << "key 3\n"
+                                  << "key 0\n"
+                                  << "quit\n";
+    const ProcessRun r = run_process("DISPLAY=" + s_xvfb->display() + " LIBGL_ALWAYS_SOFTWARE=1",
+                                     std::string(FOVEA_VIEW_PATH) + " " + server_arg() +
+                                         " --dataset ch2 --no-panel --size 256 --script " +
+                                         (tmp / "script").string());
+    ASSERT_EQ(r.code, 0) << r.out << r.err;
+    const auto lines = lines_of(r.out);
+    const std::size_t drag = find_line(lines, "] drag 128 128 188 148");
+    const std::size_t wheel = find_line(lines, "] wheel 2", drag);
+    const std::size_t pan = find_line(lines, "] drag 128 128 148 128 200 shift", wheel);
+    const std::size_t pick = find_line(lines, "pick pixel=", pan);
+    const std::size_t key3 = find_line(lines, "] key 3", pick);
+    const std::size_t key0 = find_line(lines, "] key 0", key3);
+    ASSERT_LT(key0, lines.size()) << "every action logged in order\n" << r.out;
+
+    // The start view is +x; the drag turns it (the log says by how much).
+    const auto start = last_view(lines, 0, drag);
+    ASSERT_TRUE(start) << r.out;
+    EXPECT_EQ(start->direction, (common::Vec3{1, 0, 0}));
+    const auto turned = last_view(lines, drag, wheel);
+    ASSERT_TRUE(turned) << "a view line after the drag\n" << r.out;
+    EXPECT_GT(std::max(std::abs(turned->az_deg), std::abs(turned->el_deg)), 5.0) << r.out;
+    EXPECT_EQ(turned->zoom, 1);
+    EXPECT_NE(r.out.find("ui_fps_while_dragging "), std::string::npos) << r.out;
+    const client::Image a = client::read_image(tmp / "a.png");
+    const client::Image b = client::read_image(tmp / "b.png");
+    EXPECT_GT(max_channel(a), 0.1f);
+    EXPECT_NE(worst_difference(a, b), 0) << "the drag changes the picture";
+
+    // Two notches zoom by 1.1².
+    const auto zoomed = last_view(lines, wheel, pan);
+    ASSERT_TRUE(zoomed) << r.out;
+    EXPECT_NEAR(zoomed->zoom, 1.21, 1e-12);
+    EXPECT_EQ(zoomed->direction, turned->direction);
+
+    // 20 window pixels right (one per picture pixel at --size 256): the picture follows, so
+    // the window centre moves 20 of the camera's pixels left.
+    const auto panned = last_view(lines, pan, pick);
+    ASSERT_TRUE(panned) << r.out;
+    const client::Camera zoomed_camera(ch2.dims(), ch2.affine(), *zoomed, 256);
+    EXPECT_NEAR(panned->pan_right_mm, -20 * zoomed_camera.pixel_mm_x(), 1e-9);
+    EXPECT_EQ(panned->pan_up_mm, 0);
+    EXPECT_EQ(panned->zoom, zoomed->zoom);
+    const client::Image c = client::read_image(tmp / "c.png");
+    EXPECT_NE(worst_difference(b, c), 0) << "zoom and pan change the picture";
+
+    // The click: logged with the picture's view, then the fovea it picked.
+    std::smatch m;
+    ASSERT_TRUE(
+        std::regex_search(lines[pick], m, std::regex(R"(pick pixel=(\d+),(\d+) size=256 )")))
+        << lines[pick];
+    const int px = std::stoi(m[1]), py = std::stoi(m[2]);
+    const auto clicked = parse_view(lines[pick]);
+    ASSERT_TRUE(clicked) << lines[pick];
+    EXPECT_EQ(clicked->direction, panned->direction) << "the click sees the panned picture";
+    EXPECT_EQ(clicked->pan_right_mm, panned->pan_right_mm);
+    std::optional<common::Position3> picked;
+    const std::regex fovea_line(R"(^fovea (\d+),(\d+),(\d+)$)");
+    for (std::size_t i = pick; i < key3; ++i) {
+        if (std::regex_match(lines[i], m, fovea_line))
+            picked = common::Position3{std::stoll(m[1]), std::stoll(m[2]), std::stoll(m[3])};
+    }
+    ASSERT_TRUE(picked) << "the click picks a voxel\n" << r.out;
+    EXPECT_GT(ch2.value_at((*picked)[0], (*picked)[1], (*picked)[2]), 20.0);
+
+    // The picked voxel lies on the clicked pixel's ray in that view: its centre within about
+    // one voxel of the ray (a voxel the ray crosses has its centre within √3/2).
+    const common::Vec3 gamma{double((*picked)[0]) + 0.5, double((*picked)[1]) + 0.5,
+                             double((*picked)[2]) + 0.5};
+    const auto ray_distance = [&](const client::WorldView& view) {
+        const client::Camera camera(ch2.dims(), ch2.affine(), view, 256);
+        const double x = px + 0.5 + client::pixel_tie_nudge, y = py + 0.5 + client::pixel_tie_nudge;
+        double t0 = 0, t1 = 0;
+        EXPECT_TRUE(client::clip_ray_to_box(camera.ray_origin(x, y), camera.ray_direction(),
+                                            camera.depth_mm(), ch2.dims(), t0, t1));
+        return distance_to_line(camera.ray_origin(x, y), camera.ray_direction(), gamma);
+    };
+    EXPECT_LE(ray_distance(*clicked), 1.0);
+    // The check tells views apart: the same pixel without the zoom and pan is another ray.
+    client::WorldView unpanned = *clicked;
+    unpanned.zoom = 1;
+    unpanned.pan_right_mm = unpanned.pan_up_mm = 0;
+    EXPECT_GT(ray_distance(unpanned), 3.0);
+
+    // Key 3 snaps to anterior keeping the zoom and pan; key 0 is the --view again.
+    const auto anterior = last_view(lines, key3, key0);
+    ASSERT_TRUE(anterior) << r.out;
+    EXPECT_EQ(anterior->direction, (common::Vec3{0, -1, 0}));
+    EXPECT_EQ(anterior->zoom, panned->zoom);
+    EXPECT_EQ(anterior->pan_right_mm, panned->pan_right_mm);
+    const auto reset = last_view(lines, key0, lines.size());
+    ASSERT_TRUE(reset) << r.out;
+    EXPECT_EQ(reset->direction, (common::Vec3{1, 0, 0}));
+    EXPECT_EQ(reset->up, (common::Vec3{0, 0, 1}));
+    EXPECT_EQ(reset->zoom, 1);
+    EXPECT_EQ(reset->pan_right_mm, 0);
+    EXPECT_EQ(reset->pan_up_mm, 0);
+}
+
+// With the panel the window is captured: orientation letters at the picture's edges, and
+// C draws the fovea crosshair at the fovea's projection.
+TEST_F(FoveaView, OverlaysShowTheOrientationAndCTogglesTheFoveaCrosshair) {
+    ASSERT_TRUE(s_xvfb->running()) << "Xvfb could not start (Debian package xvfb)";
+    const common::Volume ch2 = common::load_volume(require_dataset("ch2.nii.gz").string());
+    TempDir tmp;
+    std::ofstream(tmp / "script") << "wait 1500\n"
+                                  << "screenshot " << (tmp / "a.png").string() << "\n"
+                                  << "key C\n"
+                                  << "screenshot " << (tmp / "b.png").string() << "\n"
+                                  << "quit\n";
+    const ProcessRun r = run_process("DISPLAY=" + s_xvfb->display() + " LIBGL_ALWAYS_SOFTWARE=1",
+                                     std::string(FOVEA_VIEW_PATH) + " " + server_arg() +
+                                         " --dataset ch2 --fovea 60,150,110 --size 256 --script " +
+                                         (tmp / "script").string());
+    ASSERT_EQ(r.code, 0) << r.out << r.err;
+    const client::Image a = client::read_image(tmp / "a.png");
+    const client::Image b = client::read_image(tmp / "b.png");
+    ASSERT_EQ(a.width, b.width);
+    // Pixels of about a colour in a window box.
+    const auto count = [](const client::Image& im, int x0, int y0, int x1, int y1,
+                          std::array<int, 3> rgb) {
+        const auto px = client::to_rgb8(im);
+        int n = 0;
+        for (int y = std::max(0, y0); y < std::min(im.height, y1); ++y)
+            for (int x = std::max(0, x0); x < std::min(im.width, x1); ++x) {
+                const std::size_t i = 3 * (std::size_t(y) * im.width + x);
+                int worst = 0;
+                for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(px[i + k] - rgb[k]));
+                n += worst <= 40;
+            }
+        return n;
+    };
+    // +x view at 256: the picture (256 × h) centred in the 256² area; its left edge is the
+    // world's −right = +y, anterior: an "A" in the letters' yellow there.
+    const client::Camera camera(ch2.dims(), ch2.affine(), client::parse_world_view("+x"), 256);
+    const int top = (256 - camera.height()) / 2;
+    const int mid = top + camera.height() / 2;
+    const std::array<int, 3> yellow{255, 235, 120}, cyan{80, 255, 255};
+    EXPECT_GT(count(a, 0, mid - 12, 20, mid + 12, yellow), 3) << "the A at the left edge";
+    EXPECT_GT(count(a, 236, mid - 12, 256, mid + 12, yellow), 3) << "the P at the right edge";
+    // The crosshair at Camera::project of the fovea's γ, only after C.
+    const common::Vec3 at = camera.project({60.5, 150.5, 110.5});
+    const int cx = int(at[0]), cy = top + int(at[1]);
+    EXPECT_EQ(count(a, cx - 14, cy - 14, cx + 15, cy + 15, cyan), 0);
+    EXPECT_GT(count(b, cx - 14, cy - 14, cx + 15, cy + 15, cyan), 10)
+        << "crosshair at " << cx << "," << cy;
+    EXPECT_EQ(count(b, cx + 30, cy - 14, cx + 60, cy + 15, cyan), 0) << "and only there";
+}
+
+// --fovea-mm: the world position becomes the voxel it falls in, through the data set's
+// affine; with --fovea too it is a usage error.
+TEST_F(FoveaView, FoveaMmIsConvertedWithTheAffine) {
+    ASSERT_TRUE(s_xvfb->running()) << "Xvfb could not start (Debian package xvfb)";
+    const common::Volume ch2 = common::load_volume(require_dataset("ch2.nii.gz").string());
+    const common::Vec3 mm = ch2.affine().apply({70, 120, 95});
+    char text[128];
+    std::snprintf(text, sizeof text, "%.17g,%.17g,%.17g", mm[0], mm[1], mm[2]);
+    TempDir tmp;
+    std::ofstream(tmp / "script") << "wait 500\nquit\n";
+    const std::string env = "DISPLAY=" + s_xvfb->display() + " LIBGL_ALWAYS_SOFTWARE=1";
+    const std::string view = std::string(FOVEA_VIEW_PATH) + " " + server_arg() +
+                             " --dataset ch2 --no-panel --size 64 --script " +
+                             (tmp / "script").string();
+    const ProcessRun r = run_process(env, view + " --fovea-mm " + text);
+    ASSERT_EQ(r.code, 0) << r.out << r.err;
+    const auto lines = lines_of(r.out);
+    std::string last;
+    for (const auto& line : lines)
+        if (line.rfind("fovea ", 0) == 0) last = line;
+    EXPECT_EQ(last, "fovea 70,120,95") << r.out;
+
+    const ProcessRun both = run_process(env, view + " --fovea 1,2,3 --fovea-mm " + text);
+    EXPECT_EQ(both.code, 2) << both.out << both.err;
+    const ProcessRun outside = run_process(env, view + " --fovea-mm 1000,0,0");
+    EXPECT_EQ(outside.code, 2) << outside.out << outside.err;
+    EXPECT_NE(outside.err.find("--fovea-mm"), std::string::npos) << outside.err;
 }
 
 TEST_F(FoveaView, WithoutADisplayNamesTheWaysOut) {

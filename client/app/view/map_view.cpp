@@ -137,6 +137,7 @@ class MapView {
             m_dirty = true;
             return;
         }
+        if (e.kind != InputEvent::Kind::key) return;  // no drag or zoom on the map
         switch (e.key) {
             case Key::plus:
                 m_args.distortion += 0.5;
@@ -176,6 +177,10 @@ class MapView {
                 case Action::Kind::key:
                     handle({InputEvent::Kind::key, act.key, 0, 0});
                     break;
+                case Action::Kind::drag:
+                case Action::Kind::wheel:
+                    break;  // the map has no drag or zoom
+
                 case Action::Kind::screenshot: {
                     if (m_dirty) redraw();
                     client::Image image(m_args.size, m_args.size);

@@ -1,5 +1,6 @@
 #include "client/app/view/script.hpp"
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -28,6 +29,28 @@ std::vector<Action> read_script(const std::filesystem::path& path) {
         } else if (verb == "click") {
             act.kind = Action::Kind::click;
             ok = bool(words >> act.a >> act.b);
+        } else if (verb == "drag") {
+            act.kind = Action::Kind::drag;
+            ok = bool(words >> act.a >> act.b >> act.c >> act.d);
+            // Then optionally MS and "shift", in that order.
+            std::string word;
+            if (ok && words >> word) {
+                std::istringstream number(word);
+                double ms = 0;
+                std::string rest;
+                if (number >> ms && !(number >> rest)) {
+                    act.ms = ms;
+                    ok = ms >= 0;
+                    if (!(words >> word)) word.clear();
+                }
+                if (ok && !word.empty()) {
+                    act.shift = word == "shift";
+                    ok = act.shift;
+                }
+            }
+        } else if (verb == "wheel") {
+            act.kind = Action::Kind::wheel;
+            ok = bool(words >> act.a) && act.a != 0 && std::isfinite(act.a);
         } else if (verb == "key") {
             std::string name;
             ok = bool(words >> name);

@@ -19,7 +19,12 @@ int run_view(int argc, const char* const* argv, std::ostream& out, std::ostream&
     detail::ViewArgs a;
     app.add_option("--server", a.server, "HOST:PORT of fovea-server")->required();
     app.add_option("--dataset", a.dataset, "data set name")->required();
-    app.add_option("--fovea", a.fovea, "first fovea voxel i,j,k (default: the centre)");
+    auto* fovea =
+        app.add_option("--fovea", a.fovea, "first fovea voxel i,j,k (default: the centre)");
+    app.add_option("--fovea-mm", a.fovea_mm,
+                   "first fovea as a world position x,y,z in mm (RAS), converted to the nearest "
+                   "voxel with the data set's affine once the stream is open")
+        ->excludes(fovea);
     app.add_option("--view", a.view,
                    "view in the world frame: left, right, anterior, posterior, superior, "
                    "inferior, +x, -x, +y, -y, +z, -z or az=DEG,el=DEG[,roll=DEG] (default +x)");

@@ -12,6 +12,8 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <numbers>
+#include <optional>
 #include <ostream>
 #include <thread>
 
@@ -22,6 +24,7 @@
 #include "client/app/view/window.hpp"
 #include "client/io/image_io.hpp"
 #include "client/net/connection.hpp"
+#include "client/render/world_view.hpp"
 #include "common/foveal/fovea.hpp"
 #include "common/util/bandwidth.hpp"
 #include "common/util/errors.hpp"
@@ -42,6 +45,64 @@ std::uint64_t micros_since(Clock::time_point t0) {
 
 proto::FoveaSpec voxel_spec(const Position3& v) {
     return {proto::FoveaKind::voxel, {double(v[0]), double(v[1]), double(v[2])}};
+}
+
+// Mouse gestures (issue 10): degrees of turn per pixel dragged, zoom per wheel notch and its
+// bounds.
+constexpr double degrees_per_pixel = 0.5;
+constexpr double zoom_per_notch = 1.1;
+constexpr double zoom_min = 0.25, zoom_max = 64;
+
+Vec3 cross(const Vec3& a, const Vec3& b) {
+    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+
+// A view as the log writes it: the angles for people, then exactly what the camera uses
+// (%.17g, so a reader rebuilds the same Camera).
+std::string view_text(const WorldView& v) {
+    char text[512];
+    std::snprintf(text, sizeof text,
+                  "az=%.6g,el=%.6g,roll=%.6g zoom=%.17g pan=%.17g,%.17g direction=%.17g,%.17g,"
+                  "%.17g up=%.17g,%.17g,%.17g name=%s",
+                  v.az_deg, v.el_deg, v.roll_deg, v.zoom, v.pan_right_mm, v.pan_up_mm,
+                  v.direction[0], v.direction[1], v.direction[2], v.up[0], v.up[1], v.up[2],
+                  v.name.c_str());
+    return text;
+}
+
+// The trackball: a drag of (dx, dy) window pixels turns the view about the volume centre —
+// horizontally about the current up axis, vertically about the current right axis — so the
+// near side of the volume follows the mouse. Zoom and pan stay.
+WorldView rotated(const WorldView& v, double dx, double dy) {
+    const double a = dx * degrees_per_pixel * std::numbers::pi / 180;
+    const double b = dy * degrees_per_pixel * std::numbers::pi / 180;
+    const Vec3& d0 = v.direction;
+    const Vec3& u0 = v.up;
+    const Vec3 r0 = cross(d0, u0);
+    // About up: the direction turns towards right.
+    Vec3 d1{}, u1{};
+    for (int k = 0; k < 3; ++k) d1[k] = std::cos(a) * d0[k] + std::sin(a) * r0[k];
+    // About the new right: the direction turns towards −up, up towards the direction.
+    for (int k = 0; k < 3; ++k) {
+        const double d = d1[k], u = u0[k];
+        d1[k] = std::cos(b) * d - std::sin(b) * u;
+        u1[k] = std::cos(b) * u + std::sin(b) * d;
+    }
+    WorldView out = view_from_vectors(d1, u1);
+    out.zoom = v.zoom;
+    out.pan_right_mm = v.pan_right_mm;
+    out.pan_up_mm = v.pan_up_mm;
+    return out;
+}
+
+// The anatomical letter of the world axis most aligned with v (RAS: +x R, −x L, +y A, −y P,
+// +z S, −z I).
+char axis_letter(const Vec3& v) {
+    int k = 0;
+    for (int i = 1; i < 3; ++i)
+        if (std::abs(v[i]) > std::abs(v[k])) k = i;
+    static constexpr char pos[] = {'R', 'A', 'S'}, neg[] = {'L', 'P', 'I'};
+    return v[k] >= 0 ? pos[k] : neg[k];
 }
 
 // What a render depends on besides the data: changed by the UI, applied by the render thread.
@@ -280,7 +341,9 @@ class App {
           m_log(log),
           m_err(err),
           m_t0(t0),
-          m_opened(opened) {
+          m_opened(opened),
+          m_affine{opened.affine},
+          m_start_view(parse_world_view(args.view)) {
         if (!args.script.empty()) m_script = read_script(args.script);
     }
 
@@ -291,6 +354,7 @@ class App {
         std::uint64_t frames = 0;
         while (!m_quit && !m_window.should_close()) {
             ++frames;
+            if (m_drag.moved) ++m_drag.ui_frames;
             m_window.poll();
             for (const InputEvent& e : m_window.take_events()) handle(e, false);
             run_script();
@@ -311,6 +375,21 @@ class App {
     }
 
   private:
+    // A mouse gesture in progress: from the press to the release.
+    struct Drag {
+        bool active = false, pan = false;
+        bool moved = false;  // left the click slop: a drag, not a click
+        double start_x = 0, start_y = 0, last_x = 0, last_y = 0;
+        Clock::time_point moved_at;
+        std::uint64_t ui_frames = 0, pictures = 0;
+    };
+    // A scripted drag being played, one mouse move a UI frame.
+    struct ScriptDrag {
+        bool active = false;
+        Action act;
+        Clock::time_point start;
+    };
+
     std::int64_t ms_now() const {
         return std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - m_t0).count();
     }
@@ -321,7 +400,35 @@ class App {
         m_log.line(stamp + what);
     }
 
+    InputEvent mouse(InputEvent::Kind kind, double x, double y, bool shift = false) const {
+        InputEvent e;
+        e.kind = kind;
+        e.x = x;
+        e.y = y;
+        e.shift = shift;
+        return e;
+    }
+
+    // Plays the scripted drag on: one move a frame, the release (and, within the slop, the
+    // click) at the end. False while it still runs.
+    bool play_drag() {
+        if (!m_script_drag.active) return true;
+        const Action& a = m_script_drag.act;
+        const double elapsed_ms =
+            std::chrono::duration<double, std::milli>(Clock::now() - m_script_drag.start).count();
+        const double f = a.ms > 0 ? std::min(1.0, elapsed_ms / a.ms) : 1.0;
+        const double x = a.a + f * (a.c - a.a), y = a.b + f * (a.d - a.b);
+        handle(mouse(InputEvent::Kind::move, x, y, a.shift), true);
+        if (f < 1) return false;
+        handle(mouse(InputEvent::Kind::release, x, y, a.shift), true);
+        if (std::hypot(a.c - a.a, a.d - a.b) < click_slop_px)
+            handle(mouse(InputEvent::Kind::click, a.a, a.b), true);
+        m_script_drag.active = false;
+        return true;
+    }
+
     void run_script() {
+        if (!play_drag()) return;
         while (m_next_action < m_script.size() && Clock::now() >= m_resume) {
             const Action& act = m_script[m_next_action++];
             switch (act.kind) {
@@ -331,8 +438,22 @@ class App {
                     break;
                 case Action::Kind::click:
                     log_action(act.text);
-                    handle({InputEvent::Kind::click, Key::escape, act.a, act.b}, true);
+                    handle(mouse(InputEvent::Kind::click, act.a, act.b), true);
                     break;
+                case Action::Kind::drag:
+                    log_action(act.text);
+                    handle(mouse(InputEvent::Kind::press, act.a, act.b, act.shift), true);
+                    m_script_drag = {true, act, Clock::now()};
+                    if (!play_drag()) return;
+                    break;
+                case Action::Kind::wheel: {
+                    log_action(act.text);
+                    InputEvent e = mouse(InputEvent::Kind::scroll, 0.5 * m_window.image_width(),
+                                         0.5 * m_window.image_height());
+                    e.wheel = act.a;
+                    handle(e, true);
+                    break;
+                }
                 case Action::Kind::key:
                     log_action(act.text);
                     handle({InputEvent::Kind::key, act.key, 0, 0}, true);
@@ -358,20 +479,104 @@ class App {
         m_sh.cv.notify_all();
     }
 
-    void handle(const InputEvent& e, bool scripted) {
-        if (e.kind == InputEvent::Kind::click) {
-            if (!scripted)
-                log_action("click " + std::to_string(int(e.x)) + " " + std::to_string(int(e.y)));
-            std::lock_guard lock(m_sh.mutex);
-            if (!m_sh.frame) return;
-            // The picture sits at the window's top left, one window pixel per image pixel.
-            const int x = int(std::floor(e.x)), y = int(std::floor(e.y));
-            if (x < 0 || y < 0 || x >= m_sh.frame->image.width || y >= m_sh.frame->image.height)
-                return;
-            m_sh.pick = std::pair{x, y};
-            m_sh.pick_render = m_sh.frame->render;
-            m_sh.cv.notify_all();
+    // Changes the view the render thread is asked for (the newest request wins; the UI never
+    // waits for it) and logs the new view.
+    void change_view(const std::function<void(WorldView&)>& f) {
+        WorldView v;
+        change([&](Settings& s) {
+            f(s.render.view);
+            v = s.render.view;
+        });
+        m_log.line("view " + view_text(v));
+    }
+
+    Camera camera_of(const WorldView& view) const {
+        return Camera(m_opened.dims, m_affine, view, m_args.size);
+    }
+
+    void drag_to(double x, double y) {
+        const double dx = x - m_drag.last_x, dy = y - m_drag.last_y;
+        m_drag.last_x = x;
+        m_drag.last_y = y;
+        if (dx == 0 && dy == 0) return;
+        if (!m_drag.pan) {
+            change_view([&](WorldView& v) { v = rotated(v, dx, dy); });
             return;
+        }
+        // The picture follows the mouse: a window pixel is 1/scale picture pixels, each of the
+        // camera's pixel size; moving the picture right moves the window centre left.
+        const double scale = m_window.placement().scale;
+        change_view([&](WorldView& v) {
+            const Camera camera = camera_of(v);
+            v.pan_right_mm -= dx / scale * camera.pixel_mm_x();
+            v.pan_up_mm += dy / scale * camera.pixel_mm_y();
+        });
+    }
+
+    void pick(double wx, double wy) {
+        // The picture the user sees, and the view it was rendered with.
+        if (!m_frame || m_frame->image.width == 0) return;
+        const auto [fx, fy] = m_window.placement().to_picture(wx, wy);
+        const int x = int(std::floor(fx)), y = int(std::floor(fy));
+        if (x < 0 || y < 0 || x >= m_frame->image.width || y >= m_frame->image.height) return;
+        m_log.line("pick pixel=" + std::to_string(x) + "," + std::to_string(y) +
+                   " size=" + std::to_string(m_frame->render.size) + " view " +
+                   view_text(m_frame->render.view));
+        std::lock_guard lock(m_sh.mutex);
+        m_sh.pick = std::pair{x, y};
+        m_sh.pick_render = m_frame->render;
+        m_sh.cv.notify_all();
+    }
+
+    void handle(const InputEvent& e, bool scripted) {
+        switch (e.kind) {
+            case InputEvent::Kind::click:
+                if (!scripted)
+                    log_action("click " + std::to_string(int(e.x)) + " " +
+                               std::to_string(int(e.y)));
+                pick(e.x, e.y);
+                return;
+            case InputEvent::Kind::press:
+                m_drag = Drag{};
+                m_drag.active = true;
+                m_drag.pan = e.button == 1 || e.shift;
+                m_drag.start_x = m_drag.last_x = e.x;
+                m_drag.start_y = m_drag.last_y = e.y;
+                return;
+            case InputEvent::Kind::move:
+                if (!m_drag.active) return;
+                if (!m_drag.moved) {
+                    if (std::hypot(e.x - m_drag.start_x, e.y - m_drag.start_y) < click_slop_px)
+                        return;
+                    m_drag.moved = true;
+                    m_drag.moved_at = Clock::now();
+                }
+                drag_to(e.x, e.y);
+                return;
+            case InputEvent::Kind::release:
+                if (m_drag.active && m_drag.moved) {
+                    drag_to(e.x, e.y);
+                    const double seconds =
+                        std::chrono::duration<double>(Clock::now() - m_drag.moved_at).count();
+                    char line[160];
+                    std::snprintf(line, sizeof line,
+                                  "ui_fps_while_dragging %.1f (%llu UI frames, %llu pictures "
+                                  "shown in %.2f s)",
+                                  seconds > 0 ? double(m_drag.ui_frames) / seconds : 0.0,
+                                  static_cast<unsigned long long>(m_drag.ui_frames),
+                                  static_cast<unsigned long long>(m_drag.pictures), seconds);
+                    m_log.line(line);
+                }
+                m_drag = Drag{};
+                return;
+            case InputEvent::Kind::scroll:
+                change_view([&](WorldView& v) {
+                    v.zoom =
+                        std::clamp(v.zoom * std::pow(zoom_per_notch, e.wheel), zoom_min, zoom_max);
+                });
+                return;
+            case InputEvent::Kind::key:
+                break;
         }
         if (!scripted) log_action("key " + to_string(e.key));
         static const char* const views[] = {"left",      "right",    "anterior",
@@ -382,11 +587,22 @@ class App {
             case Key::view3:
             case Key::view4:
             case Key::view5:
-            case Key::view6: {
-                const WorldView v = parse_world_view(views[int(e.key) - int(Key::view1)]);
-                change([&](Settings& s) { s.render.view = v; });
+            case Key::view6:
+                // A snap keeps the zoom and the pan.
+                change_view([&](WorldView& v) {
+                    WorldView snapped = parse_world_view(views[int(e.key) - int(Key::view1)]);
+                    snapped.zoom = v.zoom;
+                    snapped.pan_right_mm = v.pan_right_mm;
+                    snapped.pan_up_mm = v.pan_up_mm;
+                    v = snapped;
+                });
                 break;
-            }
+            case Key::reset_view:
+                change_view([&](WorldView& v) { v = m_start_view; });
+                break;
+            case Key::crosshair:
+                m_crosshair = !m_crosshair;
+                break;
             case Key::tf:
                 change([](Settings& s) {
                     const auto names = TransferFunction::preset_names();
@@ -445,7 +661,6 @@ class App {
         }
     }
 
-    // Shows the newest finished picture, resizing the window to it.
     // +/− and B change the running stream: the server applies them to what is still unsent.
     void send_limits() {
         const std::uint64_t asked =
@@ -457,6 +672,9 @@ class App {
                    " bandwidth_bps=" + std::to_string(asked));
     }
 
+    // Shows the newest finished picture. The image area is a square fixed by the first
+    // picture (the --size side, or the first picture's longer side), so turning the view does
+    // not resize the window; each picture is drawn centred in it.
     void pull_frame() {
         std::shared_ptr<const Frame> frame;
         {
@@ -467,12 +685,19 @@ class App {
         }
         m_frame = frame;
         if (!frame || frame->image.width == 0) return;
-        m_window.set_image_size(frame->image.width, frame->image.height);
+        if (!m_area_fixed) {
+            const int side =
+                m_args.size > 0 ? m_args.size : std::max(frame->image.width, frame->image.height);
+            m_window.set_image_size(side, side);
+            m_area_fixed = true;
+        }
+        if (m_drag.moved) ++m_drag.pictures;
         m_window.set_picture(frame->image.width, frame->image.height, frame->rgb8);
     }
 
     // Waits until the render thread holds everything received, then writes what the window
-    // shows: with no panel that is the picture itself; with one, the window read back.
+    // shows: with no panel that is the picture itself (no overlays); with one, the window read
+    // back.
     void screenshot(const std::string& file) {
         {
             std::unique_lock lock(m_sh.mutex);
@@ -498,8 +723,78 @@ class App {
 
     void draw(Capture* capture) {
         m_window.begin_frame();
+        overlays();
         if (!m_args.no_panel) panel();
         m_window.end_frame(capture);
+    }
+
+    // Over the picture, in the view it was rendered with: the anatomical letter of the world
+    // axis nearest each edge's direction, a world-axis triad, and (C) the fovea crosshair.
+    void overlays() {
+        if (!m_frame || m_frame->image.width == 0) return;
+        std::optional<Position3> fovea;
+        {
+            std::lock_guard lock(m_sh.mutex);
+            fovea = m_sh.figures.fovea;
+        }
+        const WorldView& v = m_frame->render.view;
+        const Vec3 right = cross(v.direction, v.up);
+        const Placement p = m_window.placement();
+        const float x0 = float(p.x), y0 = float(p.y);
+        const float x1 = float(p.x + p.scale * p.width), y1 = float(p.y + p.scale * p.height);
+        ImDrawList* dl = m_window.overlay_draw_list();
+        const ImU32 text_colour = IM_COL32(255, 235, 120, 255), shadow = IM_COL32(0, 0, 0, 200);
+        const auto label = [&](float cx, float cy, const char* text, ImU32 colour) {
+            const ImVec2 size = ImGui::CalcTextSize(text);
+            const ImVec2 at(std::round(cx - 0.5f * size.x), std::round(cy - 0.5f * size.y));
+            dl->AddText(ImVec2(at.x + 1, at.y + 1), shadow, text);
+            dl->AddText(at, colour, text);
+        };
+        const Vec3 minus_right{-right[0], -right[1], -right[2]};
+        const Vec3 minus_up{-v.up[0], -v.up[1], -v.up[2]};
+        const char letters[4][2] = {{axis_letter(right), 0},
+                                    {axis_letter(minus_right), 0},
+                                    {axis_letter(v.up), 0},
+                                    {axis_letter(minus_up), 0}};
+        const float inset = 10;
+        label(x1 - inset, 0.5f * (y0 + y1), letters[0], text_colour);
+        label(x0 + inset, 0.5f * (y0 + y1), letters[1], text_colour);
+        label(0.5f * (x0 + x1), y0 + inset, letters[2], text_colour);
+        label(0.5f * (x0 + x1), y1 - inset, letters[3], text_colour);
+
+        // The triad: world x, y, z projected on (right, up), bottom left.
+        const float length = 22;
+        const ImVec2 o(x0 + 34, y1 - 34);
+        static constexpr ImU32 colours[3] = {IM_COL32(235, 60, 60, 255), IM_COL32(60, 210, 60, 255),
+                                             IM_COL32(80, 120, 255, 255)};
+        static constexpr const char* names[3] = {"x", "y", "z"};
+        // Far axes first, so the near ones draw over them.
+        int order[3] = {0, 1, 2};
+        std::sort(order, order + 3, [&](int a, int b) { return v.direction[a] > v.direction[b]; });
+        for (const int k : order) {
+            const ImVec2 tip(o.x + length * float(right[k]), o.y - length * float(v.up[k]));
+            dl->AddLine(o, tip, colours[k], 2);
+            const float dx = tip.x - o.x, dy = tip.y - o.y;
+            const float n = std::sqrt(dx * dx + dy * dy);
+            if (n > 3) label(tip.x + 7 * dx / n, tip.y + 7 * dy / n, names[k], colours[k]);
+        }
+
+        if (m_crosshair && fovea) {
+            try {
+                const Vec3 g{double((*fovea)[0]) + 0.5, double((*fovea)[1]) + 0.5,
+                             double((*fovea)[2]) + 0.5};
+                const Vec3 at = camera_of(v).project(g);
+                const auto [wx, wy] = p.to_window(at[0], at[1]);
+                const float cx = float(wx), cy = float(wy);
+                const ImU32 c = IM_COL32(80, 255, 255, 230);
+                for (const float sgn : {-1.f, 1.f}) {
+                    dl->AddLine(ImVec2(cx + sgn * 3, cy), ImVec2(cx + sgn * 12, cy), c, 1.5f);
+                    dl->AddLine(ImVec2(cx, cy + sgn * 3), ImVec2(cx, cy + sgn * 12), c, 1.5f);
+                }
+            } catch (const std::exception&) {
+                // A singular affine: no picture either.
+            }
+        }
     }
 
     void panel() {
@@ -554,6 +849,8 @@ class App {
         }
         ImGui::Separator();
         ImGui::Text("view       %s", s.render.view.name.c_str());
+        ImGui::Text("zoom       %.3g  pan %.1f, %.1f mm", s.render.view.zoom,
+                    s.render.view.pan_right_mm, s.render.view.pan_up_mm);
         ImGui::Text("TF         %s", s.tf.c_str());
         ImGui::Text("emphasis   %s", s.render.emphasis.any() ? "gain 3, radius 20 mm" : "off");
         ImGui::Text("filter     %s", s.render.post_filter ? "on" : "off");
@@ -571,7 +868,13 @@ class App {
             ImGui::Separator();
             ImGui::TextUnformatted(
                 "click  move the fovea\n"
-                "1-6    views +x -x +y -y +z -z\n"
+                "drag   turn the view\n"
+                "right-drag, shift-drag  pan\n"
+                "wheel  zoom\n"
+                "1-6    left right anterior posterior\n"
+                "       superior inferior\n"
+                "0      the --view again, zoom 1\n"
+                "C      fovea crosshair\n"
                 "T      next TF preset\n"
                 "E      fovea emphasis\n"
                 "F      low-pass filter\n"
@@ -599,6 +902,11 @@ class App {
     Clock::time_point m_resume = Clock::now();
     std::shared_ptr<const Frame> m_frame;
     std::uint64_t m_shown_serial = 0;
+    Affine m_affine;
+    WorldView m_start_view;  // the --view, for key 0
+    Drag m_drag;
+    ScriptDrag m_script_drag;
+    bool m_area_fixed = false, m_crosshair = false;
     bool m_quit = false, m_help = false, m_bandwidth_on = false;
     int m_stop_rate = 0, m_shots = 0;
     double m_rate_t = 0, m_rate_bps = 0;
@@ -606,9 +914,11 @@ class App {
 };
 
 // Hello, the data set's facts (for the default fovea), Open, Opened: done before the threads
-// start, so an unknown data set is one clear error.
+// start, so an unknown data set is one clear error. With --fovea-mm the stream opens at the
+// centre voxel and `moved_to` is the voxel the world position falls in, known once Opened
+// gives the affine (the caller sends it as a SetFovea).
 proto::Opened open_stream(Connection& c, const ViewArgs& args, std::uint64_t bandwidth_bps,
-                          Position3& fovea_out) {
+                          Position3& fovea_out, std::optional<Position3>& moved_to) {
     say_hello(c, "fovea-view");
     Position3 fovea{};
     if (args.fovea.empty()) {
@@ -631,6 +941,10 @@ proto::Opened open_stream(Connection& c, const ViewArgs& args, std::uint64_t ban
     c.send(open);
     const proto::Opened opened = expect_message<proto::Opened>(c, 30s);
     fovea_out = fovea;
+    if (!args.fovea_mm.empty()) {
+        moved_to = voxel_from_world(parse_vec3(args.fovea_mm, "--fovea-mm"), Affine{opened.affine},
+                                    opened.dims, "--fovea-mm");
+    }
     return opened;
 }
 
@@ -645,6 +959,9 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
     if (args.size < 0 || args.size > 16384) throw UsageError("--size must be 1..16384");
     const std::uint64_t bps = args.bandwidth.empty() ? 0 : parse_bandwidth_bps(args.bandwidth);
     if (!args.script.empty()) read_script(args.script);  // a bad script fails before connecting
+    if (!args.fovea.empty() && !args.fovea_mm.empty())
+        throw UsageError("--fovea and --fovea-mm: give one of them");
+    if (!args.fovea_mm.empty()) parse_vec3(args.fovea_mm, "--fovea-mm");  // fails early too
 
     // The display first: without one there is nothing to do, whatever the server says.
     std::unique_ptr<Window> window;
@@ -661,7 +978,8 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
     const auto [host, port] = parse_host_port(args.server);
     auto connection = Connection::connect(host, port, 5s);
     Position3 fovea{};
-    const proto::Opened opened = open_stream(*connection, args, bps, fovea);
+    std::optional<Position3> moved_to;
+    const proto::Opened opened = open_stream(*connection, args, bps, fovea, moved_to);
 
     Log log(out);
     Shared sh;
@@ -674,6 +992,14 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
     sh.arrivals.push_back({micros_since(t0), false, opened, 0});
     log.line("fovea " + std::to_string(fovea[0]) + "," + std::to_string(fovea[1]) + "," +
              std::to_string(fovea[2]));
+    if (moved_to) {
+        // The receiver sends it first; the render thread logs it as `fovea i,j,k` then.
+        const Position3& v = *moved_to;
+        log.line("fovea-mm " + args.fovea_mm + " is voxel " + std::to_string(v[0]) + "," +
+                 std::to_string(v[1]) + "," + std::to_string(v[2]));
+        sh.to_send.push_back(proto::SetFovea{voxel_spec(v)});
+    }
+    log.line("view " + view_text(settings.render.view));
 
     std::thread receiver(receive_loop, std::ref(*connection), std::ref(sh), t0);
     std::thread renderer(render_loop, std::ref(sh), std::ref(log), std::ref(err), settings);

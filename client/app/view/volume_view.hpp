@@ -10,7 +10,7 @@ namespace fovea::client::view::detail {
 
 /// The volume view's command-line options (parsed by run_view).
 struct ViewArgs {
-    std::string server, dataset, fovea, view = "+x", tf = "mri-brain", renderer = "thick";
+    std::string server, dataset, fovea, fovea_mm, view = "+x", tf = "mri-brain", renderer = "thick";
     std::string bandwidth, script;
     int size = 0;
     bool no_panel = false;

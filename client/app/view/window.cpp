@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <cmath>
 #include <cstring>
 #include <utility>
 
@@ -17,13 +18,15 @@ namespace fovea::client::view {
 
 namespace {
 
-constexpr std::array<std::pair<Key, const char*>, 16> key_names{{
+constexpr std::array<std::pair<Key, const char*>, 18> key_names{{
     {Key::view1, "1"},
     {Key::view2, "2"},
     {Key::view3, "3"},
     {Key::view4, "4"},
     {Key::view5, "5"},
     {Key::view6, "6"},
+    {Key::reset_view, "0"},
+    {Key::crosshair, "C"},
     {Key::tf, "T"},
     {Key::emphasis, "E"},
     {Key::filter, "F"},
@@ -59,6 +62,11 @@ std::optional<Key> key_of_glfw(int key) {
         case GLFW_KEY_6:
         case GLFW_KEY_KP_6:
             return Key::view6;
+        case GLFW_KEY_0:
+        case GLFW_KEY_KP_0:
+            return Key::reset_view;
+        case GLFW_KEY_C:
+            return Key::crosshair;
         case GLFW_KEY_T:
             return Key::tf;
         case GLFW_KEY_E:
@@ -108,34 +116,92 @@ std::string to_string(Key key) {
 
 struct Window::Impl {
     GLFWwindow* window = nullptr;
-    bool imgui = false;
     int image_w = 0, image_h = 0, panel_w = 0;
     GLuint texture = 0;
     int texture_w = 0, texture_h = 0;
     std::vector<InputEvent> events;
+    // The button held since a press over the image (-1: none), where it went down, and
+    // whether the cursor has left the click slop since.
+    int held = -1;
+    double press_x = 0, press_y = 0;
+    bool dragged = false;
 
     int window_w() const { return image_w + panel_w; }
     int window_h() const { return panel_w > 0 ? std::max(image_h, panel_min_height) : image_h; }
+    bool over_image(double x, double y) const {
+        return x >= 0 && y >= 0 && x < image_w && y < image_h;
+    }
 
     static Impl& of(GLFWwindow* w) { return *static_cast<Impl*>(glfwGetWindowUserPointer(w)); }
 
     static void on_key(GLFWwindow* w, int key, int, int action, int) {
         if (action == GLFW_RELEASE) return;
         Impl& self = of(w);
-        if (self.imgui && ImGui::GetIO().WantCaptureKeyboard) return;
+        if (ImGui::GetIO().WantCaptureKeyboard) return;
         const auto k = key_of_glfw(key);
         // Held keys repeat only where repeating means something: the stop rate.
         if (!k || (action == GLFW_REPEAT && *k != Key::plus && *k != Key::minus)) return;
         self.events.push_back({InputEvent::Kind::key, *k, 0, 0});
     }
 
-    static void on_button(GLFWwindow* w, int button, int action, int) {
-        if (button != GLFW_MOUSE_BUTTON_LEFT || action != GLFW_PRESS) return;
+    static void on_button(GLFWwindow* w, int button, int action, int mods) {
+        const int b = button == GLFW_MOUSE_BUTTON_LEFT    ? 0
+                      : button == GLFW_MOUSE_BUTTON_RIGHT ? 1
+                                                          : -1;
+        if (b < 0) return;
         Impl& self = of(w);
         double x = 0, y = 0;
         glfwGetCursorPos(w, &x, &y);
-        if (x < 0 || y < 0 || x >= self.image_w || y >= self.image_h) return;
-        self.events.push_back({InputEvent::Kind::click, Key::escape, x, y});
+        InputEvent e;
+        e.x = x;
+        e.y = y;
+        e.button = b;
+        e.shift = (mods & GLFW_MOD_SHIFT) != 0;
+        if (action == GLFW_PRESS) {
+            if (self.held >= 0 || !self.over_image(x, y) || ImGui::GetIO().WantCaptureMouse) return;
+            self.held = b;
+            self.press_x = x;
+            self.press_y = y;
+            self.dragged = false;
+            e.kind = InputEvent::Kind::press;
+            self.events.push_back(e);
+        } else if (action == GLFW_RELEASE && b == self.held) {
+            self.held = -1;
+            e.kind = InputEvent::Kind::release;
+            self.events.push_back(e);
+            if (b == 0 && !self.dragged &&
+                std::hypot(x - self.press_x, y - self.press_y) < click_slop_px) {
+                e.kind = InputEvent::Kind::click;
+                e.x = self.press_x;
+                e.y = self.press_y;
+                self.events.push_back(e);
+            }
+        }
+    }
+
+    static void on_cursor(GLFWwindow* w, double x, double y) {
+        Impl& self = of(w);
+        if (self.held < 0) return;
+        if (std::hypot(x - self.press_x, y - self.press_y) >= click_slop_px) self.dragged = true;
+        InputEvent e;
+        e.kind = InputEvent::Kind::move;
+        e.x = x;
+        e.y = y;
+        e.button = self.held;
+        self.events.push_back(e);
+    }
+
+    static void on_scroll(GLFWwindow* w, double, double dy) {
+        Impl& self = of(w);
+        double x = 0, y = 0;
+        glfwGetCursorPos(w, &x, &y);
+        if (dy == 0 || !self.over_image(x, y) || ImGui::GetIO().WantCaptureMouse) return;
+        InputEvent e;
+        e.kind = InputEvent::Kind::scroll;
+        e.x = x;
+        e.y = y;
+        e.wheel = dy;
+        self.events.push_back(e);
     }
 };
 
@@ -161,25 +227,23 @@ Window::Window(int width, int height, int panel_width, const std::string& title)
     // Ours first: ImGui's backend chains to the callbacks installed before it.
     glfwSetKeyCallback(m->window, &Impl::on_key);
     glfwSetMouseButtonCallback(m->window, &Impl::on_button);
-    if (m->panel_w > 0) {
-        IMGUI_CHECKVERSION();
-        ImGui::CreateContext();
-        ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini next to the user's files
-        ImGui::StyleColorsDark();
-        ImGui_ImplGlfw_InitForOpenGL(m->window, true);
-        ImGui_ImplOpenGL2_Init();
-        m->imgui = true;
-    }
+    glfwSetCursorPosCallback(m->window, &Impl::on_cursor);
+    glfwSetScrollCallback(m->window, &Impl::on_scroll);
+    // ImGui with or without the panel: it also draws the overlays over the picture.
+    IMGUI_CHECKVERSION();
+    ImGui::CreateContext();
+    ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini next to the user's files
+    ImGui::StyleColorsDark();
+    ImGui_ImplGlfw_InitForOpenGL(m->window, true);
+    ImGui_ImplOpenGL2_Init();
     glGenTextures(1, &m->texture);
 }
 
 Window::~Window() {
     if (m->texture) glDeleteTextures(1, &m->texture);
-    if (m->imgui) {
-        ImGui_ImplOpenGL2_Shutdown();
-        ImGui_ImplGlfw_Shutdown();
-        ImGui::DestroyContext();
-    }
+    ImGui_ImplOpenGL2_Shutdown();
+    ImGui_ImplGlfw_Shutdown();
+    ImGui::DestroyContext();
     glfwDestroyWindow(m->window);
     glfwTerminate();
 }
@@ -206,8 +270,9 @@ void Window::set_picture(int width, int height, const std::vector<std::uint8_t>&
     glBindTexture(GL_TEXTURE_2D, m->texture);
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
     if (width != m->texture_w || height != m->texture_h) {
-        // Nearest, so each window pixel shows one image pixel unchanged.
-        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+        // Nearest, so each window pixel shows one image pixel unchanged (at scale 1); linear
+        // when a larger picture is scaled down.
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
@@ -221,12 +286,25 @@ void Window::set_picture(int width, int height, const std::vector<std::uint8_t>&
     }
 }
 
+Placement Window::placement() const {
+    Placement p;
+    if (m->texture_w <= 0 || m->texture_h <= 0) return p;
+    p.width = m->texture_w;
+    p.height = m->texture_h;
+    p.scale = std::min({1.0, double(m->image_w) / p.width, double(m->image_h) / p.height});
+    // Whole pixels at scale 1, so each window pixel shows one picture pixel.
+    p.x = std::floor(0.5 * (m->image_w - p.scale * p.width));
+    p.y = std::floor(0.5 * (m->image_h - p.scale * p.height));
+    return p;
+}
+
 void Window::begin_frame() {
-    if (!m->imgui) return;
     ImGui_ImplOpenGL2_NewFrame();
     ImGui_ImplGlfw_NewFrame();
     ImGui::NewFrame();
 }
+
+ImDrawList* Window::overlay_draw_list() { return ImGui::GetBackgroundDrawList(); }
 
 void Window::end_frame(Capture* capture) {
     int fb_w = 0, fb_h = 0, win_w = 0, win_h = 0;
@@ -242,26 +320,36 @@ void Window::end_frame(Capture* capture) {
     glMatrixMode(GL_MODELVIEW);
     glLoadIdentity();
     if (m->texture_w > 0) {
-        const auto w = static_cast<float>(m->texture_w), h = static_cast<float>(m->texture_h);
+        const Placement p = placement();
+        const auto x0 = static_cast<float>(p.x), y0 = static_cast<float>(p.y);
+        const auto x1 = static_cast<float>(p.x + p.scale * p.width);
+        const auto y1 = static_cast<float>(p.y + p.scale * p.height);
+        // The image area's background (the panel side keeps the clear colour).
+        glColor3f(0, 0, 0);
+        glBegin(GL_QUADS);
+        glVertex2f(0, 0);
+        glVertex2f(float(m->image_w), 0);
+        glVertex2f(float(m->image_w), float(m->image_h));
+        glVertex2f(0, float(m->image_h));
+        glEnd();
+        glColor3f(1, 1, 1);
         glEnable(GL_TEXTURE_2D);
         glBindTexture(GL_TEXTURE_2D, m->texture);
         glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_REPLACE);
         glBegin(GL_QUADS);
         glTexCoord2f(0, 0);
-        glVertex2f(0, 0);
+        glVertex2f(x0, y0);
         glTexCoord2f(1, 0);
-        glVertex2f(w, 0);
+        glVertex2f(x1, y0);
         glTexCoord2f(1, 1);
-        glVertex2f(w, h);
+        glVertex2f(x1, y1);
         glTexCoord2f(0, 1);
-        glVertex2f(0, h);
+        glVertex2f(x0, y1);
         glEnd();
         glDisable(GL_TEXTURE_2D);
     }
-    if (m->imgui) {
-        ImGui::Render();
-        ImGui_ImplOpenGL2_RenderDrawData(ImGui::GetDrawData());
-    }
+    ImGui::Render();
+    ImGui_ImplOpenGL2_RenderDrawData(ImGui::GetDrawData());
     if (capture) {
         capture->width = fb_w;
         capture->height = fb_h;

@@ -2,7 +2,10 @@
 // Window: the one place fovea-view touches GLFW and OpenGL. A GLFW window with a legacy
 // OpenGL 2.1 context (what Mesa's llvmpipe runs under Xvfb: no GPU needed) that shows a CPU
 // framebuffer through one texture on one quad, with an optional Dear ImGui panel to its
-// right. Input arrives as InputEvents, so a script and the keyboard drive the app alike.
+// right. Input arrives as InputEvents, so a script and the keyboard drive the app alike. The
+// picture sits centred in the image area, scaled down (never up) when larger; placement() says
+// where. Dear ImGui runs with or without the panel, so a view may draw overlays over the
+// picture (overlay_draw_list) between begin_frame and end_frame.
 //
 // Thread safety: none; every call from the thread that opened the window (GLFW requires the
 // main thread).
@@ -12,9 +15,12 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "client/render/image.hpp"
+
+struct ImDrawList;  // Dear ImGui's
 
 namespace fovea::client::view {
 
@@ -32,6 +38,8 @@ enum class Key {
     view4,
     view5,
     view6,
+    reset_view,
+    crosshair,
     tf,
     emphasis,
     filter,
@@ -44,17 +52,44 @@ enum class Key {
     escape,
 };
 
-/// Parses a script key name (1..6, T, E, F, R, S, H, ESC, PLUS, MINUS, B; case-insensitive);
+/// Parses a script key name (0..6, C, T, E, F, R, S, H, ESC, PLUS, MINUS, B; case-insensitive);
 /// nullopt for anything else.
 std::optional<Key> parse_key(const std::string& name);
 /// The script name of a key ("1", "T", "ESC", …).
 std::string to_string(Key key);
 
-/// One input: a key press, or a left click at window pixel (x, y) (row 0 at the top).
+/// A left press and release closer than this (window pixels) is a click, not a drag.
+inline constexpr double click_slop_px = 4;
+
+/// One input, at window pixel (x, y) (row 0 at the top) where it has one:
+///   key      a key press
+///   press    a mouse button went down over the image area (`button`: 0 left, 1 right;
+///            `shift`: Shift was held)
+///   move     the cursor moved (reported while a button is held, also outside the image)
+///   release  the held button came up
+///   click    after a release: the left button went down and up within click_slop_px
+///   scroll   the wheel turned over the image area by `wheel` notches (> 0: away from the user)
 struct InputEvent {
-    enum class Kind { key, click } kind = Kind::key;
+    enum class Kind { key, click, press, move, release, scroll } kind = Kind::key;
     Key key = Key::escape;
     double x = 0, y = 0;
+    int button = 0;
+    bool shift = false;
+    double wheel = 0;
+};
+
+/// Where the picture lies in the window: its top-left corner and window pixels per picture
+/// pixel.
+struct Placement {
+    double x = 0, y = 0, scale = 1;
+    int width = 0, height = 0;  ///< the picture's size in its own pixels (0: none yet)
+    /// Picture pixel-space point (x, y) of window point (wx, wy), and back.
+    std::pair<double, double> to_picture(double wx, double wy) const {
+        return {(wx - x) / scale, (wy - y) / scale};
+    }
+    std::pair<double, double> to_window(double px, double py) const {
+        return {x + px * scale, y + py * scale};
+    }
 };
 
 /// An 8-bit RGB picture of the window, row 0 at the top.
@@ -86,10 +121,17 @@ class Window {
     /// ImGui and not reported.
     std::vector<InputEvent> take_events();
 
-    /// Replaces the picture shown (8-bit RGB, row 0 at the top, image_width × image_height).
+    /// Replaces the picture shown (8-bit RGB, row 0 at the top, any size: it is drawn centred
+    /// in the image area, scaled down to fit).
     void set_picture(int width, int height, const std::vector<std::uint8_t>& rgb);
-    /// Starts a frame: after this the caller may build ImGui widgets (when there is a panel).
+    /// Where the current picture is drawn.
+    Placement placement() const;
+    /// Starts a frame: after this the caller may build ImGui widgets (the panel, when there is
+    /// one) and draw overlays.
     void begin_frame();
+    /// The ImGui draw list drawn over the picture (below the panel); valid between begin_frame
+    /// and end_frame. Its coordinates are window pixels.
+    ImDrawList* overlay_draw_list();
     /// Draws the picture and the panel and shows them; `capture`, when given, receives exactly
     /// what was drawn (read back before the swap).
     void end_frame(Capture* capture = nullptr);
