@@ -140,22 +140,26 @@ Image render_exact(const SuperVoxelOctree<C>& octree, const BakedTransferFunctio
     const int W = camera.width(), H = camera.height();
     std::vector<Pixel> pixels(static_cast<std::size_t>(W) * H);
     std::atomic<std::uint64_t> visits{0};
+    // Rows one at a time: the costly rows are the few through the fovea.
+    const int workers =
+        std::min(H, settings.threads > 0 ? settings.threads : default_thread_count());
+    std::atomic<int> next_row{0};
     parallel_for(
-        0, H,
-        [&](std::int64_t r0, std::int64_t r1) {
+        0, workers,
+        [&](std::int64_t, std::int64_t) {
             std::uint64_t local = 0;
-            for (std::int64_t r = r0; r < r1; ++r) {
+            for (int r = next_row++; r < H; r = next_row++) {
                 for (int c = 0; c < W; ++c) {
                     const RaySample s =
                         trace_leaf_ray(octree, tf, field, camera, c + 0.5 + pixel_tie_nudge,
                                        r + 0.5 + pixel_tie_nudge);
-                    pixels[static_cast<std::size_t>(r * W + c)] = to_pixel(s, settings);
+                    pixels[static_cast<std::size_t>(r) * W + c] = to_pixel(s, settings);
                     local += s.steps;
                 }
             }
             visits += local;
         },
-        settings.threads);
+        workers);
     Image image = finish_pixels(pixels, camera, settings);
     if (stats) {
         *stats = {};
@@ -220,6 +224,7 @@ class TileRefiner {
           m_settings(settings),
           m_w0(w0),
           m_px_per_voxel(px_per_voxel),
+          m_fovea_px(camera.project({field.fovea[0], field.fovea[1], field.fovea[2]})),
           m_points(static_cast<std::size_t>(w0 + 1) * (w0 + 1)),
           m_state(m_points.size()) {}
 
@@ -272,6 +277,16 @@ class TileRefiner {
         set(i, j, p, State::traced);
     }
 
+    // Foveated accuracy: tiles that reach into the disc round the fovea's projection get a
+    // quarter of the periphery's tolerance.
+    double tolerance(int i0, int j0, int w) const {
+        const double x0 = m_x0 + i0, y0 = m_y0 + j0;
+        const double dx = std::max({0.0, x0 - m_fovea_px[0], m_fovea_px[0] - (x0 + w)});
+        const double dy = std::max({0.0, y0 - m_fovea_px[1], m_fovea_px[1] - (y0 + w)});
+        const double r = m_settings.oblique_fovea_radius_px;
+        return m_settings.oblique_tolerance * (dx * dx + dy * dy <= r * r ? 0.25 : 1.0);
+    }
+
     void refine(int i0, int j0, int w) {
         if (w <= 1) return;
         const Pixel& a = point(i0, j0);
@@ -282,7 +297,7 @@ class TileRefiner {
         // Smooth enough to interpolate: no corner ray met a super-voxel smaller than the
         // tile, and either the corners agree or the traced centre lies where the bilinear
         // patch puts it (a gradient is fine, a bump is not).
-        const double tol = m_settings.oblique_tolerance;
+        const double tol = tolerance(i0, j0, w);
         bool smooth = double(w) <= double(finest) * m_px_per_voxel;
         bool flat = smooth;
         for (int k = 0; k < 3 && flat; ++k) {
@@ -338,6 +353,7 @@ class TileRefiner {
     const RenderSettings& m_settings;
     int m_w0;
     double m_px_per_voxel;
+    common::Vec3 m_fovea_px;  // the fovea's projection, pixel space
     int m_x0 = 0, m_y0 = 0;
     std::vector<Pixel> m_points;
     std::vector<State> m_state;
@@ -363,22 +379,27 @@ Image render_adaptive(const SuperVoxelOctree<C>& octree, const BakedTransferFunc
     TracedRays traced(tiles_x * w0 + 1, tiles_y * w0 + 1);
     std::vector<Pixel> pixels(static_cast<std::size_t>(W) * H);
     std::atomic<std::uint64_t> visits{0}, rays{0}, splits{0}, warp{0};
-    // Tiles own disjoint pixels, so rows of tiles run in parallel without sharing writes; the
-    // rays on their shared edges are traced once through `traced`.
+    // Tiles own disjoint pixels, so they run in parallel without sharing writes; the rays on
+    // their shared edges are traced once through `traced`. The work is all round the fovea's
+    // projection, so workers take tiles one at a time rather than fixed slabs; the picture does
+    // not depend on who took which.
+    const int tiles = tiles_x * tiles_y;
+    const int workers =
+        std::min(tiles, settings.threads > 0 ? settings.threads : default_thread_count());
+    std::atomic<int> next_tile{0};
     parallel_for(
-        0, tiles_y,
-        [&](std::int64_t j0, std::int64_t j1) {
+        0, workers,
+        [&](std::int64_t, std::int64_t) {
             TileRefiner<C> refiner(octree, tf, field, camera, settings, w0, px_per_voxel, traced);
-            for (std::int64_t j = j0; j < j1; ++j) {
-                for (int i = 0; i < tiles_x; ++i)
-                    refiner.fill(i * w0, static_cast<int>(j) * w0, pixels);
+            for (int t = next_tile++; t < tiles; t = next_tile++) {
+                refiner.fill((t % tiles_x) * w0, (t / tiles_x) * w0, pixels);
             }
             visits += refiner.visits;
             rays += refiner.rays;
             splits += refiner.splits;
             warp += refiner.warp_pixels;
         },
-        settings.threads);
+        workers);
     Image image = finish_pixels(pixels, camera, settings);
     if (stats) {
         *stats = {};

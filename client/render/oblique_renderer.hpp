@@ -7,11 +7,14 @@
 //   adaptive  the default for oblique views. The exact ray is traced on a lattice of image
 //             points whose spacing follows the super-voxels the rays meet: a tile of w×w pixels
 //             is filled by bilinear interpolation of its four traced corners when w is at most
-//             the projected side of the finest super-voxel those corners crossed and their
-//             colours agree to RenderSettings::oblique_tolerance; otherwise it is split into
-//             four and the five new points are traced. Rays are thus spaced like thick rays
+//             the projected side of the finest super-voxel those corners crossed and either
+//             the corners agree, or one more ray through the tile's centre lands within
+//             RenderSettings::oblique_tolerance of the bilinear patch (a quarter of it near
+//             the fovea's projection: the picture is foveated too); otherwise the tile splits
+//             into four and the new points are traced. Rays are thus spaced like thick rays
 //             are wide — coarse where the super-voxels are coarse, one per pixel near the
-//             fovea — so the work follows the held set, not n³.
+//             fovea — so the work follows the held set, not n³. Rays stop once less than
+//             1/1024 of the light gets through.
 //
 // Why not shear-warp over super-voxels (the thesis's choice): once sheared, a super-voxel's
 // chord varies across a thick ray, so shear-warp is an approximation everywhere, and its

@@ -74,9 +74,11 @@ struct RenderSettings {
     Emphasis emphasis;
     bool post_filter = false;  ///< low-pass filter following super-voxel size (thesis §2.2.4)
     int threads = 0;           ///< 0 = all cores
-    /// Oblique views: the largest colour difference (0..1, any channel) between the traced
-    /// corner rays of an image tile that the adaptive renderer still interpolates across.
-    double oblique_tolerance = 2.0 / 255;
+    /// Oblique views: the largest colour error (0..1, any channel) the adaptive renderer
+    /// accepts when it interpolates a tile instead of tracing it, in the periphery; within
+    /// `oblique_fovea_radius_px` of the fovea's projection it accepts a quarter of that.
+    double oblique_tolerance = 8.0 / 255;
+    double oblique_fovea_radius_px = 48;
 };
 
 /// Work counters of one render.

@@ -111,6 +111,7 @@ void expect_adaptive_meets_the_floors(const Volume& v, const common::Position3& 
     const auto wv = common::WaveletVolume<std::int32_t>::forward(v);
     const auto tf = baked(v);
     const auto gamma = common::fovea_from_voxel(fovea);
+    double worst_image = INFINITY, worst_fovea = INFINITY;
     for (double rate : rates) {
         const auto held = test::hold_rate_set(wv, fovea, rate);
         for (const auto& view : sweep_views()) {
@@ -122,8 +123,12 @@ void expect_adaptive_meets_the_floors(const Volume& v, const common::Position3& 
             const Image exact = render_held(held, tf, s, RendererKind::exact, gamma);
             const Camera camera = make_camera(held.header, s);
             const std::string where = what + " " + view + " rate " + std::to_string(rate);
-            EXPECT_GE(psnr_8bit(fast, exact), 30) << where;
-            EXPECT_GE(psnr_fovea_window(fast, exact, camera, gamma), 40) << where;
+            const double image_db = psnr_8bit(fast, exact);
+            const double fovea_db = psnr_fovea_window(fast, exact, camera, gamma);
+            EXPECT_GE(image_db, 30) << where;
+            EXPECT_GE(fovea_db, 40) << where;
+            worst_image = std::min(worst_image, image_db);
+            worst_fovea = std::min(worst_fovea, fovea_db);
             if (stats.oblique) {
                 // Interpolation does part of the work: fewer rays than pixels.
                 EXPECT_GT(stats.warp_pixels, 0u) << where;
@@ -131,6 +136,8 @@ void expect_adaptive_meets_the_floors(const Volume& v, const common::Position3& 
             }
         }
     }
+    std::cout << what << ": worst PSNR " << worst_image << " dB (image), " << worst_fovea
+              << " dB (fovea window)\n";
 }
 
 TEST(AdaptiveRenderer, MeetsTheFloorsAgainstTheExactCasterOnSheppLogan) {

@@ -76,6 +76,7 @@ TEST(AdaptiveRendererRealData, MeetsTheFloorsOnCh2AtEveryAngle) {
     const auto tf = baked(ch2);
     const common::Position3 fovea{60, 120, 90};
     const auto gamma = common::fovea_from_voxel(fovea);
+    double worst_image = INFINITY, worst_fovea = INFINITY;
     for (double rate : {8.0, double(INFINITY)}) {
         const auto held = test::hold_rate_set(wv, fovea, rate);
         for (int step = 0; step <= 12; ++step) {
@@ -90,10 +91,16 @@ TEST(AdaptiveRendererRealData, MeetsTheFloorsOnCh2AtEveryAngle) {
             const Image exact = test::render_held(held, tf, s, RendererKind::exact, gamma);
             const Camera camera = make_camera(held.header, s);
             const std::string where = view + " rate " + std::to_string(rate);
-            EXPECT_GE(test::psnr_8bit(fast, exact), 30) << where;
-            EXPECT_GE(test::psnr_fovea_window(fast, exact, camera, gamma), 40) << where;
+            const double image_db = test::psnr_8bit(fast, exact);
+            const double fovea_db = test::psnr_fovea_window(fast, exact, camera, gamma);
+            EXPECT_GE(image_db, 30) << where;
+            EXPECT_GE(fovea_db, 40) << where;
+            worst_image = std::min(worst_image, image_db);
+            worst_fovea = std::min(worst_fovea, fovea_db);
         }
     }
+    std::cout << "ch2: worst PSNR " << worst_image << " dB (image), " << worst_fovea
+              << " dB (fovea window)\n";
 }
 
 TEST(AdaptiveRendererWork, GrowsWithTheHeldSetNotTheVolume) {
