@@ -3,7 +3,8 @@
 #   bench_render --plots DIR      writes DIR/render_vs_rate.dat and DIR/render_vs_width.dat
 #   scripts/plot-bench.sh [DIR] [OUT]
 # DIR defaults to out/bench, OUT to docs/figures; writes OUT/render_vs_rate.png and
-# OUT/render_vs_width.png (log-scale milliseconds, one line per method). Needs gnuplot.
+# OUT/render_vs_width.png (log-scale milliseconds, one line per method), and, when
+# bench_oblique --plots DIR wrote DIR/render_vs_angle.dat, OUT/render_vs_angle.png. Needs gnuplot.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 data="${1:-$root/out/bench}"
@@ -63,3 +64,29 @@ plot width using 1:2 with linespoints ls 1 title "thick rays", \
      width using 1:5 with linespoints ls 4 title "VolPack preprocessing"
 EOF
 echo "wrote $out/render_vs_rate.png and $out/render_vs_width.png"
+
+# Fig. 2.10 b (issue 9), when bench_oblique --plots wrote its data.
+angle="$data/render_vs_angle.dat"
+if [[ -f "$angle" ]]; then
+gnuplot <<EOF
+set terminal pngcairo size 900,700 enhanced font "sans,11"
+set logscale y 10
+set format y "10^{%L}"
+set ylabel "render time per frame (ms)"
+set xlabel "viewing angle (degrees)"
+set xrange [-5:95]
+set xtics 0,15,90
+set grid xtics ytics mytics
+set key below box maxrows 3
+set title "Fig. 2.10 b: render time against the viewing angle\\n(Shepp-Logan 512^3, r_0 = 8, 512 px image)"
+set output "$out/render_vs_angle.png"
+plot "$angle" index 0 using 2:3 with linespoints lc rgb "#1f77b4" lw 2 pt 7 title "default, azimuth", \
+     "$angle" index 1 using 2:3 with linespoints lc rgb "#1f77b4" lw 2 pt 6 dt 2 title "default, elevation", \
+     "$angle" index 0 using 2:4 with linespoints lc rgb "#ff7f0e" lw 2 pt 5 title "exact leaf caster, azimuth", \
+     "$angle" index 1 using 2:4 with linespoints lc rgb "#ff7f0e" lw 2 pt 4 dt 2 title "exact leaf caster, elevation", \
+     "$angle" index 0 using 2:5 with linespoints lc rgb "#2ca02c" lw 2 pt 9 title "VolPack, azimuth", \
+     "$angle" index 1 using 2:5 with linespoints lc rgb "#2ca02c" lw 2 pt 8 dt 2 title "VolPack, elevation", \
+     "$angle" index 0 using 2:6 with lines lc rgb "#7f7f7f" lw 1.5 dt 3 title "index-axis view, thick rays"
+EOF
+echo "wrote $out/render_vs_angle.png"
+fi

@@ -6,7 +6,9 @@
 // as a Markdown table; medians of repetitions; run on demand, never as a test.
 //
 //   bench_oblique [--size N] [--rate R] [--repetitions N] [--data SPEC] [--images DIR]
-//                 [--views "az=30,el=0;az=0,el=45"]
+//                 [--views "az=30,el=0;az=0,el=45"] [--tolerance T] [--plots DIR]
+//
+// --plots DIR writes DIR/render_vs_angle.dat for scripts/plot-bench.sh.
 //
 // SPEC is a volume file or a phantom spec (default phantom:shepp-logan:512). VolPack renders
 // the held volume voxel for voxel (rasterised), classified once; its preprocessing is not in
@@ -68,7 +70,7 @@ int main(int argc, char** argv) {
     int size = 512, repetitions = 5;
     double rate = 8;
     std::string data = "phantom:shepp-logan:512";
-    std::optional<std::filesystem::path> images;
+    std::optional<std::filesystem::path> images, plots;
     double tolerance = -1;   // < 0: the renderer's default
     std::string only_views;  // views separated by ';'
     for (int i = 1; i + 1 < argc; i += 2) {
@@ -87,6 +89,8 @@ int main(int argc, char** argv) {
             only_views = value;
         else if (key == "--tolerance")
             tolerance = std::stod(value);
+        else if (key == "--plots")
+            plots = value;
         else {
             std::fprintf(stderr, "bench_oblique: unknown option %s\n", key.c_str());
             return 2;
@@ -96,6 +100,16 @@ int main(int argc, char** argv) {
     mallopt(M_MMAP_THRESHOLD, INT_MAX);
     mallopt(M_TRIM_THRESHOLD, INT_MAX);
     if (images) std::filesystem::create_directories(*images);
+    std::FILE* dat = nullptr;
+    if (plots) {
+        std::filesystem::create_directories(*plots);
+        dat = std::fopen((*plots / "render_vs_angle.dat").string().c_str(), "w");
+        if (!dat) {
+            std::fprintf(stderr, "bench_oblique: cannot write %s\n", plots->c_str());
+            return 1;
+        }
+        std::fprintf(dat, "# sweep angle_deg default_ms exact_ms volpack_ms axis_ms\n");
+    }
 
     std::fprintf(stderr, "loading %s ...\n", data.c_str());
     const common::Volume volume = common::load_volume(data);
@@ -170,6 +184,7 @@ int main(int argc, char** argv) {
             start = semi == std::string::npos ? only_views.size() + 1 : semi + 1;
         }
     }
+    bool in_elevation = false;
     for (const auto& view : views) {
         std::fprintf(stderr, "  %s ...\n", view.c_str());
         settings.view = client::parse_world_view(view);
@@ -195,6 +210,17 @@ int main(int argc, char** argv) {
             psnr(fast, exact, 0, 0, fast.width, fast.height),
             psnr(fast, exact, fx - 32, fy - 32, fx + 32, fy + 32));
         std::fflush(stdout);
+        if (dat) {
+            // Two sweeps (azimuth with el 0, then elevation) as two gnuplot data blocks.
+            const bool elevation = view.rfind("az=0,el=", 0) == 0 && view != "az=0,el=0";
+            if (elevation && !in_elevation) {
+                std::fprintf(dat, "\n\n");
+                in_elevation = true;
+            }
+            std::fprintf(dat, "%s %g %.3f %.3f %.3f %.3f\n", elevation ? "el" : "az",
+                         elevation ? settings.view.el_deg : settings.view.az_deg, fast_ms, exact_ms,
+                         vp_ms, axis_ms);
+        }
         if (images) {
             std::string name = view;
             std::replace(name.begin(), name.end(), ',', '_');
@@ -204,5 +230,6 @@ int main(int argc, char** argv) {
             client::write_image(vp.image(), *images / (name + "_volpack.png"));
         }
     }
+    if (dat) std::fclose(dat);
     return 0;
 }
