@@ -9,18 +9,17 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 data="${1:-$root/out/bench}"
 out="${2:-$root/docs/figures}"
-for f in render_vs_rate.dat render_vs_width.dat; do
-    if [[ ! -f "$data/$f" ]]; then
-        echo "plot-bench.sh: $data/$f is missing; run bench_render --plots $data first" >&2
-        exit 1
-    fi
-done
+if [[ ! -f "$data/render_vs_rate.dat" && ! -f "$data/render_vs_angle.dat" ]]; then
+    echo "plot-bench.sh: no data in $data; run bench_render / bench_oblique --plots $data first" >&2
+    exit 1
+fi
 if ! command -v gnuplot >/dev/null; then
     echo "plot-bench.sh: gnuplot not found (apt-get install gnuplot-nox)" >&2
     exit 1
 fi
 mkdir -p "$out"
 
+if [[ -f "$data/render_vs_rate.dat" && -f "$data/render_vs_width.dat" ]]; then
 # Colours follow the method, dash patterns the data set, in both figures.
 gnuplot <<EOF
 set terminal pngcairo size 900,700 enhanced font "sans,11"
@@ -64,6 +63,7 @@ plot width using 1:2 with linespoints ls 1 title "thick rays", \
      width using 1:5 with linespoints ls 4 title "VolPack preprocessing"
 EOF
 echo "wrote $out/render_vs_rate.png and $out/render_vs_width.png"
+fi
 
 # Fig. 2.10 b (issue 9), when bench_oblique --plots wrote its data.
 angle="$data/render_vs_angle.dat"

@@ -46,10 +46,18 @@ Image place_columns(const ColumnImage& columns, const Camera& camera, ViewAxis a
     const ViewFrame f = view_frame(axis);
     const std::vector<float> composite = composite_columns(columns, settings);
     Image image(camera.width(), camera.height());
+    // The ray origin is affine in the pixel: per row, its start and its step along x.
+    const Vec3 start = camera.ray_origin(0.5 + pixel_tie_nudge, 0.5 + pixel_tie_nudge);
+    const Vec3 after_x = camera.ray_origin(1.5 + pixel_tie_nudge, 0.5 + pixel_tie_nudge);
+    const Vec3 after_y = camera.ray_origin(0.5 + pixel_tie_nudge, 1.5 + pixel_tie_nudge);
+    const double rx = after_x[f.right_axis] - start[f.right_axis];
+    const double ux = after_x[f.up_axis] - start[f.up_axis];
+    const double ry = after_y[f.right_axis] - start[f.right_axis];
+    const double uy = after_y[f.up_axis] - start[f.up_axis];
     for (int y = 0; y < image.height; ++y) {
+        const double r0 = start[f.right_axis] + y * ry, u0 = start[f.up_axis] + y * uy;
         for (int x = 0; x < image.width; ++x) {
-            const Vec3 g = camera.ray_origin(x + 0.5 + pixel_tie_nudge, y + 0.5 + pixel_tie_nudge);
-            const double gr = std::floor(g[f.right_axis]), gu = std::floor(g[f.up_axis]);
+            const double gr = std::floor(r0 + x * rx), gu = std::floor(u0 + x * ux);
             float* dst = image.pixel(x, y);
             if (gr >= 0 && gr < double(columns.right) && gu >= 0 && gu < double(columns.up)) {
                 const float* src =

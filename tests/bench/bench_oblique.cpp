@@ -157,6 +157,21 @@ int main(int argc, char** argv) {
 
     settings.view = client::parse_world_view("left");
     const double axis_ms = time_frames(client::RendererKind::thick, 3 * repetitions);
+    // The same view through the column renderer's own entry point, without the world camera:
+    // what placing the columns on the world image costs.
+    double columns_ms = 0;
+    {
+        client::RenderSettings s = settings;
+        s.index_view = client::ViewAxis::pos_x;
+        std::vector<double> t;
+        client::render_thick_rays(octree, tf, s, gamma);
+        for (int i = 0; i < 3 * repetitions; ++i) {
+            const auto t0 = Clock::now();
+            client::render_thick_rays(octree, tf, s, gamma);
+            t.push_back(ms_since(t0));
+        }
+        columns_ms = median(t);
+    }
     const client::Camera axis_camera = client::make_camera(wv.header(), settings);
     fovea::bench::VolpackRenderer vp(held, tf, axis_camera.width(), axis_camera.height());
     const double classify_ms = vp.classify();
@@ -165,8 +180,9 @@ int main(int argc, char** argv) {
         "\n## Render time against the viewing angle (%s, %lld×%lld×%lld, r0 = %g, %d px, "
         "median ms; thesis Fig. 2.10 b)\n\n",
         data.c_str(), (long long)n[0], (long long)n[1], (long long)n[2], rate, size);
-    std::printf("Axis view (left, thick rays): %.2f ms. VolPack classify: %.0f ms.\n\n", axis_ms,
-                classify_ms);
+    std::printf("Axis view (left, thick rays): %.2f ms through render_view (%.2f ms for "
+                "render_thick_rays alone, the index-axis image). VolPack classify: %.0f ms.\n\n",
+                axis_ms, columns_ms, classify_ms);
     std::printf(
         "| view | default ms | exact ms | VolPack ms | VolPack / default | default / axis "
         "| rays | visits | splits | warp px | PSNR image dB | PSNR fovea dB |\n");
@@ -185,6 +201,7 @@ int main(int argc, char** argv) {
         }
     }
     bool in_elevation = false;
+    std::string first_row;
     for (const auto& view : views) {
         std::fprintf(stderr, "  %s ...\n", view.c_str());
         settings.view = client::parse_world_view(view);
@@ -214,12 +231,19 @@ int main(int argc, char** argv) {
             // Two sweeps (azimuth with el 0, then elevation) as two gnuplot data blocks.
             const bool elevation = view.rfind("az=0,el=", 0) == 0 && view != "az=0,el=0";
             if (elevation && !in_elevation) {
-                std::fprintf(dat, "\n\n");
+                // The elevation sweep starts where the azimuth one did, at (0, 0).
+                std::fprintf(dat, "\n\n%s", first_row.c_str());
                 in_elevation = true;
             }
-            std::fprintf(dat, "%s %g %.3f %.3f %.3f %.3f\n", elevation ? "el" : "az",
-                         elevation ? settings.view.el_deg : settings.view.az_deg, fast_ms, exact_ms,
-                         vp_ms, axis_ms);
+            char row[160];
+            std::snprintf(row, sizeof row, "%s %g %.3f %.3f %.3f %.3f\n", elevation ? "el" : "az",
+                          elevation ? settings.view.el_deg : settings.view.az_deg, fast_ms,
+                          exact_ms, vp_ms, axis_ms);
+            std::fputs(row, dat);
+            if (first_row.empty()) {
+                first_row = row;
+                first_row.replace(0, 2, "el");
+            }
         }
         if (images) {
             std::string name = view;
