@@ -40,12 +40,101 @@ inline void composite(RaySample& s, const TfSample& ts, double sigma, double cho
     s.t *= 1.0 - alpha;
 }
 
-// One exact ray through the octree leaves at pixel-space point (x, y).
 // The adaptive path stops a ray once less than 1/1024 of the light gets through: what it
 // leaves out is below a quarter of one 8-bit step.
 constexpr double adaptive_min_transmittance = 1.0 / 1024;
 
-// One exact ray through the octree leaves at pixel-space point (x, y). `min_transmittance` > 0
+// Parametric octree traversal (after Revelles, Ureña and Lastra 2000): a ray enters each node
+// it crosses once and meets the node's children in order; a child's slab parameters are its
+// parent's, halved — no point location per step, no floor. Axes where the ray runs backwards
+// are mirrored (children visited as index ^ flip), so every slab is entered at its t0 and left
+// at its t1. `shade(cell, origin, side, chord_mm)` gets every leaf with a chord inside
+// [lo, hi] and returns false to stop.
+template <Coefficient C, class Shade>
+class ParametricWalk {
+  public:
+    ParametricWalk(const SuperVoxelOctree<C>& octree, const Vec3& g0, const Vec3& e, double lo,
+                   double hi, Shade& shade)
+        : m_octree(octree), m_g0(g0), m_e(e), m_lo(lo), m_hi(hi), m_shade(shade) {
+        for (int k = 0; k < 3; ++k) {
+            m_inv[k] = e[k] != 0 ? 1 / e[k] : 0;
+            m_flip[k] = e[k] < 0 ? 1 : 0;
+        }
+    }
+
+    // Walks the subtree of cell `c` (origin, side in voxels); false once shade said stop.
+    bool walk(std::uint32_t c, const Position3& origin, std::int64_t side) {
+        double t0[3], t1[3];
+        for (int k = 0; k < 3; ++k) {
+            const double a = (double(origin[k]) - m_g0[k]) * m_inv[k];
+            const double b = (double(origin[k] + side) - m_g0[k]) * m_inv[k];
+            if (m_e[k] > 0) {
+                t0[k] = a;
+                t1[k] = b;
+            } else if (m_e[k] < 0) {
+                t0[k] = b;
+                t1[k] = a;
+            } else {
+                t0[k] = -INFINITY;
+                t1[k] = INFINITY;
+            }
+        }
+        return node(c, origin, side, t0, t1);
+    }
+
+  private:
+    bool node(std::uint32_t c, const Position3& origin, std::int64_t side, const double* t0,
+              const double* t1) {
+        const double t_in = std::max({t0[0], t0[1], t0[2]});
+        const double t_out = std::min({t1[0], t1[1], t1[2]});
+        if (t_out <= m_lo || t_in >= m_hi || t_out <= t_in) return true;
+        const auto& cell = m_octree.cell(c);
+        if (cell.children == 0) {
+            return m_shade(c, origin, side, std::min(t_out, m_hi) - std::max(t_in, m_lo));
+        }
+        const std::int64_t h = side / 2;
+        double tm[3];
+        for (int k = 0; k < 3; ++k) {
+            tm[k] = m_e[k] != 0 ? 0.5 * (t0[k] + t1[k])
+                                : (m_g0[k] < double(origin[k] + h) ? INFINITY : -INFINITY);
+        }
+        // The first child: the upper half of every axis whose midplane lies before entry.
+        int bits = 0;
+        for (int k = 0; k < 3; ++k) {
+            if (tm[k] < t_in) bits |= 1 << k;
+        }
+        while (true) {
+            double c0[3], c1[3];
+            Position3 o = origin;
+            int child = 0;
+            for (int k = 0; k < 3; ++k) {
+                const int upper = (bits >> k) & 1;
+                c0[k] = upper ? tm[k] : t0[k];
+                c1[k] = upper ? t1[k] : tm[k];
+                const int actual = upper ^ m_flip[k];
+                child |= actual << k;
+                o[k] += actual * h;
+            }
+            if (!node(cell.children + std::uint32_t(child), o, h, c0, c1)) return false;
+            // Leave the child through its nearest exit plane: into the upper half of that axis,
+            // or out of this node when the child already was the upper half.
+            int exit_axis = 0;
+            if (c1[1] < c1[exit_axis]) exit_axis = 1;
+            if (c1[2] < c1[exit_axis]) exit_axis = 2;
+            if ((bits >> exit_axis) & 1) return true;
+            bits |= 1 << exit_axis;
+        }
+    }
+
+    const SuperVoxelOctree<C>& m_octree;
+    Vec3 m_g0, m_e, m_inv{};
+    int m_flip[3]{};
+    double m_lo, m_hi;
+    Shade& m_shade;
+};
+
+// One exact ray through the octree leaves at pixel-space point (x, y): the level-0 cells by a
+// DDA over their grid, the leaves inside each by the parametric walk. `min_transmittance` > 0
 // ends the ray once less light than that gets through (the adaptive path); 0 is exact.
 template <Coefficient C>
 RaySample trace_leaf_ray(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
@@ -54,25 +143,34 @@ RaySample trace_leaf_ray(const SuperVoxelOctree<C>& octree, const BakedTransferF
     RaySample s;
     const Vec3 g0 = camera.ray_origin(x, y);
     const Vec3& e = camera.ray_direction();
-    const Dims3& dims = octree.header().layout.dims();
+    const auto& layout = octree.header().layout;
+    const Dims3& dims = layout.dims();
     double t0 = 0, t1 = 0;
     if (!clip_ray_to_box(g0, e, camera.depth_mm(), dims, t0, t1)) return s;
-    const auto& layout = octree.header().layout;
-    std::uint32_t cell = 0;
-    typename SuperVoxelOctree<C>::LeafCursor cursor(octree);
+    auto shade = [&](std::uint32_t cell, const Position3& origin, std::int64_t side,
+                     double chord_mm) {
+        const TfSample& ts = tf.lookup(double(octree.cell(cell).value));
+        composite(s, ts, ts.sigma * field.weight(origin, side), chord_mm);
+        s.finest = std::min(s.finest, side);
+        ++s.steps;
+        return s.t >= min_transmittance;
+    };
+    ParametricWalk<C, decltype(shade)> leaves(octree, g0, e, t0, t1, shade);
+    const int L = layout.levels();
+    const std::int64_t side0 = layout.block_side(0);
+    const Dims3 n0 = layout.approximation_dims();
+    bool go_on = true;
     walk_cells(
         g0, e, t0, t1, dims,
         [&](const Position3& p) {
-            const auto found = cursor.find(p[0], p[1], p[2]);
-            cell = found.cell;
-            return std::pair<Position3, std::int64_t>{found.origin, layout.block_side(found.level)};
+            return std::pair<Position3, std::int64_t>{
+                {(p[0] >> L) << L, (p[1] >> L) << L, (p[2] >> L) << L}, side0};
         },
-        [&](const Position3& origin, std::int64_t side, double chord_mm) {
-            const TfSample& ts = tf.lookup(double(octree.cell(cell).value));
-            composite(s, ts, ts.sigma * field.weight(origin, side), chord_mm);
-            s.finest = std::min(s.finest, side);
-            ++s.steps;
-            return s.t >= min_transmittance;
+        [&](const Position3& origin, std::int64_t, double) {
+            const auto c = static_cast<std::uint32_t>(
+                (origin[0] >> L) + n0[0] * ((origin[1] >> L) + n0[1] * (origin[2] >> L)));
+            go_on = leaves.walk(c, origin, side0);
+            return go_on;
         });
     return s;
 }

@@ -37,10 +37,11 @@ std::optional<Position3> pick_voxel(const SuperVoxelOctree<C>& octree,
     double transmittance = 1, best_contribution = 0, t = t0;
     std::optional<Position3> best, found;
     std::uint32_t cell = 0;
+    typename SuperVoxelOctree<C>::LeafCursor cursor(octree);
     walk_cells(
         g0, e, t0, t1, d,
         [&](const Position3& p) {
-            const auto leaf = octree.find(p[0], p[1], p[2]);
+            const auto leaf = cursor.find(p[0], p[1], p[2]);
             cell = leaf.cell;
             return std::pair<Position3, std::int64_t>{leaf.origin,
                                                       header.layout.block_side(leaf.level)};
