@@ -169,6 +169,7 @@ struct CommonOptions {
     std::string emphasis;
     std::string renderer = "thick";
     bool post_filter = false;
+    double oblique_levels = 16;  // 8-bit levels
     int threads = 0;
 };
 
@@ -178,6 +179,7 @@ PlayerOptions resolve(CommonOptions& o) {
     p.render.background = parse_color(o.background);
     if (!o.emphasis.empty()) p.render.emphasis = parse_emphasis(o.emphasis);
     p.render.post_filter = o.post_filter;
+    p.render.oblique_tolerance = o.oblique_levels / 255.0;
     p.render.threads = o.threads;
     p.renderer = parse_renderer(o.renderer);
     p.every = parse_duration(o.every);
@@ -384,6 +386,11 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     app.add_option("--emphasis", o.emphasis,
                    "fovea emphasis: gain=G,radius=MM,translucent[=F],cutaway[=MM] or on/off");
     app.add_flag("--post-filter", o.post_filter, "low-pass filter following super-voxel size");
+    app.add_option("--oblique-tolerance", o.oblique_levels,
+                   "oblique views: the error, in 8-bit levels, the adaptive renderer may leave "
+                   "in the periphery when it interpolates (default 16; an eighth of it near the "
+                   "fovea; 0: only between rays that agree exactly)")
+        ->check(CLI::Range(0.0, 255.0));
     app.add_option("--every", o.every, "at most one frame per interval (default 100ms)");
     app.add_option("--until", until_text, "done (default), rate=R or bytes=B");
     app.add_option("--out", o.player.out_dir, "output folder (default out)");

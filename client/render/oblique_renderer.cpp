@@ -375,14 +375,14 @@ class TileRefiner {
         set(i, j, p, State::traced);
     }
 
-    // Foveated accuracy: tiles that reach into the disc round the fovea's projection get a
-    // quarter of the periphery's tolerance.
+    // Foveated accuracy: tiles that reach into the disc round the fovea's projection get an
+    // eighth of the periphery's tolerance.
     double tolerance(int i0, int j0, int w) const {
         const double x0 = m_x0 + i0, y0 = m_y0 + j0;
         const double dx = std::max({0.0, x0 - m_fovea_px[0], m_fovea_px[0] - (x0 + w)});
         const double dy = std::max({0.0, y0 - m_fovea_px[1], m_fovea_px[1] - (y0 + w)});
         const double r = m_settings.oblique_fovea_radius_px;
-        return m_settings.oblique_tolerance * (dx * dx + dy * dy <= r * r ? 0.25 : 1.0);
+        return m_settings.oblique_tolerance * (dx * dx + dy * dy <= r * r ? 0.125 : 1.0);
     }
 
     void refine(int i0, int j0, int w) {

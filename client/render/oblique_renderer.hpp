@@ -11,7 +11,7 @@
 //             is filled by bilinear interpolation of its four traced corners when w is at most
 //             the projected side of the finest super-voxel those corners crossed and either
 //             the corners agree, or one more ray through the tile's centre lands within
-//             RenderSettings::oblique_tolerance of the bilinear patch (a quarter of it near
+//             RenderSettings::oblique_tolerance of the bilinear patch (an eighth of it near
 //             the fovea's projection: the picture is foveated too); otherwise the tile splits
 //             into four and the new points are traced. Rays are thus spaced like thick rays
 //             are wide — coarse where the super-voxels are coarse, one per pixel near the

@@ -76,8 +76,8 @@ struct RenderSettings {
     int threads = 0;           ///< 0 = all cores
     /// Oblique views: the largest colour error (0..1, any channel) the adaptive renderer
     /// accepts when it interpolates a tile instead of tracing it, in the periphery; within
-    /// `oblique_fovea_radius_px` of the fovea's projection it accepts a quarter of that.
-    double oblique_tolerance = 8.0 / 255;
+    /// `oblique_fovea_radius_px` of the fovea's projection it accepts an eighth of that.
+    double oblique_tolerance = 16.0 / 255;
     double oblique_fovea_radius_px = 48;
 };
 
