@@ -210,6 +210,21 @@ Image finish_pixels(const std::vector<Pixel>& pixels, const Camera& camera,
     return image;
 }
 
+// The image of a renderer that traced every pixel, and its counters.
+Image finish_per_pixel(const std::vector<Pixel>& pixels, const Camera& camera,
+                       const RenderSettings& settings, std::uint64_t visits,
+                       std::chrono::steady_clock::time_point t0, RenderStats* stats) {
+    Image image = finish_pixels(pixels, camera, settings);
+    if (stats) {
+        *stats = {};
+        stats->visits = visits;
+        stats->rays = static_cast<std::uint64_t>(camera.width()) * camera.height();
+        stats->oblique = !camera.index_axis();
+        stats->render_ms = elapsed_ms(t0);
+    }
+    return image;
+}
+
 }  // namespace
 
 bool clip_ray_to_box(const Vec3& g0, const Vec3& e, double t_max, const Dims3& dims,
@@ -258,15 +273,7 @@ Image render_exact(const SuperVoxelOctree<C>& octree, const BakedTransferFunctio
             visits += local;
         },
         workers);
-    Image image = finish_pixels(pixels, camera, settings);
-    if (stats) {
-        *stats = {};
-        stats->visits = visits;
-        stats->rays = static_cast<std::uint64_t>(W) * H;
-        stats->oblique = !camera.index_axis();
-        stats->render_ms = elapsed_ms(t0);
-    }
-    return image;
+    return finish_per_pixel(pixels, camera, settings, visits, t0, stats);
 }
 
 namespace {
@@ -572,15 +579,7 @@ Image render_straightforward_world(const WaveletHeader& header, std::span<const 
             visits += local;
         },
         settings.threads);
-    Image image = finish_pixels(pixels, camera, settings);
-    if (stats) {
-        *stats = {};
-        stats->visits = visits;
-        stats->rays = static_cast<std::uint64_t>(W) * H;
-        stats->oblique = !camera.index_axis();
-        stats->render_ms = elapsed_ms(t0);
-    }
-    return image;
+    return finish_per_pixel(pixels, camera, settings, visits, t0, stats);
 }
 
 #define FOVEA_OBLIQUE_INSTANTIATE(C)                                                              \

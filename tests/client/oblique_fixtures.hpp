@@ -54,6 +54,38 @@ inline double psnr_fovea_window(const client::Image& a, const client::Image& b,
     return psnr_8bit(a, b, cx - 32, cy - 32, cx + 32, cy + 32);
 }
 
+/// A preset transfer function over the volume's value range, opacity per smallest spacing
+/// (the clients' default), baked.
+inline client::BakedTransferFunction baked_preset(const common::Volume& v,
+                                                  const std::string& preset = "mri-brain") {
+    const auto [lo, hi] = v.value_range();
+    const double unit = std::min({v.spacing()[0], v.spacing()[1], v.spacing()[2]});
+    return client::BakedTransferFunction(client::TransferFunction::preset(preset, lo, hi, unit), lo,
+                                         hi, common::is_integer(v.type()));
+}
+
+/// `v` stored with x reversed and the affine's x negated: the same anatomy, the storage of
+/// HarvardOxford, AICHA, JHU and other templates.
+inline common::Volume flipped_x_twin(const common::Volume& v) {
+    common::Volume t(v.dims(), v.type(), v.spacing());
+    const auto& d = v.dims();
+    common::visit_samples(v, [&](const auto& src) {
+        auto dst = t.samples<typename std::decay_t<decltype(src)>::value_type>();
+        for (std::int64_t z = 0; z < d[2]; ++z)
+            for (std::int64_t y = 0; y < d[1]; ++y)
+                for (std::int64_t x = 0; x < d[0]; ++x)
+                    dst[t.index(d[0] - 1 - x, y, z)] = src[v.index(x, y, z)];
+    });
+    // world(i) = M·(n − 1 − i): negate column x and move the origin to the far voxel.
+    common::Affine a = v.affine();
+    for (int r = 0; r < 3; ++r) {
+        a.m[4 * r + 3] += a.m[4 * r] * double(d[0] - 1);
+        a.m[4 * r] = -a.m[4 * r];
+    }
+    t.set_affine(a);
+    return t;
+}
+
 /// The largest channel value (to check a picture is not blank).
 inline double max_value(const client::Image& a) {
     double best = 0;

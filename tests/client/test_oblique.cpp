@@ -19,13 +19,6 @@ using test::psnr_8bit;
 using test::psnr_fovea_window;
 using test::render_held;
 
-BakedTransferFunction baked(const Volume& v, const std::string& preset = "mri-brain") {
-    const auto [lo, hi] = v.value_range();
-    const double unit = std::min({v.spacing()[0], v.spacing()[1], v.spacing()[2]});
-    return BakedTransferFunction(TransferFunction::preset(preset, lo, hi, unit), lo, hi,
-                                 common::is_integer(v.type()));
-}
-
 std::vector<std::string> sweep_views() {
     std::vector<std::string> views;
     for (int a = 0; a <= 90; a += 15) views.push_back("az=" + std::to_string(a) + ",el=0");
@@ -66,7 +59,7 @@ TEST(WalkCells, CutsChordsAtEveryFaceAndSumsToTheBoxChord) {
 TEST(ExactRenderer, EqualsTheStraightforwardMethodAtManyAnglesAndRates) {
     const Volume v = common::make_phantom(common::parse_phantom_spec("phantom:shepp-logan:40"));
     const auto wv = common::WaveletVolume<std::int32_t>::forward(v);
-    const auto tf = baked(v);
+    const auto tf = test::baked_preset(v);
     const common::Position3 fovea{14, 22, 19};
     const auto gamma = common::fovea_from_voxel(fovea);
     for (double rate : {1.0, 3.0, 8.0, double(INFINITY)}) {
@@ -100,8 +93,8 @@ TEST(ExactRenderer, VisitsFewerLeavesThanTheStraightforwardMethodVisitsVoxels) {
     s.size = 64;
     RenderStats exact, straight;
     const auto gamma = common::fovea_from_voxel({30, 30, 30});
-    render_held(held, baked(v), s, RendererKind::exact, gamma, &exact);
-    render_held(held, baked(v), s, RendererKind::straightforward, gamma, &straight);
+    render_held(held, test::baked_preset(v), s, RendererKind::exact, gamma, &exact);
+    render_held(held, test::baked_preset(v), s, RendererKind::straightforward, gamma, &straight);
     EXPECT_TRUE(exact.oblique);
     EXPECT_LT(exact.visits * 3, straight.visits);
 }
@@ -109,7 +102,7 @@ TEST(ExactRenderer, VisitsFewerLeavesThanTheStraightforwardMethodVisitsVoxels) {
 void expect_adaptive_meets_the_floors(const Volume& v, const common::Position3& fovea, int size,
                                       const std::vector<double>& rates, const std::string& what) {
     const auto wv = common::WaveletVolume<std::int32_t>::forward(v);
-    const auto tf = baked(v);
+    const auto tf = test::baked_preset(v);
     const auto gamma = common::fovea_from_voxel(fovea);
     double worst_image = INFINITY, worst_fovea = INFINITY;
     for (double rate : rates) {
@@ -153,7 +146,7 @@ TEST(AdaptiveRenderer, MeetsTheFloorsAgainstTheExactCasterOnMarschnerLobb) {
 TEST(AdaptiveRenderer, EmphasisAndThePostFilterWorkAtEveryAngle) {
     const Volume v = common::make_phantom(common::parse_phantom_spec("phantom:shepp-logan:48"));
     const auto wv = common::WaveletVolume<std::int32_t>::forward(v);
-    const auto tf = baked(v);
+    const auto tf = test::baked_preset(v);
     const common::Position3 fovea{24, 30, 24};
     const auto gamma = common::fovea_from_voxel(fovea);
     const auto held = test::hold_rate_set(wv, fovea, 4);
@@ -187,8 +180,8 @@ TEST(AdaptiveRenderer, OneThreadEqualsMany) {
     RenderSettings many = one;
     many.threads = 4;
     const auto gamma = common::fovea_from_voxel({20, 20, 20});
-    EXPECT_EQ(render_held(held, baked(v), one, RendererKind::thick, gamma),
-              render_held(held, baked(v), many, RendererKind::thick, gamma));
+    EXPECT_EQ(render_held(held, test::baked_preset(v), one, RendererKind::thick, gamma),
+              render_held(held, test::baked_preset(v), many, RendererKind::thick, gamma));
 }
 
 // The distance from a grid point to the centre ray of pixel (px, py).
@@ -205,7 +198,7 @@ double distance_to_ray(const Camera& camera, int px, int py, const common::Vec3&
 TEST(Picking, ThePickedVoxelLiesOnTheClickedPixelsRayAtEveryAngle) {
     const Volume v = common::make_phantom(common::parse_phantom_spec("phantom:shepp-logan:48"));
     const auto wv = common::WaveletVolume<std::int32_t>::forward(v);
-    const auto tf = baked(v);
+    const auto tf = test::baked_preset(v);
     const auto held = test::hold_rate_set(wv, {24, 24, 24}, INFINITY);
     const auto gamma = common::fovea_from_voxel({24, 24, 24});
     int picked = 0;
@@ -242,8 +235,8 @@ TEST(Picking, FollowsZoomAndPan) {
     s.view.pan_up_mm = -4;
     s.size = 64;
     const Camera camera = make_camera(held.header, s);
-    const auto voxel =
-        pick_voxel(held.octree, baked(v), s, common::fovea_from_voxel({24, 24, 24}), 32, 30);
+    const auto voxel = pick_voxel(held.octree, test::baked_preset(v), s,
+                                  common::fovea_from_voxel({24, 24, 24}), 32, 30);
     ASSERT_TRUE(voxel);
     const common::Vec3 centre{(*voxel)[0] + 0.5, (*voxel)[1] + 0.5, (*voxel)[2] + 0.5};
     EXPECT_LE(distance_to_ray(camera, 32, 30, centre), std::sqrt(3.0) / 2 + 1e-9);

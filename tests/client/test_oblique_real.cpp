@@ -15,38 +15,12 @@ namespace {
 
 using common::Volume;
 
-BakedTransferFunction baked(const Volume& v) {
-    const auto [lo, hi] = v.value_range();
-    const double unit = std::min({v.spacing()[0], v.spacing()[1], v.spacing()[2]});
-    return BakedTransferFunction(TransferFunction::preset("mri-brain", lo, hi, unit), lo, hi,
-                                 common::is_integer(v.type()));
-}
-
-Volume flipped_x_twin(const Volume& v) {
-    Volume t(v.dims(), v.type(), v.spacing());
-    const auto& d = v.dims();
-    common::visit_samples(v, [&](const auto& src) {
-        auto dst = t.samples<typename std::decay_t<decltype(src)>::value_type>();
-        for (std::int64_t z = 0; z < d[2]; ++z)
-            for (std::int64_t y = 0; y < d[1]; ++y)
-                for (std::int64_t x = 0; x < d[0]; ++x)
-                    dst[t.index(d[0] - 1 - x, y, z)] = src[v.index(x, y, z)];
-    });
-    common::Affine a = v.affine();
-    for (int r = 0; r < 3; ++r) {
-        a.m[4 * r + 3] += a.m[4 * r] * double(d[0] - 1);
-        a.m[4 * r] = -a.m[4 * r];
-    }
-    t.set_affine(a);
-    return t;
-}
-
 TEST(WorldViewRealData, Ch2AndItsFlippedStorageTwinGiveTheSamePictures) {
     const Volume ch2 = common::load_volume(test::require_dataset("ch2.nii.gz").string());
-    const Volume twin = flipped_x_twin(ch2);
+    const Volume twin = test::flipped_x_twin(ch2);
     const common::Position3 fovea{60, 120, 90};
     const common::Position3 twin_fovea{ch2.dims()[0] - 1 - fovea[0], fovea[1], fovea[2]};
-    const auto tf = baked(ch2);
+    const auto tf = test::baked_preset(ch2);
     const auto held =
         test::hold_rate_set(common::WaveletVolume<std::int32_t>::forward(ch2), fovea, INFINITY);
     const auto held_twin = test::hold_rate_set(common::WaveletVolume<std::int32_t>::forward(twin),
@@ -73,7 +47,7 @@ TEST(WorldViewRealData, Ch2AndItsFlippedStorageTwinGiveTheSamePictures) {
 TEST(AdaptiveRendererRealData, MeetsTheFloorsOnCh2AtEveryAngle) {
     const Volume ch2 = common::load_volume(test::require_dataset("ch2.nii.gz").string());
     const auto wv = common::WaveletVolume<std::int32_t>::forward(ch2);
-    const auto tf = baked(ch2);
+    const auto tf = test::baked_preset(ch2);
     const common::Position3 fovea{60, 120, 90};
     const auto gamma = common::fovea_from_voxel(fovea);
     double worst_image = INFINITY, worst_fovea = INFINITY;
@@ -115,8 +89,8 @@ TEST(AdaptiveRendererWork, GrowsWithTheHeldSetNotTheVolume) {
         const auto held =
             test::hold_rate_set(common::WaveletVolume<std::int32_t>::forward(v), fovea, 8);
         RenderStats stats;
-        test::render_held(held, baked(v), s, RendererKind::thick, common::fovea_from_voxel(fovea),
-                          &stats);
+        test::render_held(held, test::baked_preset(v), s, RendererKind::thick,
+                          common::fovea_from_voxel(fovea), &stats);
         EXPECT_TRUE(stats.oblique);
         visits.push_back(stats.visits);
         std::cout << n << "^3: " << held.octree.node_count() << " nodes, " << stats.rays

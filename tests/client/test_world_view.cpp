@@ -11,7 +11,7 @@
 #include "client/render/render_view.hpp"
 #include "common/util/errors.hpp"
 #include "common/volume/phantom.hpp"
-#include "tests/client/render_fixtures.hpp"
+#include "tests/client/oblique_fixtures.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace fovea::client {
@@ -242,30 +242,9 @@ TEST(WorldView, IndexAxisViewsTakeTheThickRayPathAndObliqueOnesDoNot) {
     }
 }
 
-// The volume stored with x reversed and the affine's x negated: the same anatomy.
-Volume flipped_x_twin(const Volume& v) {
-    Volume t(v.dims(), v.type(), v.spacing());
-    const auto& d = v.dims();
-    common::visit_samples(v, [&](const auto& src) {
-        auto dst = t.samples<typename std::decay_t<decltype(src)>::value_type>();
-        for (std::int64_t z = 0; z < d[2]; ++z)
-            for (std::int64_t y = 0; y < d[1]; ++y)
-                for (std::int64_t x = 0; x < d[0]; ++x)
-                    dst[t.index(d[0] - 1 - x, y, z)] = src[v.index(x, y, z)];
-    });
-    Affine a = v.affine();
-    // world(i) = M·(n − 1 − i): negate column x and move the origin to the far voxel.
-    for (int r = 0; r < 3; ++r) {
-        a.m[4 * r + 3] += a.m[4 * r] * double(d[0] - 1);
-        a.m[4 * r] = -a.m[4 * r];
-    }
-    t.set_affine(a);
-    return t;
-}
-
 void expect_twin_pictures_equal(const Volume& v, const common::Position3& fovea, int size,
                                 const std::string& what) {
-    const Volume twin = flipped_x_twin(v);
+    const Volume twin = test::flipped_x_twin(v);
     const common::Position3 twin_fovea{v.dims()[0] - 1 - fovea[0], fovea[1], fovea[2]};
     const auto [lo, hi] = v.value_range();
     const BakedTransferFunction tf(TransferFunction::preset("mri-brain", lo, hi, 1), lo, hi, true);
