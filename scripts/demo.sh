@@ -43,8 +43,14 @@ echo "demo: fovea-server on 127.0.0.1:$port"
     --size 512 --every 100ms --bandwidth 10M --emphasis gain=2,radius=25 \
     --record "$out/stream.fvs" --out "$out"
 
+# The same stream from another side, no server needed: an oblique view of the recording and a
+# turntable of the final volume about its up axis (turn_000.png … turn_007.png).
+"$build/client/fovea-client" replay "$out/stream.fvs" --size 384 --view az=35,el=20 \
+    --emphasis gain=2,radius=25 --turntable 8 --out "$out/oblique"
+
 kill -TERM "$server_pid"
 wait "$server_pid" || true
 trap - EXIT
 rm -f "$port_file"
 echo "demo: frames in $out ($(ls "$out"/frame_*.png 2>/dev/null | wc -l) refining frames + final.png)"
+echo "demo: the oblique replay and a turntable in $out/oblique"
