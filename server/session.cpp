@@ -402,9 +402,8 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         }
         m_stream = std::move(stream);
         log("session " + std::to_string(m_id) + " (" + m_client + ") opened " + open.dataset +
-            " at fovea " + std::to_string(int(open.fovea.value[0])) + "," +
-            std::to_string(int(open.fovea.value[1])) + "," +
-            std::to_string(int(open.fovea.value[2])) +
+            " at fovea " + std::to_string(int((*fovea)[0])) + "," +
+            std::to_string(int((*fovea)[1])) + "," + std::to_string(int((*fovea)[2])) +
             (m_stream->bandwidth_bps
                  ? ", capped at " + std::to_string(m_stream->bandwidth_bps) + " bit/s"
                  : ""));

@@ -186,7 +186,8 @@ PlayerOptions resolve(CommonOptions& o) {
     if (p.format != "png" && p.format != "exr") {
         throw UsageError("--format '" + p.format + "': expected png or exr");
     }
-    if (p.render.size < 0 || p.render.size > 16384) throw UsageError("--size must be 1..16384");
+    if (p.render.size < 0 || p.render.size > 16384)
+        throw UsageError("--size must be 0..16384 (0: one pixel per smallest voxel spacing)");
     return p;
 }
 

@@ -175,7 +175,10 @@ RaySample trace_leaf_ray(const SuperVoxelOctree<C>& octree, const BakedTransferF
     return s;
 }
 
+// `finest` is the side in voxels of the finest super-voxel behind the pixel, or `missed` for a
+// ray that missed the volume (nothing to blur, nothing that limits a tile).
 struct Pixel {
+    static constexpr std::int32_t missed = std::numeric_limits<std::int32_t>::max();
     float rgb[3] = {0, 0, 0};
     std::int32_t finest = 1;
 };
@@ -185,7 +188,8 @@ Pixel to_pixel(const RaySample& s, const RenderSettings& settings) {
     p.rgb[0] = float(s.r + s.t * settings.background[0]);
     p.rgb[1] = float(s.g + s.t * settings.background[1]);
     p.rgb[2] = float(s.b + s.t * settings.background[2]);
-    p.finest = static_cast<std::int32_t>(std::min<std::int64_t>(s.finest, 1 << 30));
+    p.finest = s.steps == 0 ? Pixel::missed
+                            : static_cast<std::int32_t>(std::min<std::int64_t>(s.finest, 1 << 30));
     return p;
 }
 
@@ -203,7 +207,9 @@ Image finish_pixels(const std::vector<Pixel>& pixels, const Camera& camera,
         std::vector<std::int32_t> half(pixels.size());
         for (std::size_t i = 0; i < pixels.size(); ++i) {
             half[i] = static_cast<std::int32_t>(
-                std::min(1e6, std::floor(0.5 * double(pixels[i].finest) * px_per_voxel)));
+                pixels[i].finest == Pixel::missed
+                    ? 0.0
+                    : std::min(1e6, std::floor(0.5 * double(pixels[i].finest) * px_per_voxel)));
         }
         variable_box_blur(image.rgb, image.width, image.height, half);
     }
@@ -233,7 +239,7 @@ bool clip_ray_to_box(const Vec3& g0, const Vec3& e, double t_max, const Dims3& d
     t_exit = t_max;
     for (int k = 0; k < 3; ++k) {
         if (e[k] == 0) {
-            if (!(g0[k] >= 0 && g0[k] <= double(dims[k]))) return false;
+            if (!(g0[k] >= 0 && g0[k] < double(dims[k]))) return false;  // voxels are [i, i+1)
             continue;
         }
         double a = (0 - g0[k]) / e[k], b = (double(dims[k]) - g0[k]) / e[k];
@@ -314,14 +320,77 @@ class TracedRays {
     std::unique_ptr<std::atomic<std::uint8_t>[]> m_state;
 };
 
+// The volume box's outline on the image: the convex hull of its 8 projected corners, in pixel
+// space, counter-clockwise.
+class Outline {
+  public:
+    Outline(const Camera& camera, const Dims3& dims) {
+        std::vector<std::array<double, 2>> p;
+        for (int c = 0; c < 8; ++c) {
+            const Vec3 q =
+                camera.project({c & 1 ? double(dims[0]) : 0.0, c & 2 ? double(dims[1]) : 0.0,
+                                c & 4 ? double(dims[2]) : 0.0});
+            p.push_back({q[0], q[1]});
+        }
+        std::sort(p.begin(), p.end());
+        // Andrew's monotone chain.
+        const auto cross = [](const auto& o, const auto& a, const auto& b) {
+            return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+        };
+        std::vector<std::array<double, 2>> hull(2 * p.size());
+        std::size_t k = 0;
+        for (std::size_t i = 0; i < p.size(); ++i) {
+            while (k >= 2 && cross(hull[k - 2], hull[k - 1], p[i]) <= 0) --k;
+            hull[k++] = p[i];
+        }
+        for (std::size_t i = p.size() - 1, t = k + 1; i-- > 0;) {
+            while (k >= t && cross(hull[k - 2], hull[k - 1], p[i]) <= 0) --k;
+            hull[k++] = p[i];
+        }
+        hull.resize(k > 1 ? k - 1 : k);
+        m_hull = std::move(hull);
+    }
+
+    // Whether the hull meets the rectangle of pixel centres of the tile with top-left lattice
+    // pixel (x, y) and side w (separating axes: the rectangle's two, the hull's edges).
+    bool meets(int x, int y, int w) const {
+        const double x0 = x + 0.5, x1 = x + w + 0.5, y0 = y + 0.5, y1 = y + w + 0.5;
+        double min_x = INFINITY, max_x = -INFINITY, min_y = INFINITY, max_y = -INFINITY;
+        for (const auto& q : m_hull) {
+            min_x = std::min(min_x, q[0]);
+            max_x = std::max(max_x, q[0]);
+            min_y = std::min(min_y, q[1]);
+            max_y = std::max(max_y, q[1]);
+        }
+        if (max_x < x0 || min_x > x1 || max_y < y0 || min_y > y1) return false;
+        const std::size_t n = m_hull.size();
+        for (std::size_t i = 0; i < n && n >= 3; ++i) {
+            const auto& a = m_hull[i];
+            const auto& b = m_hull[(i + 1) % n];
+            // The hull lies left of a→b; the rectangle is cut off if it lies wholly right.
+            const auto side = [&](double px, double py) {
+                return (b[0] - a[0]) * (py - a[1]) - (b[1] - a[1]) * (px - a[0]);
+            };
+            if (std::max({side(x0, y0), side(x1, y0), side(x0, y1), side(x1, y1)}) < 0) {
+                return false;
+            }
+        }
+        return true;
+    }
+
+  private:
+    std::vector<std::array<double, 2>> m_hull;
+};
+
 // One tile of the adaptive lattice: a (w0 + 1)² grid of points, traced or interpolated.
 template <Coefficient C>
 class TileRefiner {
   public:
     TileRefiner(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
                 const EmphasisField& field, const Camera& camera, const RenderSettings& settings,
-                int w0, double px_per_voxel, TracedRays& traced)
+                int w0, double px_per_voxel, TracedRays& traced, const Outline& outline)
         : m_traced(traced),
+          m_outline(outline),
           m_octree(octree),
           m_tf(tf),
           m_field(field),
@@ -401,9 +470,11 @@ class TileRefiner {
         const std::int32_t finest = std::min({a.finest, b.finest, c.finest, d.finest});
         // Smooth enough to interpolate: no corner ray met a super-voxel smaller than the
         // tile, and either the corners agree or the traced centre lies where the bilinear
-        // patch puts it (a gradient is fine, a bump is not).
+        // patch puts it (a gradient is fine, a bump is not). A tile whose corners all miss the
+        // volume is background only if the volume's outline stays out of it.
         const double tol = tolerance(i0, j0, w);
-        bool smooth = double(w) <= double(finest) * m_px_per_voxel;
+        bool smooth = finest == Pixel::missed ? !m_outline.meets(m_x0 + i0, m_y0 + j0, w)
+                                              : double(w) <= double(finest) * m_px_per_voxel;
         bool flat = smooth;
         for (int k = 0; k < 3 && flat; ++k) {
             const float lo = std::min({a.rgb[k], b.rgb[k], c.rgb[k], d.rgb[k]});
@@ -411,6 +482,12 @@ class TileRefiner {
             flat = double(hi - lo) <= tol;
         }
         const int h = w / 2;
+        // The volume's silhouette runs through a tile whose corners partly miss it: no
+        // interpolating across it unless the colours agree anyway; a tolerance of 0 means
+        // only between rays that agree.
+        const int missed = (a.finest == Pixel::missed) + (b.finest == Pixel::missed) +
+                           (c.finest == Pixel::missed) + (d.finest == Pixel::missed);
+        if (smooth && !flat && (tol == 0 || (missed > 0 && missed < 4))) smooth = false;
         if (smooth && !flat) {
             trace(i0 + h, j0 + h);
             const Pixel& m = point(i0 + h, j0 + h);
@@ -451,6 +528,7 @@ class TileRefiner {
     }
 
     TracedRays& m_traced;
+    const Outline& m_outline;
     const SuperVoxelOctree<C>& m_octree;
     const BakedTransferFunction& m_tf;
     const EmphasisField& m_field;
@@ -482,6 +560,7 @@ Image render_adaptive(const SuperVoxelOctree<C>& octree, const BakedTransferFunc
     const int tiles_x = (W + w0 - 1) / w0;
     const int tiles_y = (H + w0 - 1) / w0;
     TracedRays traced(tiles_x * w0 + 1, tiles_y * w0 + 1);
+    const Outline outline(camera, octree.header().layout.dims());
     std::vector<Pixel> pixels(static_cast<std::size_t>(W) * H);
     std::atomic<std::uint64_t> visits{0}, rays{0}, splits{0}, warp{0};
     // Tiles own disjoint pixels, so they run in parallel without sharing writes; the rays on
@@ -495,7 +574,8 @@ Image render_adaptive(const SuperVoxelOctree<C>& octree, const BakedTransferFunc
     parallel_for(
         0, workers,
         [&](std::int64_t, std::int64_t) {
-            TileRefiner<C> refiner(octree, tf, field, camera, settings, w0, px_per_voxel, traced);
+            TileRefiner<C> refiner(octree, tf, field, camera, settings, w0, px_per_voxel, traced,
+                                   outline);
             for (int t = next_tile++; t < tiles; t = next_tile++) {
                 refiner.fill((t % tiles_x) * w0, (t / tiles_x) * w0, pixels);
             }

@@ -128,7 +128,7 @@ void walk_cells(const common::Vec3& g0, const common::Vec3& e, double t_enter, d
         }
         if (q[exit_axis] < 0 || q[exit_axis] >= dims[exit_axis]) break;
         p = q;
-        t = t_next;
+        t = std::max(t, t_next);  // rounding can put t_next a hair before t
     }
 }
 

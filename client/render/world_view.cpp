@@ -164,6 +164,8 @@ Camera::Camera(const Dims3& dims, const Affine& affine, const WorldView& view, i
                 std::min(pixel, std::hypot(m_linear[col], m_linear[3 + col], m_linear[6 + col]));
         }
     }
+    // Whatever the spacing, the longer side stays within max_image_side pixels.
+    pixel = std::max(pixel, std::max(extent_x, extent_y) / max_image_side);
     if (!(pixel > 0) || !std::isfinite(pixel)) throw FormatError("view: degenerate volume box");
     m_width = std::max(1, static_cast<int>(std::lround(extent_x / pixel)));
     m_height = std::max(1, static_cast<int>(std::lround(extent_y / pixel)));

@@ -13,13 +13,13 @@
 //   The volume box is [0, n] in grid coordinates g (voxel i spans [i, i + 1), so the fovea γ
 //   of voxel i is i + ½), world = A·(g − ½). The image covers the bounding rectangle of the
 //   projected corners of the box on (right, up); its longer side is `size` pixels (0: the
-//   smallest voxel spacing per pixel), the other side round(extent / pixel) pixels, each side
-//   stretched to cover its extent exactly (zoom and pan then scale that window about its
-//   centre and move it along right and up); pixel (c, r), row 0 on top, samples the ray through
-//   its centre. A centre that falls exactly on a voxel face (even ratios of voxels to pixels
-//   do that) takes the voxel to its right and below: every renderer samples at
-//   (c + ½ + pixel_tie_nudge, r + ½ + pixel_tie_nudge), a rule stated in image terms so that a
-//   file and its flipped-storage twin break ties alike.
+//   smallest voxel spacing per pixel, at most max_image_side pixels), the other side round(extent /
+//   pixel) pixels, each side stretched to cover its extent exactly (zoom and pan then scale that
+//   window about its centre and move it along right and up); pixel (c, r), row 0 on top, samples
+//   the ray through its centre. A centre that falls exactly on a voxel face (even ratios of voxels
+//   to pixels do that) takes the voxel to its right and below: every renderer samples at (c + ½ +
+//   pixel_tie_nudge, r + ½ + pixel_tie_nudge), a rule stated in image terms so that a file and its
+//   flipped-storage twin break ties alike.
 //
 // Camera turns that into rays in grid coordinates, which is where the renderers work: the ray
 // of pixel-space point (x, y) (pixel centres at c + ½, r + ½) is
@@ -36,6 +36,10 @@
 #include "common/volume/volume.hpp"
 
 namespace fovea::client {
+
+/// The longest image side a Camera makes, pixels (a size of 0 on a finely spaced volume would
+/// otherwise ask for any number).
+constexpr int max_image_side = 16384;
 
 /// How far (pixels) right and down of its centre every renderer samples a pixel (see above).
 constexpr double pixel_tie_nudge = 1e-9;

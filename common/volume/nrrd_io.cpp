@@ -267,13 +267,10 @@ Volume read_nrrd(const std::filesystem::path& path) {
         bool flip_x = false, flip_y = false;
         switch (nrrd->space) {
             case nrrdSpaceLeftPosteriorSuperior:
-            case nrrdSpaceLeftPosteriorSuperiorTime:
             case nrrdSpaceScannerXYZ:
-            case nrrdSpaceScannerXYZTime:
                 flip_x = flip_y = true;
                 break;
             case nrrdSpaceLeftAnteriorSuperior:
-            case nrrdSpaceLeftAnteriorSuperiorTime:
                 flip_x = true;
                 break;
             default:

@@ -246,5 +246,50 @@ TEST(Picking, FollowsZoomAndPan) {
     EXPECT_NEAR(make_camera(held.header, plain).pixel_mm_x() / camera.pixel_mm_x(), 2.5, 1e-12);
 }
 
+TEST(AdaptiveRenderer, KeepsTheOutlineOfAThinSlabThatSlipsBetweenLatticeRays) {
+    // A slab 4 voxels thick seen almost edge-on: its outline is a long rhombus whose tapered
+    // ends lie between two rows of the first lattice (16 px apart here), where every corner
+    // ray misses the volume.
+    common::Volume v({256, 256, 4}, common::ScalarType::u8, {1, 1, 1});
+    for (auto& x : v.samples<std::uint8_t>()) x = 200;
+    const auto held =
+        test::hold_rate_set(common::WaveletVolume<std::int32_t>::forward(v), {128, 128, 1}, 2);
+    const BakedTransferFunction tf(TransferFunction::preset("grayscale", 0, 255, 1), 0, 255, true);
+    const auto gamma = common::fovea_from_voxel({128, 128, 1});
+    for (const char* view : {"az=45,el=3", "az=10,el=-2"}) {
+        RenderSettings s;
+        s.view = parse_world_view(view);
+        const Image fast = render_held(held, tf, s, RendererKind::thick, gamma);
+        const Image exact = render_held(held, tf, s, RendererKind::exact, gamma);
+        std::size_t lit_fast = 0, lit_exact = 0;
+        for (std::size_t i = 0; i < fast.rgb.size(); i += 3) {
+            lit_fast += fast.rgb[i] > 0.01f;
+            lit_exact += exact.rgb[i] > 0.01f;
+        }
+        ASSERT_GT(lit_exact, 500u) << view;
+        EXPECT_NEAR(double(lit_fast), double(lit_exact), 0.005 * double(lit_exact)) << view;
+    }
+}
+
+TEST(AdaptiveRenderer, ThePostFilterLeavesTheBackgroundAlone) {
+    const Volume v = common::make_phantom(common::parse_phantom_spec("phantom:shepp-logan:48"));
+    const auto held =
+        test::hold_rate_set(common::WaveletVolume<std::int32_t>::forward(v), {24, 24, 24}, 2);
+    const auto gamma = common::fovea_from_voxel({24, 24, 24});
+    for (RendererKind kind : {RendererKind::thick, RendererKind::exact}) {
+        RenderSettings s;
+        s.view = parse_world_view("az=30,el=25");
+        s.size = 96;
+        s.post_filter = true;
+        s.background = {0.2f, 0.3f, 0.4f};
+        const Image image = render_held(held, test::baked_preset(v), s, kind, gamma);
+        // The top-left corner lies outside the tilted box's outline: background, unblurred.
+        const float* corner = image.pixel(0, 0);
+        EXPECT_EQ(corner[0], 0.2f) << to_string(kind);
+        EXPECT_EQ(corner[1], 0.3f);
+        EXPECT_EQ(corner[2], 0.4f);
+    }
+}
+
 }  // namespace
 }  // namespace fovea::client
