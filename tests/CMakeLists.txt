@@ -52,6 +52,8 @@ fovea_add_test(test_view          client/test_view.cpp          LABELS unit LIBS
 fovea_add_test(test_world_view    client/test_world_view.cpp    LABELS unit
                LIBS fovea::client nlohmann_json::nlohmann_json)
 fovea_add_test(test_oblique       client/test_oblique.cpp       LABELS unit LIBS fovea::client)
+fovea_add_test(test_coefficient_store client/test_coefficient_store.cpp LABELS unit
+               LIBS fovea::client)
 fovea_add_test(test_oblique_real  client/test_oblique_real.cpp  LABELS integration
                LIBS fovea::client)
 fovea_add_test(test_super_voxel_octree client/test_super_voxel_octree.cpp LABELS unit

@@ -1,5 +1,7 @@
 #include "client/store/coefficient_store.hpp"
 
+#include <cmath>
+
 #include "common/util/errors.hpp"
 #include "proto/node_codec.hpp"
 
@@ -21,7 +23,15 @@ void CoefficientStore::open(const proto::Opened& opened) {
     if (float_coefficients != (opened.type == ScalarType::f32)) {
         throw FormatError("Opened.coefficients does not match the scalar type");
     }
-    m_header = WaveletHeader{layout, opened.type, opened.spacing, Affine{opened.affine}};
+    // The camera measures lengths through the affine, the index-axis renderers through the
+    // spacing: a file whose pixdim disagrees with its sform would make on- and off-axis views
+    // disagree, so the client's spacing is the length of each of the affine's columns.
+    Vec3 spacing = opened.spacing;
+    for (int i = 0; i < 3; ++i) {
+        const double n = std::hypot(opened.affine[i], opened.affine[4 + i], opened.affine[8 + i]);
+        if (n > 0 && std::isfinite(n)) spacing[i] = n;
+    }
+    m_header = WaveletHeader{layout, opened.type, spacing, Affine{opened.affine}};
     m_coefficients = opened.coefficients;
     const auto cells = static_cast<std::size_t>(voxel_count(layout.approximation_dims()));
     auto decode = [&]<class C>(Held<C>& held) {
