@@ -137,6 +137,12 @@ class FoveaView : public ::testing::Test {
     static std::string server_arg() {
         return "--server 127.0.0.1:" + std::to_string(s_server->port());
     }
+    /// Runs fovea-view on the suite's server and display with `args`, playing `script`.
+    static ProcessRun run_view(const std::string& args, const fs::path& script) {
+        return run_process("DISPLAY=" + s_xvfb->display() + " LIBGL_ALWAYS_SOFTWARE=1",
+                           std::string(FOVEA_VIEW_PATH) + " " + server_arg() + " " + args +
+                               " --script " + script.string());
+    }
     static TempDir* s_data;
     static ServerProcess* s_server;
     static Xvfb* s_xvfb;
@@ -167,10 +173,7 @@ TEST_F(FoveaView, ScriptedSessionPicksInTheBrainAndMatchesTheHeadlessClient) {
                                   << "key PLUS\n"
                                   << "key B\n"
                                   << "quit\n";
-    const ProcessRun r = run_process("DISPLAY=" + s_xvfb->display() + " LIBGL_ALWAYS_SOFTWARE=1",
-                                     std::string(FOVEA_VIEW_PATH) + " " + server_arg() +
-                                         " --dataset ch2 --no-panel --size 256 --script " +
-                                         (tmp / "script").string());
+    const ProcessRun r = run_view("--dataset ch2 --no-panel --size 256", tmp / "script");
     ASSERT_EQ(r.code, 0) << r.out << r.err;
     // + and B reach the server as the stream's new limits.
     EXPECT_NE(r.out.find("limits stop_rate=1 bandwidth_bps=0"), std::string::npos) << r.out;
@@ -303,10 +306,7 @@ TEST_F(FoveaView, DragTurnsWheelZoomsShiftDragPansAndAClickPicksAlongTheObliqueR
                                   << "key 3\n"
                                   << "key 0\n"
                                   << "quit\n";
-    const ProcessRun r = run_process("DISPLAY=" + s_xvfb->display() + " LIBGL_ALWAYS_SOFTWARE=1",
-                                     std::string(FOVEA_VIEW_PATH) + " " + server_arg() +
-                                         " --dataset ch2 --no-panel --size 256 --script " +
-                                         (tmp / "script").string());
+    const ProcessRun r = run_view("--dataset ch2 --no-panel --size 256", tmp / "script");
     ASSERT_EQ(r.code, 0) << r.out << r.err;
     const auto lines = lines_of(r.out);
     const std::size_t drag = find_line(lines, "] drag 128 128 188 148");
@@ -412,10 +412,7 @@ TEST_F(FoveaView, OverlaysShowTheOrientationAndCTogglesTheFoveaCrosshair) {
                                   << "key C\n"
                                   << "screenshot " << (tmp / "b.png").string() << "\n"
                                   << "quit\n";
-    const ProcessRun r = run_process("DISPLAY=" + s_xvfb->display() + " LIBGL_ALWAYS_SOFTWARE=1",
-                                     std::string(FOVEA_VIEW_PATH) + " " + server_arg() +
-                                         " --dataset ch2 --fovea 60,150,110 --size 256 --script " +
-                                         (tmp / "script").string());
+    const ProcessRun r = run_view("--dataset ch2 --fovea 60,150,110 --size 256", tmp / "script");
     ASSERT_EQ(r.code, 0) << r.out << r.err;
     const client::Image a = client::read_image(tmp / "a.png");
     const client::Image b = client::read_image(tmp / "b.png");
