@@ -239,6 +239,15 @@ TEST_F(HeadlessClient, FailuresAreOneClearLineAndANonZeroExit) {
                tmp.path().string());
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.err.find("not a voxel of the volume"), std::string::npos) << r.err;
+    r = client(server_arg(*s_server) + " --dataset ch2 --fovea 1,1,1 --view az=10 --out " +
+               tmp.path().string());
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("--view 'az=10': az=DEG and el=DEG are both required"), std::string::npos)
+        << r.err;
+    r = client("replay " + (test_data_dir() / "replay" / "ch2-rate6.fvs").string() +
+               " --view sideways --out " + tmp.path().string());
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("--view 'sideways'"), std::string::npos) << r.err;
 }
 
 TEST_F(HeadlessClient, AWorldFoveaStreamsExactlyAsItsVoxel) {
