@@ -956,7 +956,8 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
     settings.render.size = args.size;
     settings.renderer = parse_renderer(args.renderer);
     settings.tf = args.tf;
-    if (args.size < 0 || args.size > 16384) throw UsageError("--size must be 1..16384");
+    if (args.size < 0 || args.size > 16384)
+        throw UsageError("--size must be 0..16384 (0: one pixel per smallest voxel spacing)");
     const std::uint64_t bps = args.bandwidth.empty() ? 0 : parse_bandwidth_bps(args.bandwidth);
     if (!args.script.empty()) read_script(args.script);  // a bad script fails before connecting
     if (!args.fovea.empty() && !args.fovea_mm.empty())
