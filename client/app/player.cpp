@@ -147,21 +147,9 @@ void Player::write_turntable(std::uint64_t t_us) {
     const int n = m_options.turntable;
     if (n <= 0) return;
     const WorldView start = m_options.render.view;
-    const Vec3& d = start.direction;
-    const Vec3& up = start.up;
-    const Vec3 right{d[1] * up[2] - d[2] * up[1], d[2] * up[0] - d[0] * up[2],
-                     d[0] * up[1] - d[1] * up[0]};
     for (int k = 0; k < n; ++k) {
-        // Turn the eye about the view's up axis, through the volume's centre.
-        const double a = 2 * std::numbers::pi * k / n;
-        WorldView v = view_from_vectors({std::cos(a) * d[0] + std::sin(a) * right[0],
-                                         std::cos(a) * d[1] + std::sin(a) * right[1],
-                                         std::cos(a) * d[2] + std::sin(a) * right[2]},
-                                        up);
-        v.zoom = start.zoom;
-        v.pan_right_mm = start.pan_right_mm;
-        v.pan_up_mm = start.pan_up_mm;
-        m_options.render.view = v;
+        // The eye circles the volume's centre about the view's up axis.
+        m_options.render.view = turned(start, 2 * std::numbers::pi * k / n);
         char name[32];
         std::snprintf(name, sizeof name, "turn_%03d", k);
         write_frame(name, t_us);

@@ -90,6 +90,26 @@ WorldView view_from_vectors(const Vec3& direction, const Vec3& up) {
     return v;
 }
 
+Vec3 WorldView::right() const { return cross(direction, up); }
+
+WorldView turned(const WorldView& v, double a, double b) {
+    const Vec3& d0 = v.direction;
+    const Vec3& u0 = v.up;
+    const Vec3 r0 = v.right();
+    Vec3 d1{}, u1{};
+    for (int k = 0; k < 3; ++k) d1[k] = std::cos(a) * d0[k] + std::sin(a) * r0[k];
+    for (int k = 0; k < 3; ++k) {
+        const double d = d1[k], u = u0[k];
+        d1[k] = std::cos(b) * d - std::sin(b) * u;
+        u1[k] = std::cos(b) * u + std::sin(b) * d;
+    }
+    WorldView out = view_from_vectors(d1, u1);
+    out.zoom = v.zoom;
+    out.pan_right_mm = v.pan_right_mm;
+    out.pan_up_mm = v.pan_up_mm;
+    return out;
+}
+
 WorldView parse_world_view(std::string_view text) {
     // Anatomical names: the eye on that side of the patient, looking in (RAS world).
     if (text == "left") return named("left", {1, 0, 0}, {0, 0, 1});

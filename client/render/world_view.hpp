@@ -54,6 +54,8 @@ struct WorldView {
     /// centre moved by the pan; the image size in pixels does not change.
     double zoom = 1;
     double pan_right_mm = 0, pan_up_mm = 0;  ///< pan of the image centre, world mm
+    /// The image's right: direction × up.
+    common::Vec3 right() const;
     bool operator==(const WorldView&) const = default;
 };
 
@@ -64,6 +66,11 @@ WorldView view_from_angles(double az_deg, double el_deg, double roll_deg = 0);
 /// perpendicular to the direction); its angles are recovered. Throws common::UsageError for
 /// degenerate input.
 WorldView view_from_vectors(const common::Vec3& direction, const common::Vec3& up);
+/// The view turned about the volume centre: first by `about_up_rad` about its up axis (the
+/// direction turns toward right), then by `about_right_rad` about the new right axis (the
+/// direction turns toward −up, up toward the old direction). Zoom and pan stay. The trackball
+/// and the turntable both turn views this way.
+WorldView turned(const WorldView& view, double about_up_rad, double about_right_rad = 0);
 /// Parses `left|right|anterior|posterior|superior|inferior`, `+x|-x|+y|-y|+z|-z` (also `x`,
 /// `y`, `z`) or `az=DEG,el=DEG[,roll=DEG]`; throws common::UsageError naming the text.
 WorldView parse_world_view(std::string_view text);

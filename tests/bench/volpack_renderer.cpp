@@ -9,6 +9,8 @@
 #include <string>
 #include <type_traits>
 
+#include "client/render/world_view.hpp"
+
 namespace fovea::bench {
 namespace {
 
@@ -170,8 +172,7 @@ double VolpackRenderer::render() {
 
 void VolpackRenderer::set_view(const common::Vec3& d, const common::Vec3& up, int width,
                                int height) {
-    const common::Vec3 right{d[1] * up[2] - d[2] * up[1], d[2] * up[0] - d[0] * up[2],
-                             d[0] * up[1] - d[1] * up[0]};
+    const common::Vec3 right = client::view_from_vectors(d, up).right();
     // Eye coordinates: x_eye = right, y_eye = up, z_eye = −d (VolPack's eye looks down −z).
     vpMatrix4 view = {{right[0], right[1], right[2], 0},
                       {up[0], up[1], up[2], 0},

@@ -47,15 +47,11 @@ proto::FoveaSpec voxel_spec(const Position3& v) {
     return {proto::FoveaKind::voxel, {double(v[0]), double(v[1]), double(v[2])}};
 }
 
-// Mouse gestures (issue 10): degrees of turn per pixel dragged, zoom per wheel notch and its
+// Mouse gestures (issue 9): degrees of turn per pixel dragged, zoom per wheel notch and its
 // bounds.
 constexpr double degrees_per_pixel = 0.5;
 constexpr double zoom_per_notch = 1.1;
 constexpr double zoom_min = 0.25, zoom_max = 64;
-
-Vec3 cross(const Vec3& a, const Vec3& b) {
-    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
 
 // A view as the log writes it: the angles for people, then exactly what the camera uses
 // (%.17g, so a reader rebuilds the same Camera).
@@ -74,25 +70,8 @@ std::string view_text(const WorldView& v) {
 // horizontally about the current up axis, vertically about the current right axis — so the
 // near side of the volume follows the mouse. Zoom and pan stay.
 WorldView rotated(const WorldView& v, double dx, double dy) {
-    const double a = dx * degrees_per_pixel * std::numbers::pi / 180;
-    const double b = dy * degrees_per_pixel * std::numbers::pi / 180;
-    const Vec3& d0 = v.direction;
-    const Vec3& u0 = v.up;
-    const Vec3 r0 = cross(d0, u0);
-    // About up: the direction turns towards right.
-    Vec3 d1{}, u1{};
-    for (int k = 0; k < 3; ++k) d1[k] = std::cos(a) * d0[k] + std::sin(a) * r0[k];
-    // About the new right: the direction turns towards −up, up towards the direction.
-    for (int k = 0; k < 3; ++k) {
-        const double d = d1[k], u = u0[k];
-        d1[k] = std::cos(b) * d - std::sin(b) * u;
-        u1[k] = std::cos(b) * u + std::sin(b) * d;
-    }
-    WorldView out = view_from_vectors(d1, u1);
-    out.zoom = v.zoom;
-    out.pan_right_mm = v.pan_right_mm;
-    out.pan_up_mm = v.pan_up_mm;
-    return out;
+    return turned(v, dx * degrees_per_pixel * std::numbers::pi / 180,
+                  dy * degrees_per_pixel * std::numbers::pi / 180);
 }
 
 // The anatomical letter of the world axis most aligned with v (RAS: +x R, −x L, +y A, −y P,
@@ -738,7 +717,7 @@ class App {
             fovea = m_sh.figures.fovea;
         }
         const WorldView& v = m_frame->render.view;
-        const Vec3 right = cross(v.direction, v.up);
+        const Vec3 right = v.right();
         const Placement p = m_window.placement();
         const float x0 = float(p.x), y0 = float(p.y);
         const float x1 = float(p.x + p.scale * p.width), y1 = float(p.y + p.scale * p.height);
