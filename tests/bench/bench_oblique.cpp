@@ -97,8 +97,6 @@ int main(int argc, char** argv) {
         }
     }
     // Keep freed memory for reuse, as bench_render does: frames are timed warm.
-    mallopt(M_MMAP_THRESHOLD, INT_MAX);
-    mallopt(M_TRIM_THRESHOLD, INT_MAX);
     if (images) std::filesystem::create_directories(*images);
     std::FILE* dat = nullptr;
     if (plots) {
@@ -155,6 +153,18 @@ int main(int argc, char** argv) {
         return median(t);
     };
 
+    // The user's number first: the process's first frames, cold (fresh buffers, page faults),
+    // before the allocator is told to keep freed memory for the warm loops below.
+    settings.view = client::parse_world_view("az=30,el=20");
+    auto t_cold = Clock::now();
+    render(client::RendererKind::thick, nullptr);
+    const double cold_oblique_ms = ms_since(t_cold);
+    settings.view = client::parse_world_view("left");
+    t_cold = Clock::now();
+    render(client::RendererKind::thick, nullptr);
+    const double cold_axis_ms = ms_since(t_cold);
+    mallopt(M_MMAP_THRESHOLD, INT_MAX);
+    mallopt(M_TRIM_THRESHOLD, INT_MAX);
     settings.view = client::parse_world_view("left");
     const double axis_ms = time_frames(client::RendererKind::thick, 3 * repetitions);
     // The same view through the column renderer's own entry point, without the world camera:
@@ -180,9 +190,14 @@ int main(int argc, char** argv) {
         "\n## Render time against the viewing angle (%s, %lld×%lld×%lld, r0 = %g, %d px, "
         "median ms; thesis Fig. 2.10 b)\n\n",
         data.c_str(), (long long)n[0], (long long)n[1], (long long)n[2], rate, size);
-    std::printf("Axis view (left, thick rays): %.2f ms through render_view (%.2f ms for "
-                "render_thick_rays alone, the index-axis image). VolPack classify: %.0f ms.\n\n",
-                axis_ms, columns_ms, classify_ms);
+    std::printf(
+        "Axis view (left, thick rays): %.2f ms through render_view (%.2f ms for "
+        "render_thick_rays alone, the index-axis image). VolPack classify: %.0f ms.\n",
+        axis_ms, columns_ms, classify_ms);
+    std::printf(
+        "First frames of the process, cold: oblique (az=30,el=20) %.2f ms, axis (left) "
+        "%.2f ms.\n\n",
+        cold_oblique_ms, cold_axis_ms);
     std::printf(
         "| view | default ms | exact ms | VolPack ms | VolPack / default | default / axis "
         "| rays | visits | splits | warp px | PSNR image dB | PSNR fovea dB |\n");
