@@ -44,18 +44,56 @@ inline void composite(RaySample& s, const TfSample& ts, double sigma, double cho
 // leaves out is below a quarter of one 8-bit step.
 constexpr double adaptive_min_transmittance = 1.0 / 1024;
 
+// What a ray needs of each cell: the transfer-function entry that shades its whole subtree,
+// or `mixed` when the subtree must be walked. A subtree whose leaves are all transparent
+// (σ = 0) adds nothing to any ray, and one whose leaves all use one entry adds exactly what a
+// single super-voxel of its size would (the chords inside sum to the chord through it, and
+// 1 − e^(−σa) + e^(−σa)(1 − e^(−σb)) = 1 − e^(−σ(a+b))), so the walk takes either as one leaf
+// — VolPack skips transparent voxels by run-length coding for the same reason. Uniform
+// subtrees collapse only without emphasis, whose weight belongs to each super-voxel. Derived
+// per frame from the octree and the transfer function in one pass over the cells.
+template <Coefficient C>
+class ShadedCells {
+  public:
+    static constexpr std::uint32_t mixed = std::numeric_limits<std::uint32_t>::max();
+
+    ShadedCells(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
+                bool per_leaf_weights)
+        : m_entry(octree.cell_count()) {
+        // Children come after their parent: downwards, every cell follows its subtree.
+        for (std::size_t c = m_entry.size(); c-- > 0;) {
+            const auto& cell = octree.cell(static_cast<std::uint32_t>(c));
+            if (cell.children == 0) {
+                m_entry[c] = static_cast<std::uint32_t>(tf.index(double(cell.value)));
+                continue;
+            }
+            const std::uint32_t* kids = &m_entry[cell.children];
+            bool same = kids[0] != mixed, transparent = same;
+            for (int k = 0; k < 8 && transparent; ++k) {
+                transparent = kids[k] != mixed && tf.at(kids[k]).sigma == 0;
+            }
+            for (int k = 1; k < 8 && same; ++k) same = kids[k] == kids[0];
+            m_entry[c] = transparent || (same && !per_leaf_weights) ? kids[0] : mixed;
+        }
+    }
+    std::uint32_t entry(std::uint32_t c) const { return m_entry[c]; }
+
+  private:
+    std::vector<std::uint32_t> m_entry;
+};
+
 // Parametric octree traversal (after Revelles, Ureña and Lastra 2000): a ray enters each node
 // it crosses once and meets the node's children in order; a child's slab parameters are its
 // parent's, halved — no point location per step, no floor. Axes where the ray runs backwards
 // are mirrored (children visited as index ^ flip), so every slab is entered at its t0 and left
-// at its t1. `shade(cell, origin, side, chord_mm)` gets every leaf with a chord inside
-// [lo, hi] and returns false to stop.
+// at its t1. `shade(entry, origin, side, chord_mm)` gets every leaf (or collapsed subtree,
+// see ShadedCells) with a chord inside [lo, hi] and returns false to stop.
 template <Coefficient C, class Shade>
 class ParametricWalk {
   public:
-    ParametricWalk(const SuperVoxelOctree<C>& octree, const Vec3& g0, const Vec3& e, double lo,
-                   double hi, Shade& shade)
-        : m_octree(octree), m_g0(g0), m_e(e), m_lo(lo), m_hi(hi), m_shade(shade) {
+    ParametricWalk(const SuperVoxelOctree<C>& octree, const ShadedCells<C>& shaded, const Vec3& g0,
+                   const Vec3& e, double lo, double hi, Shade& shade)
+        : m_octree(octree), m_shaded(shaded), m_g0(g0), m_e(e), m_lo(lo), m_hi(hi), m_shade(shade) {
         for (int k = 0; k < 3; ++k) {
             m_inv[k] = e[k] != 0 ? 1 / e[k] : 0;
             m_flip[k] = e[k] < 0 ? 1 : 0;
@@ -88,10 +126,11 @@ class ParametricWalk {
         const double t_in = std::max({t0[0], t0[1], t0[2]});
         const double t_out = std::min({t1[0], t1[1], t1[2]});
         if (t_out <= m_lo || t_in >= m_hi || t_out <= t_in) return true;
-        const auto& cell = m_octree.cell(c);
-        if (cell.children == 0) {
-            return m_shade(c, origin, side, std::min(t_out, m_hi) - std::max(t_in, m_lo));
+        const std::uint32_t entry = m_shaded.entry(c);
+        if (entry != ShadedCells<C>::mixed) {
+            return m_shade(entry, origin, side, std::min(t_out, m_hi) - std::max(t_in, m_lo));
         }
+        const std::uint32_t children = m_octree.cell(c).children;
         const std::int64_t h = side / 2;
         double tm[3];
         for (int k = 0; k < 3; ++k) {
@@ -115,7 +154,7 @@ class ParametricWalk {
                 child |= actual << k;
                 o[k] += actual * h;
             }
-            if (!node(cell.children + std::uint32_t(child), o, h, c0, c1)) return false;
+            if (!node(children + std::uint32_t(child), o, h, c0, c1)) return false;
             // Leave the child through its nearest exit plane: into the upper half of that axis,
             // or out of this node when the child already was the upper half.
             int exit_axis = 0;
@@ -127,6 +166,7 @@ class ParametricWalk {
     }
 
     const SuperVoxelOctree<C>& m_octree;
+    const ShadedCells<C>& m_shaded;
     Vec3 m_g0, m_e, m_inv{};
     int m_flip[3]{};
     double m_lo, m_hi;
@@ -137,9 +177,9 @@ class ParametricWalk {
 // DDA over their grid, the leaves inside each by the parametric walk. `min_transmittance` > 0
 // ends the ray once less light than that gets through (the adaptive path); 0 is exact.
 template <Coefficient C>
-RaySample trace_leaf_ray(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
-                         const EmphasisField& field, const Camera& camera, double x, double y,
-                         double min_transmittance = 0) {
+RaySample trace_leaf_ray(const SuperVoxelOctree<C>& octree, const ShadedCells<C>& shaded,
+                         const BakedTransferFunction& tf, const EmphasisField& field,
+                         const Camera& camera, double x, double y, double min_transmittance = 0) {
     RaySample s;
     const Vec3 g0 = camera.ray_origin(x, y);
     const Vec3& e = camera.ray_direction();
@@ -147,15 +187,15 @@ RaySample trace_leaf_ray(const SuperVoxelOctree<C>& octree, const BakedTransferF
     const Dims3& dims = layout.dims();
     double t0 = 0, t1 = 0;
     if (!clip_ray_to_box(g0, e, camera.depth_mm(), dims, t0, t1)) return s;
-    auto shade = [&](std::uint32_t cell, const Position3& origin, std::int64_t side,
+    auto shade = [&](std::uint32_t entry, const Position3& origin, std::int64_t side,
                      double chord_mm) {
-        const TfSample& ts = tf.lookup(double(octree.cell(cell).value));
-        composite(s, ts, ts.sigma * field.weight(origin, side), chord_mm);
+        const TfSample& ts = tf.at(entry);
+        if (ts.sigma != 0) composite(s, ts, ts.sigma * field.weight(origin, side), chord_mm);
         s.finest = std::min(s.finest, side);
         ++s.steps;
         return s.t >= min_transmittance;
     };
-    ParametricWalk<C, decltype(shade)> leaves(octree, g0, e, t0, t1, shade);
+    ParametricWalk<C, decltype(shade)> leaves(octree, shaded, g0, e, t0, t1, shade);
     const int L = layout.levels();
     const std::int64_t side0 = layout.block_side(0);
     const Dims3 n0 = layout.approximation_dims();
@@ -193,26 +233,31 @@ Pixel to_pixel(const RaySample& s, const RenderSettings& settings) {
     return p;
 }
 
-// The image from per-pixel results, with the post filter in image space: the half-width
-// follows the projected side of the finest super-voxel behind each pixel.
+// The post filter in image space: the half-width follows the projected side of the finest
+// super-voxel behind each pixel (`finest`, per pixel; Pixel::missed for none).
+void post_filter(Image& image, const std::vector<std::int32_t>& finest, const Camera& camera) {
+    const double px_per_voxel =
+        voxel_mm(camera) / std::min(camera.pixel_mm_x(), camera.pixel_mm_y());
+    std::vector<std::int32_t> half(finest.size());
+    for (std::size_t i = 0; i < finest.size(); ++i) {
+        half[i] = static_cast<std::int32_t>(
+            finest[i] == Pixel::missed
+                ? 0.0
+                : std::min(1e6, std::floor(0.5 * double(finest[i]) * px_per_voxel)));
+    }
+    variable_box_blur(image.rgb, image.width, image.height, half);
+}
+
+// The image from per-pixel results, post-filtered when asked.
 Image finish_pixels(const std::vector<Pixel>& pixels, const Camera& camera,
                     const RenderSettings& settings) {
     Image image(camera.width(), camera.height());
+    std::vector<std::int32_t> finest(settings.post_filter ? pixels.size() : 0);
     for (std::size_t i = 0; i < pixels.size(); ++i) {
         for (int c = 0; c < 3; ++c) image.rgb[3 * i + c] = pixels[i].rgb[c];
+        if (!finest.empty()) finest[i] = pixels[i].finest;
     }
-    if (settings.post_filter) {
-        const double px_per_voxel =
-            voxel_mm(camera) / std::min(camera.pixel_mm_x(), camera.pixel_mm_y());
-        std::vector<std::int32_t> half(pixels.size());
-        for (std::size_t i = 0; i < pixels.size(); ++i) {
-            half[i] = static_cast<std::int32_t>(
-                pixels[i].finest == Pixel::missed
-                    ? 0.0
-                    : std::min(1e6, std::floor(0.5 * double(pixels[i].finest) * px_per_voxel)));
-        }
-        variable_box_blur(image.rgb, image.width, image.height, half);
-    }
+    if (settings.post_filter) post_filter(image, finest, camera);
     return image;
 }
 
@@ -256,6 +301,7 @@ Image render_exact(const SuperVoxelOctree<C>& octree, const BakedTransferFunctio
                    RenderStats* stats) {
     const auto t0 = std::chrono::steady_clock::now();
     const EmphasisField field = emphasis_field(settings, camera, fovea);
+    const ShadedCells<C> shaded(octree, tf, settings.emphasis.any());
     const int W = camera.width(), H = camera.height();
     std::vector<Pixel> pixels(static_cast<std::size_t>(W) * H);
     std::atomic<std::uint64_t> visits{0};
@@ -270,7 +316,7 @@ Image render_exact(const SuperVoxelOctree<C>& octree, const BakedTransferFunctio
             for (int r = next_row++; r < H; r = next_row++) {
                 for (int c = 0; c < W; ++c) {
                     const RaySample s =
-                        trace_leaf_ray(octree, tf, field, camera, c + 0.5 + pixel_tie_nudge,
+                        trace_leaf_ray(octree, shaded, tf, field, camera, c + 0.5 + pixel_tie_nudge,
                                        r + 0.5 + pixel_tie_nudge);
                     pixels[static_cast<std::size_t>(r) * W + c] = to_pixel(s, settings);
                     local += s.steps;
@@ -284,21 +330,28 @@ Image render_exact(const SuperVoxelOctree<C>& octree, const BakedTransferFunctio
 
 namespace {
 
-// The traced rays of one frame, shared by the tiles: a ray on an edge between two tiles is
-// traced once, by whichever tile needs it first (the other waits for it if it is in flight).
-class TracedRays {
+// The rays on the tiles' edges, shared by neighbouring tiles: such a ray is traced once, by
+// whichever tile needs it first (the other waits for it if it is in flight). Only the lattice
+// lines x ≡ 0 or y ≡ 0 (mod w0) are kept; a tile's inner points are its own.
+class EdgeRays {
   public:
-    TracedRays(int columns, int rows)
-        : m_columns(columns),
-          m_points(static_cast<std::size_t>(columns) * rows),
-          m_state(new std::atomic<std::uint8_t>[m_points.size()]) {
-        for (std::size_t i = 0; i < m_points.size(); ++i) m_state[i].store(0);
-    }
-    // The ray at lattice point (x, y), tracing it with `trace()` when nobody has yet; true in
+    EdgeRays(int columns, int rows, int w0)
+        : m_rows(rows),
+          m_columns(columns),
+          m_w0(w0),
+          m_vertical(static_cast<std::size_t>((columns - 1) / w0 + 1) * rows),
+          m_points(m_vertical + static_cast<std::size_t>((rows - 1) / w0 + 1) * columns),
+          m_state(new std::atomic<std::uint8_t>[m_points.size()]()) {}
+
+    static bool on_edge(int x, int y, int w0) { return x % w0 == 0 || y % w0 == 0; }
+
+    // The ray at edge point (x, y), tracing it with `trace()` when nobody has yet; true in
     // `traced_here` when this call traced it.
     template <class Trace>
     const Pixel& get(int x, int y, Trace&& trace, bool& traced_here) {
-        const std::size_t i = static_cast<std::size_t>(y) * m_columns + x;
+        const std::size_t i = x % m_w0 == 0
+                                  ? static_cast<std::size_t>(x / m_w0) * m_rows + y
+                                  : m_vertical + static_cast<std::size_t>(y / m_w0) * m_columns + x;
         traced_here = false;
         std::uint8_t state = m_state[i].load(std::memory_order_acquire);
         if (state == done) return m_points[i];
@@ -315,7 +368,8 @@ class TracedRays {
 
   private:
     static constexpr std::uint8_t none = 0, busy = 1, done = 2;
-    int m_columns;
+    int m_rows, m_columns, m_w0;
+    std::size_t m_vertical;  // points on the vertical lines, stored first
     std::vector<Pixel> m_points;
     std::unique_ptr<std::atomic<std::uint8_t>[]> m_state;
 };
@@ -386,12 +440,14 @@ class Outline {
 template <Coefficient C>
 class TileRefiner {
   public:
-    TileRefiner(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
-                const EmphasisField& field, const Camera& camera, const RenderSettings& settings,
-                int w0, double px_per_voxel, TracedRays& traced, const Outline& outline)
+    TileRefiner(const SuperVoxelOctree<C>& octree, const ShadedCells<C>& shaded,
+                const BakedTransferFunction& tf, const EmphasisField& field, const Camera& camera,
+                const RenderSettings& settings, int w0, double px_per_voxel, EdgeRays& traced,
+                const Outline& outline)
         : m_traced(traced),
           m_outline(outline),
           m_octree(octree),
+          m_shaded(shaded),
           m_tf(tf),
           m_field(field),
           m_camera(camera),
@@ -402,8 +458,9 @@ class TileRefiner {
           m_points(static_cast<std::size_t>(w0 + 1) * (w0 + 1)),
           m_state(m_points.size()) {}
 
-    // Fills the tile whose top-left lattice point is pixel (x0, y0).
-    void fill(int x0, int y0, std::vector<Pixel>& out) {
+    // Fills the tile whose top-left lattice point is pixel (x0, y0): its colours into `image`,
+    // and the finest super-voxel side behind each pixel into `finest` unless that is empty.
+    void fill(int x0, int y0, Image& image, std::vector<std::int32_t>& finest) {
         std::fill(m_state.begin(), m_state.end(), State::none);
         m_x0 = x0;
         m_y0 = y0;
@@ -416,7 +473,10 @@ class TileRefiner {
         const int W = m_camera.width(), H = m_camera.height();
         for (int j = 0; j < m_w0 && y0 + j < H; ++j) {
             for (int i = 0; i < m_w0 && x0 + i < W; ++i) {
-                out[static_cast<std::size_t>(y0 + j) * W + (x0 + i)] = point(i, j);
+                const Pixel& p = point(i, j);
+                const std::size_t at = static_cast<std::size_t>(y0 + j) * W + (x0 + i);
+                for (int c = 0; c < 3; ++c) image.rgb[3 * at + c] = p.rgb[c];
+                if (!finest.empty()) finest[at] = p.finest;
                 if (state(i, j) == State::interpolated) ++warp_pixels;
             }
         }
@@ -436,19 +496,20 @@ class TileRefiner {
     }
     void trace(int i, int j) {
         if (state(i, j) == State::traced) return;
+        const auto trace_here = [&] {
+            const RaySample s = trace_leaf_ray(
+                m_octree, m_shaded, m_tf, m_field, m_camera, m_x0 + i + 0.5 + pixel_tie_nudge,
+                m_y0 + j + 0.5 + pixel_tie_nudge, adaptive_min_transmittance);
+            visits += s.steps;
+            ++rays;
+            return to_pixel(s, m_settings);
+        };
+        if (!EdgeRays::on_edge(i, j, m_w0)) {
+            set(i, j, trace_here(), State::traced);
+            return;
+        }
         bool traced_here = false;
-        const Pixel& p = m_traced.get(
-            m_x0 + i, m_y0 + j,
-            [&] {
-                const RaySample s = trace_leaf_ray(
-                    m_octree, m_tf, m_field, m_camera, m_x0 + i + 0.5 + pixel_tie_nudge,
-                    m_y0 + j + 0.5 + pixel_tie_nudge, adaptive_min_transmittance);
-                visits += s.steps;
-                return to_pixel(s, m_settings);
-            },
-            traced_here);
-        if (traced_here) ++rays;
-        set(i, j, p, State::traced);
+        set(i, j, m_traced.get(m_x0 + i, m_y0 + j, trace_here, traced_here), State::traced);
     }
 
     // Foveated accuracy: tiles that reach into the disc round the fovea's projection get an
@@ -527,9 +588,10 @@ class TileRefiner {
         refine(i0 + h, j0 + h, h);
     }
 
-    TracedRays& m_traced;
+    EdgeRays& m_traced;
     const Outline& m_outline;
     const SuperVoxelOctree<C>& m_octree;
+    const ShadedCells<C>& m_shaded;
     const BakedTransferFunction& m_tf;
     const EmphasisField& m_field;
     const Camera& m_camera;
@@ -559,9 +621,11 @@ Image render_adaptive(const SuperVoxelOctree<C>& octree, const BakedTransferFunc
     while (w0 * 2 <= std::min(64.0, side0_px)) w0 *= 2;
     const int tiles_x = (W + w0 - 1) / w0;
     const int tiles_y = (H + w0 - 1) / w0;
-    TracedRays traced(tiles_x * w0 + 1, tiles_y * w0 + 1);
+    EdgeRays traced(tiles_x * w0 + 1, tiles_y * w0 + 1, w0);
     const Outline outline(camera, octree.header().layout.dims());
-    std::vector<Pixel> pixels(static_cast<std::size_t>(W) * H);
+    const ShadedCells<C> shaded(octree, tf, settings.emphasis.any());
+    Image image(W, H);
+    std::vector<std::int32_t> finest(settings.post_filter ? static_cast<std::size_t>(W) * H : 0);
     std::atomic<std::uint64_t> visits{0}, rays{0}, splits{0}, warp{0};
     // Tiles own disjoint pixels, so they run in parallel without sharing writes; the rays on
     // their shared edges are traced once through `traced`. The work is all round the fovea's
@@ -574,10 +638,10 @@ Image render_adaptive(const SuperVoxelOctree<C>& octree, const BakedTransferFunc
     parallel_for(
         0, workers,
         [&](std::int64_t, std::int64_t) {
-            TileRefiner<C> refiner(octree, tf, field, camera, settings, w0, px_per_voxel, traced,
-                                   outline);
+            TileRefiner<C> refiner(octree, shaded, tf, field, camera, settings, w0, px_per_voxel,
+                                   traced, outline);
             for (int t = next_tile++; t < tiles; t = next_tile++) {
-                refiner.fill((t % tiles_x) * w0, (t / tiles_x) * w0, pixels);
+                refiner.fill((t % tiles_x) * w0, (t / tiles_x) * w0, image, finest);
             }
             visits += refiner.visits;
             rays += refiner.rays;
@@ -585,7 +649,7 @@ Image render_adaptive(const SuperVoxelOctree<C>& octree, const BakedTransferFunc
             warp += refiner.warp_pixels;
         },
         workers);
-    Image image = finish_pixels(pixels, camera, settings);
+    if (settings.post_filter) post_filter(image, finest, camera);
     if (stats) {
         *stats = {};
         stats->visits = visits;

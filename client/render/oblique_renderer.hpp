@@ -4,8 +4,10 @@
 //   exact     one ray per pixel through the octree leaves — a DDA over the level-0 cells and,
 //             inside each, a parametric octree walk (each node entered once, its children in
 //             the order the ray meets them) — each chord cut exactly at the leaf's faces, so
-//             emission–absorption is exact for the piecewise-constant volume. The ground truth
-//             for every direction.
+//             emission–absorption is exact for the piecewise-constant volume. A subtree whose
+//             leaves are all transparent, or all shaded by one transfer-function entry, is
+//             walked as one leaf (the same picture: chords add up). The ground truth for every
+//             direction.
 //   adaptive  the default for oblique views. The exact ray is traced on a lattice of image
 //             points whose spacing follows the super-voxels the rays meet: a tile of w×w pixels
 //             is filled by bilinear interpolation of its four traced corners when w is at most

@@ -94,12 +94,15 @@ class BakedTransferFunction {
     BakedTransferFunction(const TransferFunction& tf, double value_min, double value_max,
                           bool integer_values, int float_bins = 4096);
     /// The sample for a data value (clamped into the table's range).
-    const TfSample& lookup(double value) const {
+    const TfSample& lookup(double value) const { return m_table[index(value)]; }
+    /// The table entry a data value uses: equal entries shade alike.
+    std::size_t index(double value) const {
         double i = (value - m_min) * m_scale + 0.5;
         if (!(i >= 0)) i = 0;                    // also catches NaN
         if (i > m_last_index) i = m_last_index;  // before the cast: +inf or huge values
-        return m_table[static_cast<std::size_t>(i)];
+        return static_cast<std::size_t>(i);
     }
+    const TfSample& at(std::size_t index) const { return m_table[index]; }
     std::size_t size() const { return m_table.size(); }
 
   private:

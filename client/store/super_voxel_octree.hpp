@@ -120,6 +120,9 @@ class SuperVoxelOctree {
     };
 
     const Cell& cell(std::uint32_t index) const { return m_cells[index]; }
+    /// Cells in all: children always come after their parent, so walking the indices
+    /// downwards meets every cell after all of its descendants.
+    std::size_t cell_count() const { return m_cells.size(); }
     const common::WaveletHeader& header() const { return m_header; }
     std::size_t node_count() const { return m_nodes; }
     /// Leaves: level-0 cells plus 7 per node.

@@ -99,6 +99,53 @@ TEST(ExactRenderer, VisitsFewerLeavesThanTheStraightforwardMethodVisitsVoxels) {
     EXPECT_LT(exact.visits * 3, straight.visits);
 }
 
+// A subtree that is all transparent, or all one transfer-function entry, is walked as one
+// leaf: on a volume that is constant on every level-0 block, the complete stream costs what
+// the approximation alone does, and pictures stay equal to the straightforward method's.
+TEST(ExactRenderer, WalksUniformAndTransparentSubtreesAsOneLeaf) {
+    Volume v({32, 32, 32}, common::ScalarType::u8);
+    const auto wv0 = common::WaveletVolume<std::int32_t>::forward(v);
+    const std::int64_t b = wv0.layout().block_side(0);
+    ASSERT_LE(2 * b, 32);
+    for (std::int64_t z = b; z < 2 * b; ++z)
+        for (std::int64_t y = b; y < 2 * b; ++y)
+            for (std::int64_t x = 0; x < 2 * b; ++x)
+                v.samples<std::uint8_t>()[v.index(x, y, z)] = 180;
+    const auto wv = common::WaveletVolume<std::int32_t>::forward(v);
+    const auto tf = test::baked_preset(v);
+    ASSERT_EQ(tf.lookup(0).sigma, 0);
+    ASSERT_GT(tf.lookup(180).sigma, 0);
+    const common::Position3 fovea{b, b, b};
+    const auto gamma = common::fovea_from_voxel(fovea);
+    test::Held<std::int32_t> coarse;
+    coarse.header = wv.header();
+    coarse.approximation.assign(wv.approximation().begin(), wv.approximation().end());
+    coarse.octree = SuperVoxelOctree<std::int32_t>(coarse.header, coarse.approximation);
+    const auto full = test::hold_rate_set(wv, fovea, INFINITY);
+    ASSERT_EQ(coarse.octree.node_count(), 0u);
+    ASSERT_GT(full.octree.node_count(), 100u);
+    RenderSettings s;
+    s.view = parse_world_view("az=30,el=20");
+    s.size = 48;
+    RenderStats at_coarse, at_full, straight;
+    const Image a = render_held(coarse, tf, s, RendererKind::exact, gamma, &at_coarse);
+    const Image f = render_held(full, tf, s, RendererKind::exact, gamma, &at_full);
+    render_held(full, tf, s, RendererKind::straightforward, gamma, &straight);
+    EXPECT_EQ(at_full.visits, at_coarse.visits);
+    EXPECT_LT(at_full.visits, straight.visits);
+    double worst = 0;
+    for (std::size_t i = 0; i < a.rgb.size(); ++i)
+        worst = std::max(worst, double(std::abs(a.rgb[i] - f.rgb[i])));
+    EXPECT_LE(worst, 1e-12);
+    EXPECT_GT(test::max_value(f), 0.05);
+    // Emphasis weighs each super-voxel on its own: the opaque block's leaves are walked one by
+    // one, the transparent ones still as one.
+    s.emphasis = parse_emphasis("gain=4,radius=8");
+    RenderStats emphasised;
+    render_held(full, tf, s, RendererKind::exact, gamma, &emphasised);
+    EXPECT_GT(emphasised.visits, at_full.visits);
+}
+
 void expect_adaptive_meets_the_floors(const Volume& v, const common::Position3& fovea, int size,
                                       const std::vector<double>& rates, const std::string& what) {
     const auto wv = common::WaveletVolume<std::int32_t>::forward(v);
