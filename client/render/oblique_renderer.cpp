@@ -196,22 +196,39 @@ RaySample trace_leaf_ray(const SuperVoxelOctree<C>& octree, const ShadedCells<C>
         return s.t >= min_transmittance;
     };
     ParametricWalk<C, decltype(shade)> leaves(octree, shaded, g0, e, t0, t1, shade);
-    const int L = layout.levels();
+    // The level-0 cells in ray order (Amanatides and Woo): step across whichever face comes
+    // next; each cell's chord is the walk's own business, so a cell met only at an edge just
+    // adds nothing.
     const std::int64_t side0 = layout.block_side(0);
     const Dims3 n0 = layout.approximation_dims();
-    bool go_on = true;
-    walk_cells(
-        g0, e, t0, t1, dims,
-        [&](const Position3& p) {
-            return std::pair<Position3, std::int64_t>{
-                {(p[0] >> L) << L, (p[1] >> L) << L, (p[2] >> L) << L}, side0};
-        },
-        [&](const Position3& origin, std::int64_t, double) {
-            const auto c = static_cast<std::uint32_t>(
-                (origin[0] >> L) + n0[0] * ((origin[1] >> L) + n0[1] * (origin[2] >> L)));
-            go_on = leaves.walk(c, origin, side0);
-            return go_on;
-        });
+    std::int64_t cell[3], last[3];
+    double inv[3];
+    for (int k = 0; k < 3; ++k) {
+        last[k] = (dims[k] - 1) / side0;
+        const double at = (g0[k] + t0 * e[k]) / double(side0);
+        // On a face, a ray going down belongs to the cell below it.
+        const auto i = static_cast<std::int64_t>(e[k] >= 0 ? std::floor(at) : std::ceil(at) - 1);
+        cell[k] = std::clamp<std::int64_t>(i, 0, last[k]);
+        inv[k] = e[k] != 0 ? 1 / e[k] : 0;
+    }
+    while (true) {
+        const auto c = static_cast<std::uint32_t>(cell[0] + n0[0] * (cell[1] + n0[1] * cell[2]));
+        if (!leaves.walk(c, {cell[0] * side0, cell[1] * side0, cell[2] * side0}, side0)) break;
+        int axis = -1;
+        double t_next = t1;
+        for (int k = 0; k < 3; ++k) {
+            if (e[k] == 0) continue;
+            const double face = double((cell[k] + (e[k] > 0 ? 1 : 0)) * side0);
+            const double tk = (face - g0[k]) * inv[k];
+            if (tk < t_next) {
+                t_next = tk;
+                axis = k;
+            }
+        }
+        if (axis < 0) break;
+        cell[axis] += e[axis] > 0 ? 1 : -1;
+        if (cell[axis] < 0 || cell[axis] > last[axis]) break;
+    }
     return s;
 }
 
