@@ -187,10 +187,14 @@ RaySample trace_leaf_ray(const SuperVoxelOctree<C>& octree, const ShadedCells<C>
     const Dims3& dims = layout.dims();
     double t0 = 0, t1 = 0;
     if (!clip_ray_to_box(g0, e, camera.depth_mm(), dims, t0, t1)) return s;
+    const bool weighted = field.emphasis.any();
     auto shade = [&](std::uint32_t entry, const Position3& origin, std::int64_t side,
                      double chord_mm) {
         const TfSample& ts = tf.at(entry);
-        if (ts.sigma != 0) composite(s, ts, ts.sigma * field.weight(origin, side), chord_mm);
+        if (ts.sigma != 0) {
+            composite(s, ts, weighted ? ts.sigma * field.weight(origin, side) : ts.sigma,
+                      chord_mm);
+        }
         s.finest = std::min(s.finest, side);
         ++s.steps;
         return s.t >= min_transmittance;
