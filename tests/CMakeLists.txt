@@ -15,6 +15,11 @@ target_compile_definitions(fovea_test_support PUBLIC
 # fovea_add_test(NAME SOURCE LABELS... [LIBS ...])
 function(fovea_add_test name source)
   cmake_parse_arguments(ARG "" "" "LABELS;LIBS" ${ARGN})
+  # `unit` must pass on a fresh clone: a test that reads the fetched data is integration.
+  file(READ ${source} text)
+  if("unit" IN_LIST ARG_LABELS AND text MATCHES "require_dataset|datasets_dir")
+    message(FATAL_ERROR "${name} reads the fetched data sets, so it is labelled integration, not unit")
+  endif()
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE fovea_test_support GTest::gtest_main ${ARG_LIBS})
   # One label a binary: gtest_discover_tests flattens a list given in PROPERTIES.
@@ -42,9 +47,9 @@ fovea_add_test(test_wire          proto/test_wire.cpp           LABELS unit LIBS
 fovea_add_test(test_node_codec    proto/test_node_codec.cpp     LABELS unit LIBS fovea::proto)
 fovea_add_test(test_recording     proto/test_recording.cpp      LABELS unit LIBS fovea::proto)
 
-fovea_add_test(test_catalog       server/test_catalog.cpp       LABELS unit LIBS fovea::server)
+fovea_add_test(test_catalog       server/test_catalog.cpp       LABELS integration LIBS fovea::server)
 fovea_add_test(test_served_volume server/test_served_volume.cpp LABELS unit LIBS fovea::server)
-fovea_add_test(test_served_map    server/test_served_map.cpp    LABELS unit LIBS fovea::server)
+fovea_add_test(test_served_map    server/test_served_map.cpp    LABELS integration LIBS fovea::server)
 fovea_add_test(test_bandwidth     common/test_bandwidth.cpp     LABELS unit)
 
 fovea_add_test(test_thick_rays    client/test_thick_rays.cpp    LABELS unit LIBS fovea::client)
@@ -63,9 +68,9 @@ fovea_add_test(test_transfer_function client/test_transfer_function.cpp LABELS u
 fovea_add_test(test_image_io      client/test_image_io.cpp      LABELS unit
                LIBS fovea::client OpenImageIO::OpenImageIO)
 
-fovea_add_test(test_map_data      common/test_map_data.cpp      LABELS unit)
+fovea_add_test(test_map_data      common/test_map_data.cpp      LABELS integration)
 fovea_add_test(test_azimuthal     common/test_azimuthal.cpp     LABELS unit LIBS ${GEOGRAPHICLIB_LIBRARY})
-fovea_add_test(test_tile_pyramid  common/test_tile_pyramid.cpp  LABELS unit)
+fovea_add_test(test_tile_pyramid  common/test_tile_pyramid.cpp  LABELS integration)
 fovea_add_test(test_map_codec     proto/test_map_codec.cpp      LABELS unit LIBS fovea::proto)
 fovea_add_test(test_fisheye       client/test_fisheye.cpp       LABELS unit LIBS fovea::client)
 fovea_add_test(test_line_smoothing client/test_line_smoothing.cpp LABELS unit

@@ -694,11 +694,11 @@ Image render_straightforward_world(const WaveletHeader& header, std::span<const 
     const Dims3& d = header.layout.dims();
     const EmphasisField field = emphasis_field(settings, camera, fovea);
     // The emphasis weight belongs to a super-voxel: paint each leaf's weight into its voxels.
-    std::vector<float> weight;
+    std::vector<double> weight;  // double: the reference keeps the renderers' precision
     if (settings.emphasis.any()) {
-        weight.assign(static_cast<std::size_t>(full.voxel_count()), 1.f);
+        weight.assign(static_cast<std::size_t>(full.voxel_count()), 1.0);
         octree.for_each_leaf([&](int, const Position3& o, std::int64_t s, C) {
-            const auto w = static_cast<float>(field.weight(o, s));
+            const double w = field.weight(o, s);
             for (std::int64_t z = o[2]; z < std::min(o[2] + s, d[2]); ++z)
                 for (std::int64_t y = o[1]; y < std::min(o[1] + s, d[1]); ++y)
                     for (std::int64_t x = o[0]; x < std::min(o[0] + s, d[0]); ++x)
@@ -730,7 +730,7 @@ Image render_straightforward_world(const WaveletHeader& header, std::span<const 
                                 },
                                 [&](const Position3&, std::int64_t, double chord_mm) {
                                     const TfSample& ts = tf.lookup(double(samples[i]));
-                                    const double w = weight.empty() ? 1.0 : double(weight[i]);
+                                    const double w = weight.empty() ? 1.0 : weight[i];
                                     composite(s, ts, ts.sigma * w, chord_mm);
                                     ++s.steps;
                                 });

@@ -47,13 +47,14 @@ ColumnImage trace_straightforward(const WaveletHeader& header, std::span<const C
     const Volume full = reconstruct_volume<C>(header, approximation, nodes, settings.threads);
     const ViewFrame f = view_frame(settings.index_view);
     const Dims3& d = header.layout.dims();
-    // The emphasis weight belongs to a super-voxel: paint each leaf's weight into its voxels.
-    std::vector<float> weight;
+    // The emphasis weight belongs to a super-voxel: paint each leaf's weight into its voxels,
+    // in double, so the reference keeps the renderers' precision (8 bytes a voxel, only with
+    // emphasis on).
+    std::vector<double> weight;
     if (settings.emphasis.any()) {
-        weight.assign(static_cast<std::size_t>(full.voxel_count()), 1.f);
+        weight.assign(static_cast<std::size_t>(full.voxel_count()), 1.0);
         octree.for_each_leaf([&](int, const Position3& o, std::int64_t s, C) {
-            const auto w = static_cast<float>(
-                emphasis_weight(settings.emphasis, f, header.spacing, fovea, o, s));
+            const double w = emphasis_weight(settings.emphasis, f, header.spacing, fovea, o, s);
             for (std::int64_t z = o[2]; z < std::min(o[2] + s, d[2]); ++z)
                 for (std::int64_t y = o[1]; y < std::min(o[1] + s, d[1]); ++y)
                     for (std::int64_t x = o[0]; x < std::min(o[0] + s, d[0]); ++x)
@@ -75,7 +76,7 @@ ColumnImage trace_straightforward(const WaveletHeader& header, std::span<const C
                                 static_cast<std::size_t>(full.index(p[0], p[1], p[2]));
                             const TfSample& s = tf.lookup(double(samples[i]));
                             const double sigma =
-                                s.sigma * (weight.empty() ? 1.0 : double(weight[i]));
+                                s.sigma * (weight.empty() ? 1.0 : weight[i]);
                             composite(c, s, sigma, step);
                         }
                         out.near[out.index(r, u)] = c;

@@ -54,7 +54,7 @@ TEST(CoefficientStore, TakesItsSpacingFromTheAffineSoOnAndOffAxisViewsAgree) {
                                            RendererKind::exact, gamma);
         ASSERT_EQ(thick.rgb.size(), exact.rgb.size());
         for (std::size_t i = 0; i < thick.rgb.size(); ++i) {
-            EXPECT_NEAR(thick.rgb[i], exact.rgb[i], 1e-6) << i;
+            EXPECT_NEAR(thick.rgb[i], exact.rgb[i], 2.5e-7) << i;
         }
     });
 }

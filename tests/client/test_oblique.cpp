@@ -77,7 +77,7 @@ TEST(ExactRenderer, EqualsTheStraightforwardMethodAtManyAnglesAndRates) {
                 for (std::size_t i = 0; i < exact.rgb.size(); ++i) {
                     worst = std::max(worst, double(std::abs(exact.rgb[i] - straight.rgb[i])));
                 }
-                EXPECT_LE(worst, 1e-6) << view << " rate " << rate << " emphasis " << emphasis;
+                EXPECT_LE(worst, 2.5e-7) << view << " rate " << rate << " emphasis " << emphasis;
                 EXPECT_GT(test::max_value(exact), 0.05) << view << ": blank";
             }
         }

@@ -38,7 +38,7 @@ TEST(WorldViewRealData, Ch2AndItsFlippedStorageTwinGiveTheSamePictures) {
             for (std::size_t i = 0; i < a.rgb.size(); ++i) {
                 worst = std::max(worst, double(std::abs(a.rgb[i] - b.rgb[i])));
             }
-            EXPECT_LE(worst, 1e-6) << view << " " << to_string(kind);
+            EXPECT_LE(worst, 2.5e-7) << view << " " << to_string(kind);
             EXPECT_GT(test::max_value(a), 0.1) << view << ": blank";
         }
     }

@@ -46,8 +46,8 @@ void expect_thick_equals_references(const Volume& v, const Position3& fovea,
             const auto leaves = trace_leaves(held.octree, tf, settings, gamma);
             const std::string where =
                 what + " rate " + std::to_string(rate) + " view " + to_string(view);
-            EXPECT_LE(max_column_error(thick, straight), 1e-4) << where;
-            EXPECT_LE(max_column_error(leaves, straight), 1e-4) << where;
+            EXPECT_LE(max_column_error(thick, straight), 1e-12) << where;
+            EXPECT_LE(max_column_error(leaves, straight), 1e-12) << where;
             EXPECT_GT(test::max_column_value(straight), 0.05) << where << ": blank image";
         }
     }
@@ -97,7 +97,7 @@ TEST(ThickRays, EqualTheStraightforwardMethodOnFloatData) {
             const auto thick = trace_thick_rays(held.octree, tf, settings, gamma);
             const auto straight = trace_straightforward<float>(
                 held.header, held.approximation, held.nodes, held.octree, tf, settings, gamma);
-            EXPECT_LE(max_column_error(thick, straight), 1e-4) << rate << " " << to_string(view);
+            EXPECT_LE(max_column_error(thick, straight), 1e-12) << rate << " " << to_string(view);
         }
     }
 }
@@ -169,7 +169,7 @@ TEST(ThickRays, AfterAFoveaMoveTheRenderStillMatches) {
         const auto thick = trace_thick_rays(held.octree, tf, settings, gamma, &stats);
         const auto straight = trace_straightforward<std::int32_t>(
             held.header, held.approximation, held.nodes, held.octree, tf, settings, gamma);
-        EXPECT_LE(max_column_error(thick, straight), 1e-4) << to_string(view);
+        EXPECT_LE(max_column_error(thick, straight), 1e-12) << to_string(view);
         EXPECT_GE(stats.visits, held.octree.leaf_count() / 2);
     }
 }

@@ -210,10 +210,10 @@ TEST(WorldView, MatchesTheIndependentFaceCuttingRendererOnFlippedAndRotatedAffin
                     worst_at = i / 3;
                 }
             }
-            // Float pixels against 1e-9 references: a few float ulps. The adaptive lattice
+            // Float pixels against 1e-9 references: two float ulps. The adaptive lattice
             // (thick off-axis) interpolates where corners agree to 1/255.
             const bool interpolates = kind == RendererKind::thick && stats.oblique;
-            EXPECT_LE(worst, interpolates ? 2.0 / 255 : 1e-6)
+            EXPECT_LE(worst, interpolates ? 2.0 / 255 : 2.5e-7)
                 << where << " at pixel (" << worst_at % c.width << ", " << worst_at / c.width
                 << ") of " << c.width << "x" << c.height;
         }
@@ -270,7 +270,7 @@ void expect_twin_pictures_equal(const Volume& v, const common::Position3& fovea,
                 worst = std::max(worst, double(std::abs(a.rgb[i] - b.rgb[i])));
                 brightest = std::max(brightest, double(a.rgb[i]));
             }
-            EXPECT_LE(worst, 1e-6) << what << " " << view << " " << to_string(kind);
+            EXPECT_LE(worst, 2.5e-7) << what << " " << view << " " << to_string(kind);
             EXPECT_GT(brightest, 0.05) << what << " " << view << ": blank";
         }
     }

@@ -113,8 +113,12 @@ float max_channel(const client::Image& image) {
 }
 
 // The largest 8-bit difference between two images of one size; -1 when the sizes differ.
+// The largest 8-bit channel difference. Pictures of different sizes fail the test here: a
+// changed size is never the change a caller looks for.
 int worst_difference(const client::Image& a, const client::Image& b) {
-    if (a.width != b.width || a.height != b.height) return -1;
+    EXPECT_EQ(a.width, b.width) << "image widths differ";
+    EXPECT_EQ(a.height, b.height) << "image heights differ";
+    if (a.width != b.width || a.height != b.height) return 0;
     const auto x = client::to_rgb8(a), y = client::to_rgb8(b);
     int worst = 0;
     for (std::size_t i = 0; i < x.size(); ++i) worst = std::max(worst, std::abs(x[i] - y[i]));
@@ -203,7 +207,7 @@ TEST_F(FoveaView, ScriptedSessionPicksInTheBrainAndMatchesTheHeadlessClient) {
     // The server saw the move (its session line comes once the client has closed).
     bool moved = false;
     for (int i = 0; i < 100 && !moved; ++i) {
-        moved = s_server->log().find("1 fovea moves") != std::string::npos;
+        moved = s_server->log().find(", 1 fovea moves,") != std::string::npos;
         if (!moved) std::this_thread::sleep_for(50ms);
     }
     EXPECT_TRUE(moved) << s_server->log();
@@ -224,10 +228,7 @@ TEST_F(FoveaView, ScriptedSessionPicksInTheBrainAndMatchesTheHeadlessClient) {
                             " --out " + out.path().string());
     ASSERT_EQ(headless.code, 0) << headless.err;
     const client::Image final_image = client::read_image(out / "final.png");
-    const int worst = worst_difference(final_image, b);
-    EXPECT_GE(worst, 0) << "sizes differ: " << final_image.width << "x" << final_image.height
-                        << " vs " << b.width << "x" << b.height;
-    EXPECT_LE(worst, 1) << "8-bit difference from fovea-client's final.png";
+    EXPECT_LE(worst_difference(final_image, b), 1) << "8-bit difference from fovea-client's final.png";
 }
 
 // A `view …` or `pick …` line's view, as the app logs it (%.17g: the same Camera).
