@@ -188,6 +188,7 @@ PlayerOptions resolve(CommonOptions& o) {
     }
     if (p.render.size < 0 || p.render.size > 16384)
         throw UsageError("--size must be 0..16384 (0: one pixel per smallest voxel spacing)");
+    check_transfer_function_spec(p.tf);  // before connecting, like every other option
     return p;
 }
 

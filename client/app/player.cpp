@@ -27,6 +27,8 @@ nlohmann::json view_json(const WorldView& v) {
 }  // namespace
 
 Player::Player(PlayerOptions options) : m_options(std::move(options)) {
+    // A bad name or file fails here, before anything streams, not at Opened.
+    check_transfer_function_spec(m_options.tf);
     std::filesystem::create_directories(m_options.out_dir);
 }
 
@@ -111,6 +113,7 @@ Image Player::render_now(RenderStats* stats) {
 }
 
 Image Player::render(RenderStats& stats) {
+    if (!m_tf) throw FormatError("no transfer function for the stream yet");
     return m_store.visit([&](auto approximation, const auto& nodes, const auto& octree) {
         using C = std::decay_t<decltype(approximation[0])>;
         return render_view<C>(m_store.header(), approximation, nodes, octree, *m_tf,

@@ -314,6 +314,11 @@ TransferFunction TransferFunction::from_spec(const std::string& spec, double val
                      ") nor a ParaView preset file ending in .json");
 }
 
+void check_transfer_function_spec(const std::string& spec) {
+    // Any value range and unit do: what can fail is the name or the file.
+    TransferFunction::from_spec(spec, 0, 1, 1);
+}
+
 TransferFunction::TransferFunction(std::string name, std::vector<ColorPoint> colors,
                                    std::vector<OpacityPoint> opacities, double opacity_unit)
     : m_name(std::move(name)),

@@ -81,6 +81,11 @@ class TransferFunction {
     double m_opacity_unit = 1;
 };
 
+/// Throws common::UsageError (unknown preset, not .json) or common::FormatError (a file that
+/// does not load, naming it and the key) unless `spec` names a transfer function that
+/// TransferFunction::from_spec accepts: front ends call it before they connect.
+void check_transfer_function_spec(const std::string& spec);
+
 /// A transfer function baked into a table for one data set, so a render looks values up
 /// instead of evaluating curves: one entry per integer value for integer data, or
 /// `float_bins` bins over [value_min, value_max] (nearest) for float data. Every renderer

@@ -228,7 +228,8 @@ TEST_F(FoveaView, ScriptedSessionPicksInTheBrainAndMatchesTheHeadlessClient) {
                             " --out " + out.path().string());
     ASSERT_EQ(headless.code, 0) << headless.err;
     const client::Image final_image = client::read_image(out / "final.png");
-    EXPECT_LE(worst_difference(final_image, b), 1) << "8-bit difference from fovea-client's final.png";
+    EXPECT_LE(worst_difference(final_image, b), 1)
+        << "8-bit difference from fovea-client's final.png";
 }
 
 // A `view …` or `pick …` line's view, as the app logs it (%.17g: the same Camera).
@@ -476,6 +477,34 @@ TEST_F(FoveaView, FoveaMmIsConvertedWithTheAffine) {
     const ProcessRun outside = run_process(env, view + " --fovea-mm 1000,0,0");
     EXPECT_EQ(outside.code, 2) << outside.out << outside.err;
     EXPECT_NE(outside.err.find("--fovea-mm"), std::string::npos) << outside.err;
+}
+
+// A bad transfer function is refused before connecting (nothing listens on port 1, so a
+// connection attempt would be the message instead), by both front ends, without a crash.
+TEST_F(FoveaView, BadTransferFunctionsAreRefusedBeforeConnecting) {
+    ASSERT_TRUE(s_xvfb->running()) << "Xvfb could not start (Debian package xvfb)";
+    TempDir tmp;
+    std::ofstream(tmp / "broken.json") << "[{\"Name\": \"x\", \"RGBPoints\": [0, 1";
+    std::ofstream(tmp / "alpha.json")
+        << R"([{"Name":"x","RGBPoints":[0,1,0,0,1,0,1,0],"Points":[0,2,0.5,0]}])";
+    const std::string env = "DISPLAY=" + s_xvfb->display() + " LIBGL_ALWAYS_SOFTWARE=1";
+    const std::vector<std::pair<std::string, std::string>> cases = {
+        {"viridis", "'viridis' is neither a preset"},
+        {(tmp / "missing.json").string(), "missing.json: cannot open"},
+        {(tmp / "broken.json").string(), "broken.json: is not valid JSON"},
+        {(tmp / "alpha.json").string(), "alpha = 2 is outside [0, 1]"},
+    };
+    for (const auto& [tf, message] : cases) {
+        for (const std::string program : {FOVEA_VIEW_PATH, FOVEA_CLIENT_PATH}) {
+            const ProcessRun r = run_process(env, program +
+                                                      " --server 127.0.0.1:1 --dataset ch2 "
+                                                      "--fovea 1,2,3 --size 64 --tf " +
+                                                      tf);
+            EXPECT_TRUE(r.code == 1 || r.code == 2) << program << " --tf " << tf << ": " << r.code;
+            EXPECT_NE(r.err.find(message), std::string::npos) << program << ": " << r.err;
+            EXPECT_EQ(r.err.find("connect"), std::string::npos) << program << ": " << r.err;
+        }
+    }
 }
 
 TEST_F(FoveaView, WithoutADisplayNamesTheWaysOut) {

@@ -125,6 +125,9 @@ struct Shared {
     std::optional<std::pair<int, int>> pick;  // image pixel of a click
     RenderSettings pick_render;               // the view of the picture clicked
     bool quit = false;
+    // The data could not be applied (a malformed message from the server): nothing after it
+    // can be trusted, so the stream stops, the window closes and fovea-view exits non-zero.
+    bool broken = false;
     // render thread → UI
     std::shared_ptr<const Frame> frame;
     std::uint64_t frame_serial = 0;
@@ -188,6 +191,27 @@ void receive_loop(Connection& connection, Shared& sh, Clock::time_point t0) {
     sh.cv.notify_all();
 }
 
+// Feeds what arrived to the player in order, noting the moves the UI made (the click-to-
+// refined-picture figure). Throws what the player throws: the stream is then unusable.
+void feed_all(Player& player, const std::deque<Arrival>& due, Log& log,
+              const std::optional<Clock::time_point>& click_time, bool& moved, bool& refined_data) {
+    for (const auto& a : due) {
+        player.feed(a);
+        if (!a.sent && moved && std::holds_alternative<proto::NodeBatch>(a.message)) {
+            refined_data = true;
+        }
+        if (a.sent) {
+            if (const auto* s = std::get_if<proto::SetFovea>(&a.message)) {
+                moved = click_time.has_value();
+                const auto& v = s->fovea.value;
+                log.line("fovea " + std::to_string(std::int64_t(v[0])) + "," +
+                         std::to_string(std::int64_t(v[1])) + "," +
+                         std::to_string(std::int64_t(v[2])));
+            }
+        }
+    }
+}
+
 // The render thread: owns the Player; feeds what arrived, applies settings and picks, renders
 // when the picture changed and hands it to the UI.
 void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
@@ -225,21 +249,17 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
         }
         std::string error;
         try {
-            for (const auto& a : due) {
-                player.feed(a);
-                if (!a.sent && moved && std::holds_alternative<proto::NodeBatch>(a.message)) {
-                    refined_data = true;
-                }
-                if (a.sent) {
-                    if (const auto* s = std::get_if<proto::SetFovea>(&a.message)) {
-                        moved = click_time.has_value();
-                        const auto& v = s->fovea.value;
-                        log.line("fovea " + std::to_string(std::int64_t(v[0])) + "," +
-                                 std::to_string(std::int64_t(v[1])) + "," +
-                                 std::to_string(std::int64_t(v[2])));
-                    }
-                }
+            feed_all(player, due, log, click_time, moved, refined_data);
+        } catch (const std::exception& e) {
+            {
+                std::lock_guard lock(sh.mutex);
+                sh.broken = sh.ended = sh.quit = true;
+                sh.failure = std::string("the stream cannot be applied: ") + e.what();
             }
+            sh.cv.notify_all();
+            return;
+        }
+        try {
             bool redraw = false;
             if (generation != applied_generation) {
                 PlayerOptions& o = player.options();
@@ -338,6 +358,10 @@ class App {
             for (const InputEvent& e : m_window.take_events()) handle(e, false);
             run_script();
             if (m_quit) break;
+            {
+                std::lock_guard lock(m_sh.mutex);
+                if (m_sh.broken) break;
+            }
             pull_frame();
             draw(nullptr);
             next += ui_period;
@@ -942,6 +966,7 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
     if (!args.fovea.empty() && !args.fovea_mm.empty())
         throw UsageError("--fovea and --fovea-mm: give one of them");
     if (!args.fovea_mm.empty()) parse_vec3(args.fovea_mm, "--fovea-mm");  // fails early too
+    check_transfer_function_spec(args.tf);  // a preset name, or a ParaView file that loads
 
     // The display first: without one there is nothing to do, whatever the server says.
     std::unique_ptr<Window> window;
@@ -996,7 +1021,7 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
     receiver.join();
     std::lock_guard lock(sh.mutex);
     if (!sh.failure.empty()) err << "fovea-view: " << sh.failure << "\n";
-    return 0;
+    return sh.broken ? 1 : 0;
 }
 
 }  // namespace fovea::client::view::detail
