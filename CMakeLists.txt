@@ -16,6 +16,26 @@ option(FOVEA_BUILD_BENCH "Build the benchmarks under tests/bench" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wno-missing-field-initializers)
 
+# Sanitizer builds (scripts/test.sh --sanitize address,undefined | thread): every target is
+# instrumented, and any report ends the process, so a test cannot pass over one.
+set(FOVEA_SANITIZE "" CACHE STRING "Sanitizers for the whole build, e.g. address,undefined or thread")
+if(FOVEA_SANITIZE)
+  add_compile_options(-fsanitize=${FOVEA_SANITIZE} -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=${FOVEA_SANITIZE})
+endif()
+# libFuzzer targets under tests/fuzz (scripts/fuzz.sh; clang only): the libraries get
+# coverage instrumentation and ASan+UBSan; only the fuzz targets link libFuzzer's main.
+option(FOVEA_FUZZ "Build the libFuzzer targets (clang)" OFF)
+if(FOVEA_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "FOVEA_FUZZ needs clang (CXX=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Every third-party dependency is found here, once; modules link what they need.
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
@@ -72,4 +92,7 @@ add_subdirectory(client)
 if(FOVEA_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(FOVEA_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -114,3 +114,8 @@ endif()
 if(FOVEA_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# The fuzz targets' seed corpora generator (scripts/fuzz.sh --seeds); the targets themselves
+# build with clang in build-fuzz (tests/fuzz/CMakeLists.txt).
+add_executable(make_seeds fuzz/make_seeds.cpp)
+target_link_libraries(make_seeds PRIVATE fovea::proto fovea::common fovea::server)

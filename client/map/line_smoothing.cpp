@@ -1012,8 +1012,9 @@ class Smoother {
             if (chosen[i] == nullptr) continue;
             const double change = contribution_change(c, pieces[i], chosen[i]->inner);
             for (const auto& [region, coef] : m_line_regions[pieces[i].line]) {
+                const std::uint32_t r = region;  // a binding cannot be captured in clang 14
                 auto it = std::find_if(deltas.begin(), deltas.end(),
-                                       [&](const auto& d) { return d.first == region; });
+                                       [&](const auto& d) { return d.first == r; });
                 if (it == deltas.end()) it = deltas.insert(deltas.end(), {region, 0.0});
                 it->second += coef * change;
             }

@@ -156,7 +156,8 @@ double marschner_lobb_density(double x, double y, double z) {
 
 Volume make_phantom(const PhantomSpec& spec) {
     Volume volume(spec.dims, ScalarType::u8);
-    const auto [nx, ny, nz] = spec.dims;
+    // Plain names, not a structured binding: the lambdas below capture them (clang 14).
+    const std::int64_t nx = spec.dims[0], ny = spec.dims[1], nz = spec.dims[2];
     double (*density)(double, double, double) =
         spec.kind == PhantomKind::shepp_logan ? &shepp_logan_density : &marschner_lobb_density;
 

@@ -1,0 +1,23 @@
+// Every message decoder on payloads the frame layer would pass (its checksum is no obstacle
+// here): the first two bytes pick the message type, the rest is the payload.
+#include "proto/wire.hpp"
+#include "tests/fuzz/fuzz_support.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+    using namespace fovea;
+    fuzz::InputReader in(data, size);
+    const auto type = in.take<std::uint16_t>();
+    if (!proto::is_known_message_type(type)) return 0;
+    proto::Frame frame;
+    frame.type = proto::MessageType(type);
+    const auto payload = in.rest();
+    frame.payload.assign(payload.begin(), payload.end());
+    proto::Message message;
+    std::string why;
+    if (proto::decode_message(frame, message, &why) == proto::DecodeStatus::ok) {
+        // What decodes must encode again (the decoders accept nothing the encoders cannot say).
+        std::vector<std::uint8_t> out;
+        proto::append_message(out, message);
+    }
+    return 0;
+}
