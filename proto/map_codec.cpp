@@ -22,7 +22,21 @@ void put_varint(std::vector<std::uint8_t>& out, std::uint64_t v) {
 }
 
 std::uint64_t zigzag64(std::int64_t v) { return (std::uint64_t(v) << 1) ^ std::uint64_t(v >> 63); }
-std::int64_t unzigzag64(std::uint64_t z) { return std::int64_t(z >> 1) ^ -std::int64_t(z & 1); }
+
+// Moves a coordinate in [0, extent) by a zigzag-coded step; false when the result would leave
+// the grid. The step is judged against the room on each side, so no sum can overflow.
+bool step_in_grid(std::uint64_t from, std::uint64_t zigzag, std::uint64_t extent,
+                  std::uint64_t& to) {
+    const std::uint64_t magnitude = (zigzag >> 1) + (zigzag & 1);  // |step|, no overflow
+    if (zigzag & 1) {
+        if (magnitude > from) return false;
+        to = from - magnitude;
+    } else {
+        if (magnitude >= extent - from) return false;
+        to = from + magnitude;
+    }
+    return true;
+}
 
 void put_text(std::vector<std::uint8_t>& out, const std::string& s) {
     put_varint(out, s.size());
@@ -35,7 +49,8 @@ void put_refs(std::vector<std::uint8_t>& out, const std::vector<ArcRef>& refs) {
 }
 
 // A reader whose every count is checked against the bytes left, so no count can make it
-// allocate more than the input could describe.
+// allocate more than the input could describe, and against a budget of parts (properties,
+// polygons, rings, lines, arc references) shared by the whole block.
 class Reader {
   public:
     Reader(std::span<const std::uint8_t> bytes, std::string* why) : m_in(bytes), m_why(why) {}
@@ -49,18 +64,34 @@ class Reader {
         if (!m_in.varint(v)) return fail(std::string(field) + ": truncated varint");
         return true;
     }
-    // A count of items each taking at least `min_bytes`.
-    bool count(std::uint64_t& n, const char* field, std::size_t min_bytes = 1) {
+    // A count of items each taking at least `min_bytes`, and at most `limit` of them.
+    bool count(std::uint64_t& n, const char* field, std::uint64_t min_bytes = 1,
+               std::uint64_t limit = UINT64_MAX) {
         if (!varint(n, field)) return false;
-        if (n > m_in.remaining() / std::max<std::size_t>(1, min_bytes)) {
+        if (n > limit) {
+            return fail(std::string(field) + ": " + std::to_string(n) + " is over the limit of " +
+                        std::to_string(limit));
+        }
+        if (n > m_in.remaining() / std::max<std::uint64_t>(1, min_bytes)) {
             return fail(std::string(field) + ": " + std::to_string(n) +
                         " is more than the rest holds");
         }
         return true;
     }
-    bool text(std::string& s, const char* field) {
+    // A count of parts, charged to the block's budget before anything is sized by it.
+    bool parts(std::uint64_t& n, const char* field, std::uint64_t min_bytes = 1) {
+        if (!count(n, field, min_bytes)) return false;
+        if (n > max_map_parts - m_parts) {
+            return fail(std::string(field) + ": " + std::to_string(n) + " more parts after " +
+                        std::to_string(m_parts) + " is over the limit of " +
+                        std::to_string(max_map_parts));
+        }
+        m_parts += n;
+        return true;
+    }
+    bool text(std::string& s, const char* field, std::uint64_t limit = max_map_text_bytes) {
         std::uint64_t n = 0;
-        if (!count(n, field)) return false;
+        if (!count(n, field, 1, limit)) return false;
         std::span<const std::uint8_t> b;
         m_in.bytes(static_cast<std::size_t>(n), b);
         s.assign(b.begin(), b.end());
@@ -68,7 +99,7 @@ class Reader {
     }
     bool refs(std::vector<ArcRef>& out, std::size_t arcs, const char* field) {
         std::uint64_t n = 0;
-        if (!count(n, field)) return false;
+        if (!parts(n, field)) return false;
         out.resize(static_cast<std::size_t>(n));
         for (auto& r : out) {
             std::uint64_t v = 0;
@@ -87,11 +118,13 @@ class Reader {
             return fail(std::to_string(m_in.remaining()) + " bytes left over");
         return true;
     }
+    std::size_t remaining() const { return m_in.remaining(); }
 
   private:
     ByteReader m_in;
     std::string* m_why;
     bool m_failed = false;
+    std::uint64_t m_parts = 0;
 };
 
 }  // namespace
@@ -140,22 +173,31 @@ DecodeStatus decode_map_topology(std::span<const std::uint8_t> payload, MapTopol
         return DecodeStatus::malformed;
     };
     std::uint64_t n = 0;
-    if (!r.count(n, "layers")) return fail();
+    if (!r.count(n, "layers", 1, max_map_layers)) return fail();
     t.layers.resize(static_cast<std::size_t>(n));
     for (auto& l : t.layers)
-        if (!r.text(l, "layer name")) return fail();
-    if (!r.count(n, "arcs")) return fail();
+        if (!r.text(l, "layer name", max_layer_name_bytes)) return fail();
+    // Each arc has at least 2 points, so the point limit bounds the arc count before the
+    // counts are stored; their sum is checked as it grows, with no add that could wrap.
+    if (!r.count(n, "arcs", 1, max_map_points / 2)) return fail();
     t.arc_points.resize(static_cast<std::size_t>(n));
+    std::uint64_t points = 0;
     for (auto& a : t.arc_points) {
         std::uint64_t v = 0;
         if (!r.varint(v, "arc points")) return fail();
-        if (v < 2 || v > (1u << 30)) {
+        if (v < 2 || v > max_arc_points) {
             r.fail("arc points: " + std::to_string(v) + " is not in 2..2^30");
             return fail();
         }
+        if (v > max_map_points - points) {
+            r.fail("arc points: " + std::to_string(v) + " more after " + std::to_string(points) +
+                   " is over the map's limit of " + std::to_string(max_map_points) + " points");
+            return fail();
+        }
+        points += v;
         a = static_cast<std::uint32_t>(v);
     }
-    if (!r.count(n, "features", 5)) return fail();
+    if (!r.count(n, "features", 5, max_map_features)) return fail();
     t.features.resize(static_cast<std::size_t>(n));
     for (auto& f : t.features) {
         std::uint64_t layer = 0;
@@ -167,24 +209,24 @@ DecodeStatus decode_map_topology(std::span<const std::uint8_t> payload, MapTopol
         f.layer = t.layers[static_cast<std::size_t>(layer)];
         if (!r.text(f.id, "feature id")) return fail();
         std::uint64_t props = 0;
-        if (!r.count(props, "properties", 2)) return fail();
+        if (!r.parts(props, "properties", 2)) return fail();
         for (std::uint64_t i = 0; i < props; ++i) {
             std::string k, v;
             if (!r.text(k, "property key") || !r.text(v, "property value")) return fail();
             f.properties[k] = v;
         }
         std::uint64_t polygons = 0;
-        if (!r.count(polygons, "polygons")) return fail();
+        if (!r.parts(polygons, "polygons")) return fail();
         f.polygons.resize(static_cast<std::size_t>(polygons));
         for (auto& p : f.polygons) {
             std::uint64_t rings = 0;
-            if (!r.count(rings, "rings")) return fail();
+            if (!r.parts(rings, "rings")) return fail();
             p.rings.resize(static_cast<std::size_t>(rings));
             for (auto& ring : p.rings)
                 if (!r.refs(ring.arcs, t.arc_points.size(), "ring")) return fail();
         }
         std::uint64_t lines = 0;
-        if (!r.count(lines, "lines")) return fail();
+        if (!r.parts(lines, "lines")) return fail();
         f.lines.resize(static_cast<std::size_t>(lines));
         for (auto& l : f.lines)
             if (!r.refs(l, t.arc_points.size(), "line")) return fail();
@@ -221,9 +263,20 @@ std::vector<std::uint8_t> encode_tiles(std::span<const TileContent> tiles, int z
 DecodeStatus decode_tiles(std::span<const std::uint8_t> payload, std::uint32_t expected_count,
                           const MapTopology& topology, int zooms, std::int64_t extent_units,
                           std::vector<TileContent>& out, std::string* why) {
+    if (expected_count > max_batch_tiles) {
+        if (why) {
+            *why = "TileBatch.tile_count: " + std::to_string(expected_count) + " is over the " +
+                   std::to_string(max_batch_tiles) + " limit";
+        }
+        return DecodeStatus::too_large;
+    }
+    if (zooms < 1 || zooms > 16 || extent_units < 1) {
+        if (why) *why = "TileBatch: the map's frame is not set (zooms " + std::to_string(zooms) + ")";
+        return DecodeStatus::malformed;
+    }
     std::vector<std::uint8_t> raw;
     std::string zwhy;
-    const DecodeStatus z = zstd_decompress(payload, max_map_block_bytes, raw, &zwhy);
+    const DecodeStatus z = zstd_decompress(payload, max_tile_block_bytes, raw, &zwhy);
     if (z != DecodeStatus::ok) {
         if (why) *why = "TileBatch.payload: " + zwhy;
         return z;
@@ -234,6 +287,14 @@ DecodeStatus decode_tiles(std::span<const std::uint8_t> payload, std::uint32_t e
         if (why) *why = "TileBatch.payload: " + local;
         return DecodeStatus::malformed;
     };
+    // A tile takes at least 4 bytes (zoom, x, y, run count): refuse a count the block cannot
+    // hold before the tiles are allocated.
+    if (std::uint64_t{expected_count} > raw.size() / 4) {
+        r.fail("tile_count " + std::to_string(expected_count) + " tiles cannot fit in " +
+               std::to_string(raw.size()) + " bytes");
+        return fail();
+    }
+    const auto extent = static_cast<std::uint64_t>(extent_units);
     std::vector<TileContent> tiles(expected_count);
     for (auto& tile : tiles) {
         std::uint64_t zoom = 0, x = 0, y = 0, runs = 0;
@@ -247,7 +308,8 @@ DecodeStatus decode_tiles(std::span<const std::uint8_t> payload, std::uint32_t e
             return fail();
         }
         tile.key = {int(zoom), std::int64_t(x), std::int64_t(y)};
-        if (!r.count(runs, "runs", 2)) return fail();
+        // A run takes at least 5 bytes: arc, count and one vertex's three varints.
+        if (!r.count(runs, "runs", 5)) return fail();
         tile.runs.resize(static_cast<std::size_t>(runs));
         for (auto& run : tile.runs) {
             std::uint64_t arc = 0, n = 0;
@@ -257,29 +319,39 @@ DecodeStatus decode_tiles(std::span<const std::uint8_t> payload, std::uint32_t e
                 return fail();
             }
             run.arc = static_cast<std::uint32_t>(arc);
-            if (!r.count(n, "run vertices", 3)) return fail();
+            const std::uint64_t points = topology.arc_points[run.arc];
+            if (!r.count(n, "run vertices", 3, points)) return fail();
+            if (n == 0) {
+                r.fail("run vertices of arc " + std::to_string(arc) + ": an empty run");
+                return fail();
+            }
             run.vertices.resize(static_cast<std::size_t>(n));
             run.points.resize(static_cast<std::size_t>(n));
-            std::int64_t index = -1, px = 0, py = 0;
+            // `next` is the lowest index the next vertex may have (the first delta counts
+            // from −1); everything is unsigned and compared before it is added, so a delta
+            // near 2^64 cannot wrap round to an index inside the arc.
+            std::uint64_t next = 0, px = 0, py = 0;
             for (std::size_t i = 0; i < n; ++i) {
                 std::uint64_t di = 0, dx = 0, dy = 0;
                 if (!r.varint(di, "vertex") || !r.varint(dx, "vertex x") ||
                     !r.varint(dy, "vertex y")) {
                     return fail();
                 }
-                if (di == 0 || index + std::int64_t(di) >= topology.arc_points[run.arc]) {
-                    r.fail("vertex index of arc " + std::to_string(arc) + " out of order or range");
+                if (di == 0 || di - 1 >= points - next) {
+                    r.fail("vertex index delta " + std::to_string(di) + " of arc " +
+                           std::to_string(arc) + " is out of order or range (the arc has " +
+                           std::to_string(points) + " points)");
                     return fail();
                 }
-                index += std::int64_t(di);
-                px += unzigzag64(dx);
-                py += unzigzag64(dy);
-                if (px < 0 || py < 0 || px >= extent_units || py >= extent_units) {
-                    r.fail("vertex of arc " + std::to_string(arc) + " outside the grid");
+                const std::uint64_t index = next + (di - 1);
+                next = index + 1;
+                if (!step_in_grid(px, dx, extent, px) || !step_in_grid(py, dy, extent, py)) {
+                    r.fail("vertex " + std::to_string(index) + " of arc " + std::to_string(arc) +
+                           " is outside the grid");
                     return fail();
                 }
                 run.vertices[i] = static_cast<std::uint32_t>(index);
-                run.points[i] = {px, py};
+                run.points[i] = {static_cast<std::int64_t>(px), static_cast<std::int64_t>(py)};
             }
         }
     }

@@ -3,8 +3,8 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <string_view>
 #include <type_traits>
 
@@ -34,11 +34,12 @@ void store_u32(std::uint8_t* p, std::uint32_t v) {
     for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
 }
 
-/// A number as a short text for a refusal: "-1", "0.5", "nan", "inf".
+/// A number as a short text for a refusal: "-1", "0.5", "nan", "inf". The shortest form that
+/// reads back exactly, so a refusal never shows 360.0000004 as "360".
 std::string number_text(double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%g", v);
-    return buf;
+    char buf[64];
+    const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+    return ec == std::errc() ? std::string(buf, end) : std::string("?");
 }
 
 /// "1 byte", "5 bytes".

@@ -183,8 +183,11 @@ TilePyramid TilePyramid::build(const MapData& map, const PyramidOptions& options
         }
     p.m_west = w;
     p.m_south = s;
-    // A little margin, so the east and north edges quantise inside the grid.
-    p.m_side_deg = std::max({e - w, n - s, 1e-6}) * (1 + 1e-9) + 1e-9;
+    // A little margin, so the east and north edges quantise inside the grid; but never past
+    // a whole turn of longitude, which MapOpened cannot carry (PROTOCOL.md §3.12: (0, 360]).
+    // A map that spans every longitude (the world, or one that crosses the antimeridian) gets
+    // exactly 360 and its east edge is clamped into the last column by quantise().
+    p.m_side_deg = std::min(360.0, std::max({e - w, n - s, 1e-6}) * (1 + 1e-9) + 1e-9);
     const int Z = options.zooms;
     p.m_extent_units = options.units_per_tile << (Z - 1);
 
