@@ -67,6 +67,7 @@ fovea_add_test(test_map_data      common/test_map_data.cpp      LABELS unit)
 fovea_add_test(test_azimuthal     common/test_azimuthal.cpp     LABELS unit LIBS ${GEOGRAPHICLIB_LIBRARY})
 fovea_add_test(test_tile_pyramid  common/test_tile_pyramid.cpp  LABELS unit)
 fovea_add_test(test_map_codec     proto/test_map_codec.cpp      LABELS unit LIBS fovea::proto)
+fovea_add_test(test_map_store     client/test_map_store.cpp     LABELS unit LIBS fovea::client)
 fovea_add_test(test_fisheye       client/test_fisheye.cpp       LABELS unit LIBS fovea::client)
 fovea_add_test(test_line_smoothing client/test_line_smoothing.cpp LABELS unit
                LIBS fovea::client GEOS::geos_c)
@@ -89,6 +90,14 @@ fovea_add_test(test_map_pipeline  integration/test_map_pipeline.cpp LABELS integ
 target_compile_definitions(test_map_pipeline PRIVATE
   FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
 add_dependencies(test_map_pipeline fovea-server fovea-client)
+
+# A fake server written from PROTOCOL.md against the real fovea-client; whole-world and
+# antimeridian maps from the real fovea-server.
+fovea_add_test(test_hostile_server integration/test_hostile_server.cpp LABELS integration
+               LIBS fovea::proto)
+target_compile_definitions(test_hostile_server PRIVATE
+  FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
+add_dependencies(test_hostile_server fovea-server fovea-client)
 
 fovea_add_test(test_headless_client integration/test_headless_client.cpp LABELS integration
                LIBS fovea::client nlohmann_json::nlohmann_json)

@@ -1,6 +1,8 @@
 #include "client/store/coefficient_store.hpp"
 
 #include <cmath>
+#include <type_traits>
+#include <utility>
 
 #include "common/util/errors.hpp"
 #include "proto/node_codec.hpp"
@@ -8,6 +10,34 @@
 namespace fovea::client {
 
 using namespace fovea::common;
+
+namespace {
+
+/// The sample range of an integer source type (PROTOCOL.md §3.4 type 0..2).
+std::pair<std::int64_t, std::int64_t> sample_range(ScalarType t) {
+    switch (t) {
+        case ScalarType::u8:
+            return {0, 255};
+        case ScalarType::u16:
+            return {0, 65535};
+        case ScalarType::i16:
+            return {-32768, 32767};
+        default:
+            break;
+    }
+    FOVEA_CHECK(false);
+    return {0, 0};
+}
+
+/// Largest |detail| an i32 stream of that source can carry (PROTOCOL.md §7.1): each of the
+/// three lifting passes at most doubles the spread of a high band, the first takes it to R.
+/// Beyond it a hostile stream could drive the octree's integer lifting past int32.
+double detail_bound(ScalarType t, double quantization_step) {
+    const auto [lo, hi] = sample_range(t);
+    return 4.0 * double(hi - lo) + (quantization_step > 0 ? quantization_step / 2 + 0.5 : 0);
+}
+
+}  // namespace
 
 void CoefficientStore::open(const proto::Opened& opened) {
     WaveletLayout layout;
@@ -40,6 +70,18 @@ void CoefficientStore::open(const proto::Opened& opened) {
             proto::DecodeStatus::ok) {
             throw FormatError("Opened.approximation: " + why);
         }
+        if constexpr (std::is_same_v<C, std::int32_t>) {
+            const auto [lo, hi] = sample_range(opened.type);
+            for (std::size_t i = 0; i < held.approximation.size(); ++i) {
+                const C v = held.approximation[i];
+                if (v < lo || v > hi) {
+                    throw FormatError("Opened.approximation: cell " + std::to_string(i) + " is " +
+                                      std::to_string(v) + ", outside the " +
+                                      std::string(to_string(opened.type)) + " range [" +
+                                      std::to_string(lo) + ", " + std::to_string(hi) + "]");
+                }
+            }
+        }
         held.octree = SuperVoxelOctree<C>(m_header, held.approximation);
     };
     if (float_coefficients) {
@@ -68,6 +110,21 @@ std::size_t CoefficientStore::apply(const proto::NodeBatch& batch) {
                                             batch.quantization_step, block,
                                             &why) != proto::DecodeStatus::ok) {
                 throw FormatError("NodeBatch (shell " + std::to_string(batch.shell) + "): " + why);
+            }
+            if constexpr (std::is_same_v<C, std::int32_t>) {
+                const double bound = detail_bound(m_header.type, batch.quantization_step);
+                for (std::size_t i = 0; i < block.coefficients.size(); ++i) {
+                    const C c = block.coefficients[i];
+                    if (std::abs(double(c)) > bound) {
+                        throw FormatError(
+                            "NodeBatch (shell " + std::to_string(batch.shell) +
+                            ").payload: detail " + std::to_string(c) + " of node " +
+                            std::to_string(i / 7) + " is outside +-" +
+                            std::to_string(static_cast<long long>(bound)) +
+                            ", the most a " + std::string(to_string(m_header.type)) +
+                            " source gives");
+                    }
+                }
             }
             // Blocks list each level's nodes together, coarser levels first, so a parent in the
             // same batch is applied before its children.

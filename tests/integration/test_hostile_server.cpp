@@ -1,0 +1,244 @@
+// A hostile server (issue 10): a real TCP listener in the test speaks the handshake of
+// PROTOCOL.md §3 with bytes written by hand, then sends what the encoders never would. The real
+// fovea-client must exit non-zero with a message that names the field, never by a signal.
+// Beside it, whole-world and antimeridian-crossing maps from a real fovea-server stream and draw.
+
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <thread>
+
+#include "proto/node_codec.hpp"
+#include "tests/support/hand_bytes.hpp"
+#include "tests/support/server_process.hpp"
+#include "tests/support/test_support.hpp"
+
+namespace fovea::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& p) {
+    std::ifstream in(p);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+bool read_exactly(int fd, std::uint8_t* p, std::size_t n) {
+    while (n > 0) {
+        const ssize_t got = ::recv(fd, p, n, 0);
+        if (got <= 0) return false;
+        p += got;
+        n -= static_cast<std::size_t>(got);
+    }
+    return true;
+}
+
+/// Reads one frame's header and payload (§2); returns its type, 0 when the peer went away.
+std::uint16_t read_frame(int fd) {
+    std::uint8_t h[16];
+    if (!read_exactly(fd, h, 16)) return 0;
+    const std::uint32_t length = std::uint32_t(h[8]) | std::uint32_t(h[9]) << 8 |
+                                 std::uint32_t(h[10]) << 16 | std::uint32_t(h[11]) << 24;
+    std::vector<std::uint8_t> payload(std::min<std::uint32_t>(length, 1u << 20));
+    if (length > payload.size() || !read_exactly(fd, payload.data(), length)) return 0;
+    return static_cast<std::uint16_t>(h[6] | h[7] << 8);
+}
+
+void send_all(int fd, const std::vector<std::uint8_t>& bytes) {
+    std::size_t at = 0;
+    while (at < bytes.size()) {
+        const ssize_t n = ::send(fd, bytes.data() + at, bytes.size() - at, MSG_NOSIGNAL);
+        if (n <= 0) return;
+        at += static_cast<std::size_t>(n);
+    }
+}
+
+/// One-connection fake server on 127.0.0.1: answers Hello with Welcome and Open with
+/// `after_open`, then keeps the connection open until the client closes it.
+class FakeServer {
+  public:
+    explicit FakeServer(std::vector<std::vector<std::uint8_t>> after_open)
+        : m_after_open(std::move(after_open)) {
+        m_listener = ::socket(AF_INET, SOCK_STREAM, 0);
+        sockaddr_in a{};
+        a.sin_family = AF_INET;
+        a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+        a.sin_port = 0;
+        EXPECT_EQ(::bind(m_listener, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+        EXPECT_EQ(::listen(m_listener, 1), 0);
+        socklen_t len = sizeof a;
+        ::getsockname(m_listener, reinterpret_cast<sockaddr*>(&a), &len);
+        m_port = ntohs(a.sin_port);
+        m_thread = std::thread([this] { serve(); });
+    }
+    ~FakeServer() {
+        ::shutdown(m_listener, SHUT_RDWR);
+        ::close(m_listener);
+        m_thread.join();
+    }
+    std::uint16_t port() const { return m_port; }
+
+  private:
+    void serve() {
+        const int fd = ::accept(m_listener, nullptr, nullptr);
+        if (fd < 0) return;
+        if (read_frame(fd) == 1) {  // Hello
+            HandBytes welcome;
+            welcome.u16(1).str("hostile").u32(16u << 20).u32(0);
+            send_all(fd, hand_frame(2, welcome.data()));
+            if (read_frame(fd) == 5) {  // Open
+                for (const auto& frame : m_after_open) send_all(fd, frame);
+            }
+            while (read_frame(fd) != 0) {
+            }
+        }
+        ::close(fd);
+    }
+
+    std::vector<std::vector<std::uint8_t>> m_after_open;
+    int m_listener = -1;
+    std::uint16_t m_port = 0;
+    std::thread m_thread;
+};
+
+/// MapOpened (§3.12) around a hand-written raw topology.
+std::vector<std::uint8_t> map_opened(const HandBytes& raw_topology, double side_deg = 10) {
+    const auto topology = proto::zstd_compress(raw_topology.data(), 1);
+    HandBytes m;
+    m.f64(-5).f64(-5).f64(side_deg).u8(4).u32(256).u32(16);
+    m.u32(static_cast<std::uint32_t>(topology.size())).bytes(topology);
+    return hand_frame(14, m.data());
+}
+
+/// One layer, one 5-point arc, one feature with that arc as its line.
+HandBytes small_topology() {
+    HandBytes t;
+    t.varint(1).text("l").varint(1).varint(5);
+    t.varint(1).varint(0).text("f").varint(0).varint(0).varint(1).varint(1).varint(0);
+    return t;
+}
+
+/// TileBatch (§3.13) of one tile (0; 0, 0) with one run on arc 0.
+std::vector<std::uint8_t> tile_batch(const std::vector<std::array<std::uint64_t, 3>>& triples) {
+    HandBytes raw;
+    raw.u8(0).varint(0).varint(0).varint(1).varint(0).varint(triples.size());
+    for (const auto& [d, x, y] : triples) raw.varint(d).varint(x).varint(y);
+    const auto block = proto::zstd_compress(raw.data(), 1);
+    HandBytes m;
+    m.u32(1).u32(1).u32(1).u32(static_cast<std::uint32_t>(block.size())).bytes(block);
+    return hand_frame(15, m.data());
+}
+
+struct ClientRun {
+    int status = 0;
+    std::string output;
+};
+
+ClientRun run_map_client(std::uint16_t port, const fs::path& out, const std::string& dataset,
+                         const std::string& fovea) {
+    const std::string cmd = std::string(FOVEA_CLIENT_PATH) + " map --server 127.0.0.1:" +
+                            std::to_string(port) + " --dataset " + dataset + " --fovea " + fovea +
+                            " --size 200 --out " + out.string() + " > " + (out / "log").string() +
+                            " 2>&1";
+    fs::create_directories(out);
+    ClientRun r;
+    r.status = std::system(cmd.c_str());
+    r.output = slurp(out / "log");
+    return r;
+}
+
+/// The client refused the stream the way issue 10 asks: an exit code, not a signal, non-zero,
+/// with every one of `words` in its message.
+void expect_refused(const ClientRun& r, const std::vector<std::string>& words) {
+    ASSERT_TRUE(WIFEXITED(r.status)) << "killed by a signal: " << r.output;
+    EXPECT_NE(WEXITSTATUS(r.status), 0) << r.output;
+    for (const auto& w : words) EXPECT_NE(r.output.find(w), std::string::npos) << w << r.output;
+}
+
+TEST(HostileServer, AMapOpenedOfTwoToThe30PointsEndsTheClientWithTheField) {
+    HandBytes bomb;
+    bomb.varint(0).varint(1).varint(std::uint64_t{1} << 30).varint(0);
+    FakeServer server({map_opened(bomb)});
+    TempDir out;
+    expect_refused(run_map_client(server.port(), out.path(), "bomb", "0,0"),
+                   {"MapOpened.topology", "arc points", "1073741824"});
+}
+
+TEST(HostileServer, AVertexDeltaOfTwoToThe64MinusOneEndsTheClientWithTheField) {
+    FakeServer server({map_opened(small_topology()),
+                       tile_batch({{1, 0, 0}, {std::numeric_limits<std::uint64_t>::max(), 0, 0}})});
+    TempDir out;
+    expect_refused(run_map_client(server.port(), out.path(), "delta", "0,0"),
+                   {"TileBatch.payload", "vertex index delta 18446744073709551615"});
+}
+
+TEST(HostileServer, ADeltaThatWouldWrapOntoAChosenIndexEndsTheClient) {
+    const std::uint64_t wrap = 5 - (std::uint64_t{1} << 32) + 1;  // M − 2^32 + 1, M = 5
+    FakeServer server({map_opened(small_topology()), tile_batch({{1, 0, 0}, {wrap, 0, 0}})});
+    TempDir out;
+    expect_refused(run_map_client(server.port(), out.path(), "wrap", "0,0"),
+                   {"TileBatch.payload", "out of order or range"});
+}
+
+TEST(HostileServer, AMapOpenedSideOverAWholeTurnNamesTheExactValue) {
+    FakeServer server({map_opened(small_topology(), 360.0000001)});
+    TempDir out;
+    expect_refused(run_map_client(server.port(), out.path(), "side", "0,0"),
+                   {"MapOpened.side_deg", "360.0000001"});
+}
+
+// ---------------------------------------------------------------------------------------------
+// Whole-world and antimeridian maps from the real server.
+
+/// Runs fovea-client map against a real server serving `geojson` as <name>.geojson.
+void expect_streams_and_draws(const std::string& name, const std::string& geojson,
+                              const std::string& fovea) {
+    TempDir data, out;
+    std::ofstream(data / (name + ".geojson")) << geojson;
+    ServerProcess server(FOVEA_SERVER_PATH, {"--data", data.path().string()});
+    const ClientRun r = run_map_client(server.port(), out.path(), name, fovea);
+    ASSERT_TRUE(WIFEXITED(r.status)) << r.output;
+    ASSERT_EQ(WEXITSTATUS(r.status), 0) << r.output;
+    EXPECT_TRUE(fs::exists(out / "after.png"));
+    const std::string report = slurp(out / "map.json");
+    EXPECT_NE(report.find("\"features\""), std::string::npos) << report;
+    EXPECT_EQ(report.find("\"tiles\": 0"), std::string::npos) << report;
+}
+
+TEST(HostileServer, AWholeWorldMapStreamsAndDraws) {
+    // An equator from −180 to 180 and a polygon round the globe: every longitude.
+    expect_streams_and_draws("world", R"({"type": "FeatureCollection", "features": [
+      {"type": "Feature", "id": "equator", "properties": {},
+       "geometry": {"type": "LineString", "coordinates": [[-180, 0], [-90, 0], [0, 0], [90, 0],
+                                                          [180, 0]]}},
+      {"type": "Feature", "id": "band", "properties": {},
+       "geometry": {"type": "Polygon", "coordinates": [[[-180, -10], [0, -10], [180, -10],
+                                                        [180, 10], [0, 10], [-180, 10],
+                                                        [-180, -10]]]}}]})",
+                             "0,0");
+}
+
+TEST(HostileServer, AnAntimeridianCrossingMapStreamsAndDraws) {
+    // Fiji-like: islands either side of 180°, drawn about a fovea on the antimeridian.
+    expect_streams_and_draws("fiji", R"({"type": "FeatureCollection", "features": [
+      {"type": "Feature", "id": "east", "properties": {},
+       "geometry": {"type": "Polygon", "coordinates": [[[178, -18], [179.9, -18], [179.9, -16],
+                                                        [178, -16], [178, -18]]]}},
+      {"type": "Feature", "id": "west", "properties": {},
+       "geometry": {"type": "Polygon", "coordinates": [[[-179.9, -17], [-178, -17],
+                                                        [-178, -15], [-179.9, -15],
+                                                        [-179.9, -17]]]}}]})",
+                             "180,-17");
+}
+
+}  // namespace
+}  // namespace fovea::test
