@@ -271,7 +271,8 @@ DecodeStatus decode_tiles(std::span<const std::uint8_t> payload, std::uint32_t e
         return DecodeStatus::too_large;
     }
     if (zooms < 1 || zooms > 16 || extent_units < 1) {
-        if (why) *why = "TileBatch: the map's frame is not set (zooms " + std::to_string(zooms) + ")";
+        if (why)
+            *why = "TileBatch: the map's frame is not set (zooms " + std::to_string(zooms) + ")";
         return DecodeStatus::malformed;
     }
     std::vector<std::uint8_t> raw;

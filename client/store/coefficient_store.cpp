@@ -116,13 +116,12 @@ std::size_t CoefficientStore::apply(const proto::NodeBatch& batch) {
                 for (std::size_t i = 0; i < block.coefficients.size(); ++i) {
                     const C c = block.coefficients[i];
                     if (std::abs(double(c)) > bound) {
-                        throw FormatError(
-                            "NodeBatch (shell " + std::to_string(batch.shell) +
-                            ").payload: detail " + std::to_string(c) + " of node " +
-                            std::to_string(i / 7) + " is outside +-" +
-                            std::to_string(static_cast<long long>(bound)) +
-                            ", the most a " + std::string(to_string(m_header.type)) +
-                            " source gives");
+                        throw FormatError("NodeBatch (shell " + std::to_string(batch.shell) +
+                                          ").payload: detail " + std::to_string(c) + " of node " +
+                                          std::to_string(i / 7) + " is outside +-" +
+                                          std::to_string(static_cast<long long>(bound)) +
+                                          ", the most a " + std::string(to_string(m_header.type)) +
+                                          " source gives");
                     }
                 }
             }

@@ -79,15 +79,15 @@ void expect_format_error(F&& f, std::initializer_list<const char*> words) {
         f();
         ADD_FAILURE() << "no error";
     } catch (const common::FormatError& e) {
-        for (const char* w : words) EXPECT_NE(std::string(e.what()).find(w), std::string::npos)
-                                        << w << " in " << e.what();
+        for (const char* w : words)
+            EXPECT_NE(std::string(e.what()).find(w), std::string::npos) << w << " in " << e.what();
     }
 }
 
 TEST(MapStore, ATwoToThe30PointMapOpenedIsRefusedBeforeAnyLargeAllocation) {
     // 2^30 points made the store ask for 24 GiB; 2^27 and 2^28 really committed gigabytes.
-    for (std::uint64_t points : {std::uint64_t{1} << 27, std::uint64_t{1} << 28,
-                                 std::uint64_t{1} << 30}) {
+    for (std::uint64_t points :
+         {std::uint64_t{1} << 27, std::uint64_t{1} << 28, std::uint64_t{1} << 30}) {
         g_largest_request = 0;
         MapStore store;
         expect_format_error([&] { store.open(opened(arcs_topology({points}))); },
@@ -99,7 +99,9 @@ TEST(MapStore, ATwoToThe30PointMapOpenedIsRefusedBeforeAnyLargeAllocation) {
     g_largest_request = 0;
     MapStore store;
     expect_format_error(
-        [&] { store.open(opened(arcs_topology({1u << 23, 1u << 23, 2}))); },
+        [&] {
+            store.open(opened(arcs_topology({1u << 23, 1u << 23, 2})));
+        },
         {"MapOpened.topology", "2 more after 16777216"});
     EXPECT_LT(g_largest_request.load(), std::size_t{1} << 20);
 }
@@ -122,12 +124,17 @@ TEST(MapStore, AVertexDeltaOfTwoToThe64MinusOneIsAFormatErrorNotAWrite) {
     MapStore store;
     store.open(opened(arcs_topology({5})));
     expect_format_error(
-        [&] { store.apply(batch({{1, 0, 0}, {std::numeric_limits<std::uint64_t>::max(), 0, 0}})); },
+        [&] {
+            store.apply(batch({{1, 0, 0}, {std::numeric_limits<std::uint64_t>::max(), 0, 0}}));
+        },
         {"TileBatch.payload", "vertex index delta 18446744073709551615"});
     // A delta of M − 2^32 + 1 picked the index M (one past the arc) through the 32-bit cast.
     const std::uint64_t wrap = 5 - (std::uint64_t{1} << 32) + 1;
-    expect_format_error([&] { store.apply(batch({{1, 0, 0}, {wrap, 0, 0}})); },
-                        {"TileBatch.payload", "out of order or range"});
+    expect_format_error(
+        [&] {
+            store.apply(batch({{1, 0, 0}, {wrap, 0, 0}}));
+        },
+        {"TileBatch.payload", "out of order or range"});
     EXPECT_EQ(store.vertices_held(), 0u) << "a refused batch adds nothing";
 }
 
@@ -135,21 +142,33 @@ TEST(MapStore, RefusesAVertexTwiceAndMoreTilesThanTheStreamHolds) {
     MapStore store;
     store.open(opened(arcs_topology({5}), 2));
     store.apply(batch({{1, 0, 0}}));
-    expect_format_error([&] { store.apply(batch({{1, 0, 0}})); },
-                        {"TileBatch.payload", "vertex 0 of arc 0 received twice"});
+    expect_format_error(
+        [&] {
+            store.apply(batch({{1, 0, 0}}));
+        },
+        {"TileBatch.payload", "vertex 0 of arc 0 received twice"});
     // One tile applied (the refused batch counts for nothing); two more would make three.
-    expect_format_error([&] { store.apply(batch({{2, 0, 0}}, 2)); },
-                        {"TileBatch.tile_count", "MapOpened.total_tiles 2"});
+    expect_format_error(
+        [&] {
+            store.apply(batch({{2, 0, 0}}, 2));
+        },
+        {"TileBatch.tile_count", "MapOpened.total_tiles 2"});
 }
 
 TEST(MapStore, RefusesAStepOutOfTheGrid) {
     MapStore store;
     store.open(opened(arcs_topology({5})));
     const std::uint64_t e = 256u << 3;  // units_per_tile · 2^(zooms − 1)
-    expect_format_error([&] { store.apply(batch({{1, zigzag(std::int64_t(e)), 0}})); },
-                        {"TileBatch.payload", "outside the grid"});
-    expect_format_error([&] { store.apply(batch({{1, std::uint64_t(-1), 0}})); },
-                        {"TileBatch.payload", "outside the grid"});
+    expect_format_error(
+        [&] {
+            store.apply(batch({{1, zigzag(std::int64_t(e)), 0}}));
+        },
+        {"TileBatch.payload", "outside the grid"});
+    expect_format_error(
+        [&] {
+            store.apply(batch({{1, std::uint64_t(-1), 0}}));
+        },
+        {"TileBatch.payload", "outside the grid"});
     store.apply(batch({{1, zigzag(std::int64_t(e - 1)), zigzag(std::int64_t(e - 1))}}));
     EXPECT_EQ(store.vertices_held(), 1u);
 }

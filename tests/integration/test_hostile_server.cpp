@@ -145,10 +145,10 @@ struct ClientRun {
 
 ClientRun run_map_client(std::uint16_t port, const fs::path& out, const std::string& dataset,
                          const std::string& fovea) {
-    const std::string cmd = std::string(FOVEA_CLIENT_PATH) + " map --server 127.0.0.1:" +
-                            std::to_string(port) + " --dataset " + dataset + " --fovea " + fovea +
-                            " --size 200 --out " + out.string() + " > " + (out / "log").string() +
-                            " 2>&1";
+    const std::string cmd = std::string(FOVEA_CLIENT_PATH) +
+                            " map --server 127.0.0.1:" + std::to_string(port) + " --dataset " +
+                            dataset + " --fovea " + fovea + " --size 200 --out " + out.string() +
+                            " > " + (out / "log").string() + " 2>&1";
     fs::create_directories(out);
     ClientRun r;
     r.status = std::system(cmd.c_str());

@@ -93,7 +93,6 @@ TEST(MapCodec, RefusesATopologyWithAnArcOutOfRange) {
     EXPECT_NE(why.find("arc 9 out of range"), std::string::npos) << why;
 }
 
-
 // ---------------------------------------------------------------------------------------------
 // Hostile blocks, written by hand from PROTOCOL.md §4.4–4.5 (only the zstd container comes from
 // the library), so they can hold what encode_tiles never writes.

@@ -14,6 +14,7 @@
 #include "proto/byte_io.hpp"
 #include "proto/node_codec.hpp"
 #include "proto/wire.hpp"
+#include "tests/support/hand_bytes.hpp"
 
 namespace fovea::proto {
 namespace {
@@ -346,6 +347,51 @@ TEST(FrameDecoder, DecodeFrameReportsWhatItConsumed) {
 
 // ---------------------------------------------------------------------------------------------
 // Malformed payloads
+
+// MapOpened and TileBatch by hand (§3.12–3.13): what the encoders never write.
+Bytes hand_map_opened(double side_deg, std::uint32_t topology_bytes, std::size_t follow) {
+    test::HandBytes m;
+    m.f64(-180).f64(-90).f64(side_deg).u8(4).u32(256).u32(1).u32(topology_bytes);
+    for (std::size_t i = 0; i < follow; ++i) m.u8(0);
+    return m.data();
+}
+
+TEST(MessagesHostile, AWholeTurnOfLongitudeIsAValidMapSide) {
+    std::string why;
+    EXPECT_EQ(decode_bytes(MessageType::map_opened, hand_map_opened(360, 0, 0), why),
+              DecodeStatus::ok)
+        << why;
+    // One step past it is refused, and the refusal shows the value exactly, not "360".
+    EXPECT_EQ(why_of(MessageType::map_opened, hand_map_opened(std::nextafter(360.0, 361.0), 0, 0)),
+              "MapOpened.side_deg: 360.00000000000006 is not in (0, 360]");
+    EXPECT_EQ(why_of(MessageType::map_opened, hand_map_opened(0, 0, 0)),
+              "MapOpened.side_deg: 0 is not in (0, 360]");
+}
+
+TEST(MessagesHostile, RefusesMapLengthsThatDoNotMatchOrOverflow) {
+    // A u32 length of 2^32 − 1 must not wrap an offset: it is simply not the bytes that follow.
+    EXPECT_EQ(why_of(MessageType::map_opened, hand_map_opened(10, 0xffffffffu, 3)),
+              "MapOpened.topology: length 4294967295 but 3 bytes follow");
+    Bytes cut = hand_map_opened(10, 0, 0);
+    cut.resize(30);
+    EXPECT_NE(why_of(MessageType::map_opened, cut).find("MapOpened.units_per_tile: payload ends"),
+              std::string::npos);
+    test::HandBytes t;
+    t.u32(1).u32(1).u32(0xffffffffu).u32(0);
+    EXPECT_EQ(why_of(MessageType::tile_batch, t.data()),
+              "TileBatch.tile_count: 4294967295 is over the 4096 limit");
+    test::HandBytes l;
+    l.u32(1).u32(1).u32(1).u32(0xfffffff0u).u8(0);
+    EXPECT_EQ(why_of(MessageType::tile_batch, l.data()),
+              "TileBatch.payload: length 4294967280 but 1 bytes follow");
+}
+
+TEST(MessagesHostile, RefusesANodeBatchCountOverTheLimit) {
+    test::HandBytes b;
+    b.u32(1).u32(1).u32(0xffffffffu).u8(0).f64(0).u32(0);
+    EXPECT_EQ(why_of(MessageType::node_batch, b.data()),
+              "NodeBatch.node_count: 4294967295 is over the 65536 limit");
+}
 
 TEST(Messages, RefusesATrailingByte) {
     Bytes p = payload_of(Done{1, 2});
