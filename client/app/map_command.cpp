@@ -121,7 +121,14 @@ int run_map_command(const MapCommandOptions& o, std::ostream& out) {
         proto::Message m = c->receive(60s);
         if (std::holds_alternative<proto::Done>(m)) break;
         if (const auto* e = std::get_if<proto::Error>(&m)) throw NetError(e->sentence, e->code);
-        store.apply(std::get<proto::TileBatch>(m));
+        const auto* batch = std::get_if<proto::TileBatch>(&m);
+        if (!batch) {
+            // A map stream holds TileBatch and Done only; anything else is the server's error.
+            throw FormatError(std::string("unexpected ") +
+                              proto::message_type_name(proto::message_type(m)) +
+                              " in a map stream (TileBatch or Done expected)");
+        }
+        store.apply(*batch);
         if (first_ms < 0) first_ms = ms_since(t0);
     }
     const double done_ms = ms_since(t0);
