@@ -374,7 +374,7 @@ TEST(MessagesHostile, RefusesMapLengthsThatDoNotMatchOrOverflow) {
               "MapOpened.topology: length 4294967295 but 3 bytes follow");
     Bytes cut = hand_map_opened(10, 0, 0);
     cut.resize(30);
-    EXPECT_NE(why_of(MessageType::map_opened, cut).find("MapOpened.units_per_tile: payload ends"),
+    EXPECT_NE(why_of(MessageType::map_opened, cut).find("MapOpened.total_tiles: payload ends"),
               std::string::npos);
     test::HandBytes t;
     t.u32(1).u32(1).u32(0xffffffffu).u32(0);
