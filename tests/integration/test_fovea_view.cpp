@@ -113,8 +113,8 @@ float max_channel(const client::Image& image) {
 }
 
 // The largest 8-bit difference between two images of one size; -1 when the sizes differ.
-// The largest 8-bit channel difference. Pictures of different sizes fail the test here: a
-// changed size is never the change a caller looks for.
+// The largest 8-bit channel difference between two pictures of one size (a size mismatch
+// fails the test: it is never what an equality check means).
 int worst_difference(const client::Image& a, const client::Image& b) {
     EXPECT_EQ(a.width, b.width) << "image widths differ";
     EXPECT_EQ(a.height, b.height) << "image heights differ";
@@ -123,6 +123,17 @@ int worst_difference(const client::Image& a, const client::Image& b) {
     int worst = 0;
     for (std::size_t i = 0; i < x.size(); ++i) worst = std::max(worst, std::abs(x[i] - y[i]));
     return worst;
+}
+
+// Whether a change shows: two pictures, neither blank, that differ in size (a turned box
+// projects to another rectangle) or in some 8-bit value.
+bool pictures_differ(const client::Image& a, const client::Image& b) {
+    const auto shows = [](const client::Image& i) {
+        return std::any_of(i.rgb.begin(), i.rgb.end(), [](float v) { return v > 0.05f; });
+    };
+    EXPECT_TRUE(shows(a) && shows(b)) << "a blank picture cannot show a change";
+    if (a.width != b.width || a.height != b.height) return true;
+    return worst_difference(a, b) > 0;
 }
 
 class FoveaView : public ::testing::Test {
@@ -215,8 +226,8 @@ TEST_F(FoveaView, ScriptedSessionPicksInTheBrainAndMatchesTheHeadlessClient) {
     const client::Image b = client::read_image(tmp / "b.png");
     const client::Image c = client::read_image(tmp / "c.png");
     const client::Image d = client::read_image(tmp / "d.png");
-    EXPECT_NE(worst_difference(b, c), 0) << "the view key changes the image";
-    EXPECT_NE(worst_difference(c, d), 0) << "the TF key changes the image";
+    EXPECT_TRUE(pictures_differ(b, c)) << "the view key changes the image";
+    EXPECT_TRUE(pictures_differ(c, d)) << "the TF key changes the image";
 
     // The same complete stream and fovea through fovea-client gives the same picture.
     TempDir out;
@@ -331,7 +342,7 @@ TEST_F(FoveaView, DragTurnsWheelZoomsShiftDragPansAndAClickPicksAlongTheObliqueR
     const client::Image a = client::read_image(tmp / "a.png");
     const client::Image b = client::read_image(tmp / "b.png");
     EXPECT_GT(max_channel(a), 0.1f);
-    EXPECT_NE(worst_difference(a, b), 0) << "the drag changes the picture";
+    EXPECT_TRUE(pictures_differ(a, b)) << "the drag changes the picture";
 
     // Two notches zoom by 1.1².
     const auto zoomed = last_view(lines, wheel, pan);
@@ -348,7 +359,7 @@ TEST_F(FoveaView, DragTurnsWheelZoomsShiftDragPansAndAClickPicksAlongTheObliqueR
     EXPECT_EQ(panned->pan_up_mm, 0);
     EXPECT_EQ(panned->zoom, zoomed->zoom);
     const client::Image c = client::read_image(tmp / "c.png");
-    EXPECT_NE(worst_difference(b, c), 0) << "zoom and pan change the picture";
+    EXPECT_TRUE(pictures_differ(b, c)) << "zoom and pan change the picture";
 
     // The click: logged with the picture's view, then the fovea it picked.
     std::smatch m;
