@@ -4,6 +4,8 @@ add_library(fovea_server
   served_volume.cpp
   served_map.cpp
   session.cpp
+  session_policy.cpp
+  stream_builder.cpp
   server.cpp
 )
 add_library(fovea::server ALIAS fovea_server)

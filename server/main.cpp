@@ -1,6 +1,7 @@
 // fovea-server: see server/README.md.
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <cmath>
 #include <ctime>
 #include <fstream>
 #include <iostream>
@@ -29,12 +30,29 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(1, 100000));
     app.add_option("--token-file", token_file, "clients must present this file's token in Hello");
     app.add_option("--name", config.name, "server name sent in Welcome");
-    int idle_s = 120, stall_s = 30;
-    app.add_option("--idle-timeout", idle_s, "seconds a silent, idle client may stay (default 120)")
-        ->check(CLI::Range(1, 86400));
+    app.add_option("--max-per-address", config.max_per_address,
+                   "most concurrent sessions from one client address (default 16; 0 = no cap)")
+        ->check(CLI::Range(0, 100000));
+    double idle_s = 120, stall_s = 30, hello_s = 10, frame_s = 10;
+    app.add_option("--idle-timeout", idle_s,
+                   "seconds a client may send no whole frame while nothing is sent (default 120)")
+        ->check(CLI::Range(0.05, 86400.0));
     app.add_option("--stall-timeout", stall_s,
-                   "seconds one write may wait on a client (default 30)")
-        ->check(CLI::Range(1, 86400));
+                   "seconds a session with something to send may write nothing, pacing waits "
+                   "included (default 30)")
+        ->check(CLI::Range(0.05, 86400.0));
+    app.add_option("--hello-timeout", hello_s, "seconds from connect to Hello (default 10)")
+        ->check(CLI::Range(0.05, 86400.0));
+    app.add_option("--frame-timeout", frame_s,
+                   "seconds a client frame may take from its first byte to its last (default 10)")
+        ->check(CLI::Range(0.05, 86400.0));
+    std::string min_bandwidth = "64k";
+    app.add_option("--min-bandwidth", min_bandwidth,
+                   "smallest pace a client may ask in Open/SetLimits (default 64k bit/s)");
+    std::size_t control_bytes = config.limits.control_soft_bytes;
+    app.add_option("--control-queue", control_bytes,
+                   "unsent answer bytes above which a session stops reading (default 262144)")
+        ->check(CLI::Range(std::size_t{4096}, std::size_t{1} << 30));
     CLI11_PARSE(app, argc, argv);
 
     std::mutex log_mutex;
@@ -46,8 +64,17 @@ int main(int argc, char** argv) {
         std::cerr << stamp << " fovea-server: " << line << std::endl;
     };
     try {
-        config.idle_timeout = std::chrono::seconds(idle_s);
-        config.stall_timeout = std::chrono::seconds(stall_s);
+        auto ms = [](double s) { return std::chrono::milliseconds(std::llround(s * 1000)); };
+        config.limits.idle_timeout = ms(idle_s);
+        config.limits.stall_timeout = ms(stall_s);
+        config.limits.hello_timeout = ms(hello_s);
+        config.limits.frame_timeout = ms(frame_s);
+        config.limits.min_bandwidth_bps = parse_bandwidth_bps(min_bandwidth);
+        config.limits.control_soft_bytes = control_bytes;
+        // The hard cap only has to hold one answer on top of the soft cap (the largest, a full
+        // DatasetList, is about 1.3 MB).
+        config.limits.control_hard_bytes =
+            std::max<std::size_t>(4 * control_bytes, control_bytes + (4 << 20));
         if (!bandwidth.empty()) config.bandwidth_bps = parse_bandwidth_bps(bandwidth);
         if (!token_file.empty()) {
             std::ifstream in(token_file);

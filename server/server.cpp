@@ -19,6 +19,7 @@ class ServerImpl {
         : m_context(std::move(context)),
           m_acceptor(m_io),
           m_signals(m_io),
+          m_accept_timer(m_io),
           m_registry(std::make_shared<SessionRegistry>()) {}
 
     void listen() {
@@ -50,12 +51,19 @@ class ServerImpl {
         m_acceptor.async_accept(
             asio::make_strand(m_io), [this](boost::system::error_code ec, tcp::socket socket) {
                 if (ec) {
-                    if (m_acceptor.is_open()) {
-                        m_context->log(std::string("accept failed: ") + ec.message());
-                        accept();
-                    }
+                    if (!m_acceptor.is_open() || ec == asio::error::operation_aborted) return;
+                    // Out of descriptors (EMFILE) or memory, accept fails at once again: wait,
+                    // rather than spin a core and flood the log.
+                    const auto wait = m_backoff.on_error();
+                    m_context->log(std::string("accept failed: ") + ec.message() +
+                                   "; retrying in " + std::to_string(wait.count()) + " ms");
+                    m_accept_timer.expires_after(wait);
+                    m_accept_timer.async_wait([this](boost::system::error_code timer_ec) {
+                        if (!timer_ec && m_acceptor.is_open()) accept();
+                    });
                     return;
                 }
+                m_backoff.on_success();
                 boost::system::error_code nodelay_ec;
                 socket.set_option(tcp::no_delay(true), nodelay_ec);
                 start_session(std::move(socket), m_context, m_registry);
@@ -86,6 +94,7 @@ class ServerImpl {
             m_stopping = true;
             boost::system::error_code ec;
             m_acceptor.close(ec);
+            m_accept_timer.cancel();
             m_signals.cancel(ec);
             m_registry->shut_down_all();
             // Sessions flush their Error and close; run() returns once they are gone. A peer
@@ -111,6 +120,8 @@ class ServerImpl {
     asio::io_context m_io;
     tcp::acceptor m_acceptor;
     asio::signal_set m_signals;
+    asio::steady_timer m_accept_timer;
+    AcceptBackoff m_backoff;
     std::shared_ptr<SessionRegistry> m_registry;
     std::uint16_t m_port = 0;
     bool m_stopping = false;

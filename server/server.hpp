@@ -16,6 +16,7 @@
 #include "server/catalog.hpp"
 #include "server/served_map.hpp"
 #include "server/served_volume.hpp"
+#include "server/session_policy.hpp"
 
 namespace fovea::server {
 
@@ -33,9 +34,8 @@ struct ServerConfig {
     std::uint32_t batch_nodes = 4096;  ///< largest NodeBatch, nodes
     std::uint32_t batch_tiles = 32;    ///< largest TileBatch, tiles
     int zstd_level = 1;
-    std::chrono::milliseconds hello_timeout{10000};  ///< connect → Hello
-    std::chrono::milliseconds idle_timeout{120000};  ///< nothing from the client, nothing to send
-    std::chrono::milliseconds stall_timeout{30000};  ///< one write that does not complete
+    int max_per_address = 16;  ///< most concurrent sessions from one client address; 0 = no cap
+    SessionLimits limits;      ///< queues, minimum pace and timeouts of every session
 };
 
 /// Session totals, for the end-of-session log line and tests.
@@ -44,7 +44,8 @@ struct SessionFigures {
     std::uint64_t batches = 0;
     std::uint64_t coefficient_bytes = 0;  ///< uncompressed, 4 bytes a coefficient
     std::uint64_t wire_bytes = 0;         ///< everything written to the socket
-    std::uint32_t fovea_moves = 0;
+    std::uint64_t fovea_moves = 0;    ///< SetFovea messages accepted
+    std::uint64_t fovea_applied = 0;  ///< re-aims of the scheduler they caused (coalesced)
 };
 
 /// Everything sessions share: read-only after start, apart from the counters and the log.
@@ -57,6 +58,7 @@ struct ServerContext {
     std::atomic<int> active_sessions{0};
     std::atomic<std::uint64_t> next_session_id{1};
     std::atomic<std::uint64_t> sessions_served{0};
+    AddressCounter addresses;  ///< live sessions per client address (--max-per-address)
 };
 
 class ServerImpl;

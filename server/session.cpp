@@ -9,6 +9,11 @@
 #include "common/foveal/foveal_scheduler.hpp"
 #include "common/util/errors.hpp"
 #include "proto/node_codec.hpp"
+#include "server/stream_builder.hpp"
+
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 namespace fovea::server {
 
@@ -52,6 +57,12 @@ namespace {
 // Client messages are small; anything longer is refused before it is buffered.
 constexpr std::uint32_t max_client_payload = 64 * 1024;
 
+std::string address_of(const tcp::socket& socket) {
+    boost::system::error_code ec;
+    const auto ep = socket.remote_endpoint(ec);
+    return ec ? "?" : ep.address().to_string();
+}
+
 std::string describe(const tcp::socket& socket) {
     boost::system::error_code ec;
     const auto ep = socket.remote_endpoint(ec);
@@ -60,25 +71,6 @@ std::string describe(const tcp::socket& socket) {
     s << ep;
     return s.str();
 }
-
-// What one Open starts: the data set, its scheduler and the pacing state.
-struct Stream {
-    std::string dataset;
-    std::shared_ptr<const ServedVolume> volume;  // a volume stream, or
-    std::shared_ptr<const ServedMap> map;        // a map stream
-    std::optional<FovealScheduler<3>> scheduler;
-    std::optional<FovealScheduler<2>> tiles;
-
-    bool done() { return map ? tiles->done() : scheduler->done(); }
-    int complete_rate() { return map ? tiles->complete_rate() : scheduler->complete_rate(); }
-    std::uint64_t bandwidth_bps = 0;
-    double quantization_step = 0;
-    std::uint32_t batch_nodes = 0;
-    double tokens = 0;  // token bucket, bytes
-    Clock::time_point refilled = Clock::now();
-    bool paused = false;
-    bool done_sent = false;
-};
 
 class Session final : public SessionRegistry::Handle, public std::enable_shared_from_this<Session> {
   public:
@@ -90,12 +82,14 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
           m_wake(m_socket.get_executor()),
           m_pace(m_socket.get_executor()),
           m_watchdog(m_socket.get_executor()),
+          m_read_gate(m_socket.get_executor()),
           m_decoder(max_client_payload),
           m_id(m_context->next_session_id++),
           m_peer(describe(m_socket)),
-          m_started(Clock::now()) {
-        m_last_read = m_started;
-    }
+          m_address(address_of(m_socket)),
+          m_started(Clock::now()),
+          m_control(m_context->config.limits),
+          m_clock(m_context->config.limits, m_started) {}
 
     void start() {
         const int active = ++m_context->active_sessions;
@@ -103,10 +97,17 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         auto self = shared_from_this();
         log("session " + std::to_string(m_id) + " from " + m_peer + " opened (" +
             std::to_string(active) + " active)");
+        const int from_address = m_context->addresses.add(m_address);
+        m_address_counted = true;
+        const int per_address = m_context->config.max_per_address;
         if (active > m_context->config.max_clients) {
             fail(proto::ErrorCode::server_busy, "the server already serves " +
                                                     std::to_string(m_context->config.max_clients) +
                                                     " clients (--max-clients); try again later");
+        } else if (per_address > 0 && from_address > per_address) {
+            fail(proto::ErrorCode::server_busy,
+                 "the server already serves " + std::to_string(per_address) +
+                     " clients from this address (--max-per-address); try again later");
         }
         asio::co_spawn(
             m_socket.get_executor(), [self]() { return self->reader(); }, asio::detached);
@@ -125,27 +126,52 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
 
     ~Session() override {
         if (m_counted) --m_context->active_sessions;
+        if (m_address_counted) m_context->addresses.remove(m_address);
+#ifdef __GLIBC__
+        // glibc keeps freed heap for reuse; after a session that queued much, hand it back so
+        // a burst of such sessions does not leave the server at its high-water mark.
+        if (m_control.peak_bytes() > m_context->config.limits.control_soft_bytes) {
+            ::malloc_trim(0);
+        }
+#endif
     }
 
   private:
     void log(const std::string& line) { m_context->log(line); }
 
-    // Queues a control message ahead of any node batch and wakes the writer.
+    // Queues a control message ahead of any node batch and wakes the writer. A client that
+    // asks faster than it reads is stopped by the reader's back-pressure first; the hard cap
+    // only catches answers too big to queue at all.
     void send(const proto::Message& message) {
         std::vector<std::uint8_t> frame;
         proto::append_message(frame, message);
-        m_control.push_back(std::move(frame));
+        if (!m_control.push(std::move(frame))) {
+            return fail(proto::ErrorCode::server_busy,
+                        "more than " +
+                            std::to_string(m_context->config.limits.control_hard_bytes) +
+                            " bytes of answers queued unread");
+        }
         m_wake.cancel();
     }
 
-    // Ends the session: the Error goes out first, then the connection closes.
+    // Ends the session: the Error goes out first, then the connection closes. Every timer the
+    // writer or reader may wait in is cancelled, so the Error is not held up behind a pace.
     void fail(proto::ErrorCode code, const std::string& sentence) {
         if (m_closing) return;
         log("session " + std::to_string(m_id) + ": error " +
             std::to_string(static_cast<int>(code)) + ": " + sentence);
-        send(proto::Error{code, sentence});
+        std::vector<std::uint8_t> frame;
+        proto::append_message(frame, proto::Error{code, sentence});
+        m_control.push_final(std::move(frame));
+        stop_soon();
+    }
+
+    // Flush what is queued, then close.
+    void stop_soon() {
         m_closing = true;
         m_wake.cancel();
+        m_pace.cancel();
+        m_read_gate.cancel();
     }
 
     void close_now() {
@@ -158,7 +184,9 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         m_wake.cancel();
         m_pace.cancel();
         m_watchdog.cancel();
+        m_read_gate.cancel();
         log_figures();
+        m_control.release();
         m_registry->remove(this);
     }
 
@@ -167,12 +195,17 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         std::ostringstream line;
         line << "session " << m_id << " from " << m_peer << " closed after " << s << " s";
         if (m_stream) {
-            line << ": " << m_stream->dataset << ", " << m_figures.nodes << " nodes in "
-                 << m_figures.batches << " batches, " << m_figures.coefficient_bytes
-                 << " coefficient bytes, " << m_figures.wire_bytes << " bytes on the wire, "
-                 << m_figures.fovea_moves << " fovea moves, complete rate "
+            const SessionFigures& f = m_stream->figures();
+            line << ": " << m_stream->dataset() << ", " << f.nodes << " nodes in " << f.batches
+                 << " batches, " << f.coefficient_bytes << " coefficient bytes, "
+                 << m_wire_bytes << " bytes on the wire, " << f.fovea_moves
+                 << " fovea moves (" << f.fovea_applied << " applied), "
+                 << m_stream->limits_received() << " limit changes ("
+                 << m_stream->limits_applied() << " applied), complete rate "
                  << m_stream->complete_rate();
         }
+        line << "; " << m_frames_in << " frames in, control queue peak "
+             << m_control.peak_bytes() << " bytes, reading paused " << m_read_pauses << " times";
         log(line.str());
         ++m_context->sessions_served;
     }
@@ -181,28 +214,44 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         std::array<std::uint8_t, 16384> buffer;
         try {
             while (!m_closing) {
-                const std::size_t n =
-                    co_await m_socket.async_read_some(asio::buffer(buffer), use_awaitable);
-                m_last_read = Clock::now();
-                m_decoder.feed({buffer.data(), n});
+                // Frames already buffered are handled before more is read, and none while the
+                // client leaves too many answers unread: then the reader waits, the kernel's
+                // receive buffer fills and TCP stops the client.
                 proto::Frame frame;
+                bool partial = false;
                 while (!m_closing) {
+                    if (m_control.over_soft()) break;
                     const proto::DecodeStatus status = m_decoder.next(frame);
-                    if (status == proto::DecodeStatus::need_more) break;
+                    if (status == proto::DecodeStatus::need_more) {
+                        partial = m_decoder.buffered() > 0;
+                        break;
+                    }
                     if (status != proto::DecodeStatus::ok) {
                         fail(proto::error_code_for(status),
                              std::string("bad frame from the client: ") + proto::to_string(status));
                         break;
                     }
+                    ++m_frames_in;
+                    m_clock.on_frame(Clock::now());
                     handle(frame);
                 }
+                if (m_closing) break;
+                if (m_control.over_soft()) {
+                    ++m_read_pauses;
+                    m_read_gate.expires_at(Clock::time_point::max());
+                    boost::system::error_code ec;
+                    co_await m_read_gate.async_wait(asio::redirect_error(use_awaitable, ec));
+                    continue;
+                }
+                m_clock.on_bytes(Clock::now(), partial);
+                const std::size_t n =
+                    co_await m_socket.async_read_some(asio::buffer(buffer), use_awaitable);
+                m_decoder.feed({buffer.data(), n});
+                m_clock.on_bytes(Clock::now(), true);
             }
         } catch (const boost::system::system_error& e) {
             // The peer went away (EOF, reset) or the socket was closed here.
-            if (!m_closing) {
-                m_closing = true;
-                m_wake.cancel();
-            }
+            if (!m_closing) stop_soon();
         } catch (const std::exception& e) {
             fail(proto::ErrorCode::internal, std::string("internal error: ") + e.what());
         }
@@ -241,6 +290,7 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
                         hello.token.empty() ? "this server needs a token" : "wrong token");
         }
         m_hello = true;
+        m_clock.on_hello();
         m_client = hello.client_name;
         send(proto::Welcome{proto::protocol_version, m_context->config.name, max_client_payload,
                             m_context->config.batch_nodes});
@@ -269,6 +319,26 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
             fail(proto::ErrorCode::unexpected_message, std::string(what) + " before Open");
         }
         return m_stream.has_value();
+    }
+
+    // The pace asked in Open or SetLimits, or nullopt (and the session failed) below the
+    // server's minimum: a pace of a few bits/s would hold a slot for ever in the pacing timer.
+    std::optional<std::uint64_t> pace_for(std::uint64_t asked_bps) {
+        const auto& config = m_context->config;
+        const auto pace =
+            session_pace(config.bandwidth_bps, asked_bps, config.limits.min_bandwidth_bps);
+        if (!pace) {
+            fail(proto::ErrorCode::bad_argument,
+                 "bandwidth_bps " + std::to_string(asked_bps) + " is below this server's minimum of " +
+                     std::to_string(config.limits.min_bandwidth_bps) +
+                     " bit/s (--min-bandwidth); ask 0 for no cap");
+        }
+        return pace;
+    }
+
+    BuildOptions build_options() const {
+        return {m_context->config.batch_nodes, m_context->config.batch_tiles,
+                m_context->config.zstd_level};
     }
 
     void on(const proto::ListDatasets&) {
@@ -335,26 +405,6 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         return fovea_from_voxel(voxel);
     }
 
-    // The pace a session gets: the smaller of the server's cap and the one asked (0: none);
-    // a capped batch takes about 20 ms on the wire (~12 bytes a node compressed), so a fovea
-    // move takes effect within one batch.
-    void set_pace(Stream& st, std::uint64_t asked_bps) const {
-        const std::uint64_t server_cap = m_context->config.bandwidth_bps;
-        st.bandwidth_bps = server_cap == 0  ? asked_bps
-                           : asked_bps == 0 ? server_cap
-                                            : std::min(server_cap, asked_bps);
-        st.batch_nodes = m_context->config.batch_nodes;
-        if (st.bandwidth_bps > 0) {
-            const double nodes = double(st.bandwidth_bps) / 8 * 0.020 / 12;
-            st.batch_nodes = static_cast<std::uint32_t>(
-                std::clamp(nodes, 32.0, double(m_context->config.batch_nodes)));
-        }
-    }
-
-    static double stop_rate_of(double asked) {
-        return asked > 0 ? asked : std::numeric_limits<double>::infinity();
-    }
-
     void on(const proto::Open& open) {
         if (!require_hello()) return;
         if (m_stream) return fail(proto::ErrorCode::unexpected_message, "Open sent twice");
@@ -374,13 +424,8 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         const auto fovea = fovea_point(open.fovea, header);
         if (!fovea) return;
 
-        Stream stream;
-        stream.dataset = open.dataset;
-        stream.volume = it->second;
-        stream.quantization_step = open.quantization_step;
-        set_pace(stream, open.bandwidth_bps);
-        stream.scheduler.emplace(volume_level_grid(header.layout), *fovea,
-                                 stop_rate_of(open.stop_rate));
+        const auto pace = pace_for(open.bandwidth_bps);
+        if (!pace) return;
 
         proto::Opened opened;
         opened.dims = header.layout.dims();
@@ -400,13 +445,12 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
             opened.approximation = proto::encode_coefficients<std::int32_t>(
                 volume.approximation<std::int32_t>(), m_context->config.zstd_level);
         }
-        m_stream = std::move(stream);
+        m_stream.emplace(open.dataset, it->second, *fovea, StreamLimits{*pace, open.stop_rate},
+                         open.quantization_step, build_options(), Clock::now());
         log("session " + std::to_string(m_id) + " (" + m_client + ") opened " + open.dataset +
             " at fovea " + std::to_string(int((*fovea)[0])) + "," +
             std::to_string(int((*fovea)[1])) + "," + std::to_string(int((*fovea)[2])) +
-            (m_stream->bandwidth_bps
-                 ? ", capped at " + std::to_string(m_stream->bandwidth_bps) + " bit/s"
-                 : ""));
+            (*pace ? ", capped at " + std::to_string(*pace) + " bit/s" : ""));
         send(opened);
     }
 
@@ -424,205 +468,97 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
     void open_map(const proto::Open& open, const std::shared_ptr<const ServedMap>& map) {
         const auto fovea = map_fovea(open.fovea, *map);
         if (!fovea) return;
-        Stream stream;
-        stream.dataset = open.dataset;
-        stream.map = map;
-        set_pace(stream, open.bandwidth_bps);
-        stream.tiles.emplace(map->level_grid(), *fovea, stop_rate_of(open.stop_rate));
-        m_stream = std::move(stream);
+        const auto pace = pace_for(open.bandwidth_bps);
+        if (!pace) return;
+        m_stream.emplace(open.dataset, map, *fovea, StreamLimits{*pace, open.stop_rate},
+                         build_options(), Clock::now());
         log("session " + std::to_string(m_id) + " (" + m_client + ") opened map " + open.dataset +
             " at " + std::to_string(open.fovea.value[0]) + "," +
             std::to_string(open.fovea.value[1]));
         send(map->opened());
     }
 
+    // SetFovea and SetLimits are checked here, cheaply, and applied by the writer before its
+    // next frame: a flood of them costs one re-aim per batch, not one per message.
     void on(const proto::SetFovea& set) {
         if (!require_stream("SetFovea")) return;
-        if (m_stream->map) {
-            const auto fovea = map_fovea(set.fovea, *m_stream->map);
+        if (m_stream->is_map()) {
+            const auto fovea = map_fovea(set.fovea, *m_context->maps.at(m_stream->dataset()));
             if (!fovea) return;
-            m_stream->tiles->set_fovea(*fovea);
-            m_stream->done_sent = false;
-            ++m_figures.fovea_moves;
-            m_wake.cancel();
-            return;
+            m_stream->set_fovea({(*fovea)[0], (*fovea)[1], 0});
+        } else {
+            const auto fovea =
+                fovea_point(set.fovea, m_context->volumes.at(m_stream->dataset())->header());
+            if (!fovea) return;
+            m_stream->set_fovea(*fovea);
         }
-        const auto fovea = fovea_point(set.fovea, m_stream->volume->header());
-        if (!fovea) return;
-        m_stream->scheduler->set_fovea(*fovea);
-        m_stream->done_sent = false;
-        ++m_figures.fovea_moves;
         m_wake.cancel();
     }
 
     void on(const proto::SetLimits& limits) {
         if (!require_stream("SetLimits")) return;
-        Stream& st = *m_stream;
-        set_pace(st, limits.bandwidth_bps);
-        const double stop = stop_rate_of(limits.stop_rate);
-        if (st.map) {
-            st.tiles->set_stop_rate(stop);
-        } else {
-            st.scheduler->set_stop_rate(stop);
-        }
-        st.done_sent = false;
+        const auto pace = pace_for(limits.bandwidth_bps);
+        if (!pace) return;
+        m_stream->set_limits(StreamLimits{*pace, limits.stop_rate});
         m_wake.cancel();
     }
 
     void on(const proto::Pause&) {
         if (!require_stream("Pause")) return;
-        m_stream->paused = true;
+        m_paused = true;
     }
 
     void on(const proto::Resume&) {
         if (!require_stream("Resume")) return;
-        m_stream->paused = false;
+        m_paused = false;
         m_wake.cancel();
     }
 
-    void on(const proto::Close&) {
-        m_closing = true;  // flush what is queued, then close
-        m_wake.cancel();
-    }
+    void on(const proto::Close&) { stop_soon(); }
 
     void on(const proto::Error& error) {
         log("session " + std::to_string(m_id) + ": the client reports error " +
             std::to_string(static_cast<int>(error.code)) + ": " + error.sentence);
-        m_closing = true;
-        m_wake.cancel();
+        stop_soon();
     }
 
-    bool streaming() {
-        return m_stream && !m_stream->paused && !m_closing &&
-               (!m_stream->done() || !m_stream->done_sent);
-    }
+    bool streaming() { return m_stream && !m_paused && !m_closing && m_stream->has_frame(); }
 
-    // The next NodeBatch frame, or Done once everything below the stop rate is out.
-    std::vector<std::uint8_t> next_stream_frame() {
-        Stream& s = *m_stream;
-        std::vector<std::uint8_t> frame;
-        if (s.done()) {
-            s.done_sent = true;
-            const std::uint64_t sent = s.map ? m_figures.nodes : s.scheduler->sent_count();
-            proto::append_message(frame, proto::Done{sent, std::uint32_t(s.complete_rate())});
-            return frame;
-        }
-        if (s.map) return next_tile_frame();
-        m_batch.clear();
-        const auto shell = static_cast<std::uint32_t>(s.scheduler->current_shell());
-        s.scheduler->next(m_batch, s.batch_nodes);
-        m_keys.resize(m_batch.size());
-        proto::NodeBatch batch;
-        batch.shell = shell;
-        batch.node_count = static_cast<std::uint32_t>(m_batch.size());
-        batch.encoding = s.quantization_step > 0 ? proto::BatchEncoding::quantized
-                                                 : proto::BatchEncoding::lossless;
-        batch.quantization_step = s.quantization_step;
-        auto gather = [&]<class C>(std::vector<C>& coefficients) {
-            coefficients.resize(7 * m_batch.size());
-            const WaveletLayout& layout = s.volume->header().layout;
-            for (std::size_t i = 0; i < m_batch.size(); ++i) {
-                const auto& n = m_batch[i];
-                m_keys[i] = NodeKey{n.level, n.position};
-                const C* src = s.volume->details<C>(n.level).data() +
-                               7 * layout.node_index(n.level, n.position);
-                std::copy(src, src + 7, coefficients.begin() + 7 * i);
-            }
-            batch.payload = proto::encode_node_block<C>(m_keys, coefficients, s.quantization_step,
-                                                        m_context->config.zstd_level);
-        };
-        if (s.volume->coefficient_type() == proto::CoefficientType::f32) {
-            gather(m_float_coefficients);
-        } else {
-            gather(m_int_coefficients);
-        }
-        batch.complete_rate = static_cast<std::uint32_t>(s.scheduler->complete_rate());
-        proto::append_message(frame, batch);
-        m_figures.nodes += m_batch.size();
-        m_figures.coefficient_bytes += 4 * 7 * m_batch.size();
-        ++m_figures.batches;
-        return frame;
-    }
-
-    // The next TileBatch: tiles in foveal order, the empty ones skipped.
-    std::vector<std::uint8_t> next_tile_frame() {
-        Stream& s = *m_stream;
-        const auto shell = static_cast<std::uint32_t>(s.tiles->current_shell());
-        std::vector<proto::TileContent> tiles;
-        std::vector<ScheduledNode<2>> scheduled;
-        while (tiles.size() < m_context->config.batch_tiles && !s.tiles->done()) {
-            scheduled.clear();
-            s.tiles->next(scheduled, m_context->config.batch_tiles - tiles.size());
-            for (const auto& n : scheduled) {
-                if (const auto* t = s.map->tile({n.level, n.position[0], n.position[1]})) {
-                    tiles.push_back(*t);
-                }
-            }
-        }
-        std::vector<std::uint8_t> frame;
-        if (tiles.empty()) {
-            // Only empty tiles were left: the stream is complete.
-            s.done_sent = true;
-            proto::append_message(frame,
-                                  proto::Done{m_figures.nodes, std::uint32_t(s.complete_rate())});
-            return frame;
-        }
-        proto::TileBatch batch;
-        batch.shell = shell;
-        batch.tile_count = static_cast<std::uint32_t>(tiles.size());
-        batch.payload = proto::encode_tiles(tiles, m_context->config.zstd_level);
-        batch.complete_rate = static_cast<std::uint32_t>(s.tiles->complete_rate());
-        proto::append_message(frame, batch);
-        m_figures.nodes += tiles.size();
-        ++m_figures.batches;
-        return frame;
-    }
-
-    // Token bucket: waits until `bytes` fit the session's cap.
-    awaitable<void> pace(std::size_t bytes) {
-        Stream& s = *m_stream;
-        if (s.bandwidth_bps == 0) co_return;
-        const double rate = double(s.bandwidth_bps) / 8;  // bytes/s
-        const double capacity = std::max(double(bytes), rate * 0.05);
-        auto refill = [&] {
-            const auto now = Clock::now();
-            s.tokens =
-                std::min(capacity,
-                         s.tokens + rate * std::chrono::duration<double>(now - s.refilled).count());
-            s.refilled = now;
-        };
-        refill();
-        if (s.tokens < double(bytes)) {
-            const auto wait = std::chrono::duration<double>((double(bytes) - s.tokens) / rate);
-            m_pace.expires_after(std::chrono::duration_cast<Clock::duration>(wait));
-            boost::system::error_code ec;
-            co_await m_pace.async_wait(asio::redirect_error(use_awaitable, ec));
-            refill();
-        }
-        s.tokens -= double(bytes);
-    }
+    // Something to send: the stall deadline runs.
+    bool busy() { return m_write_started || m_pacing || !m_control.empty() || streaming(); }
 
     awaitable<void> write(const std::vector<std::uint8_t>& frame) {
         m_write_started = Clock::now();
         co_await asio::async_write(m_socket, asio::buffer(frame), use_awaitable);
         m_write_started.reset();
-        m_figures.wire_bytes += frame.size();
+        m_clock.on_written(Clock::now());
+        m_wire_bytes += frame.size();
     }
 
     awaitable<void> writer() {
         try {
             while (!m_closed) {
                 if (!m_control.empty()) {
-                    const std::vector<std::uint8_t> frame = std::move(m_control.front());
-                    m_control.pop_front();
+                    const std::vector<std::uint8_t> frame = m_control.pop();
+                    if (!m_control.over_soft()) m_read_gate.cancel();
                     co_await write(frame);
                     continue;
                 }
                 if (m_closing) break;
                 if (streaming()) {
-                    const std::vector<std::uint8_t> frame = next_stream_frame();
-                    co_await pace(frame.size());
-                    if (m_closed) break;
+                    const std::vector<std::uint8_t> frame = m_stream->next_frame(Clock::now());
+                    Pacer& pacer = m_stream->pacer();
+                    const auto delay = pacer.delay(frame.size(), Clock::now());
+                    if (delay > Clock::duration::zero()) {
+                        m_pacing = true;
+                        m_pace.expires_after(delay);
+                        boost::system::error_code ec;
+                        co_await m_pace.async_wait(asio::redirect_error(use_awaitable, ec));
+                        m_pacing = false;
+                    }
+                    // A session ended during the wait sends its Error, not the batch.
+                    if (m_closing) continue;
+                    pacer.consume(frame.size(), Clock::now());
                     co_await write(frame);
                     continue;
                 }
@@ -639,29 +575,36 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
     }
 
     awaitable<void> watchdog() {
-        const auto& config = m_context->config;
+        const SessionLimits& limits = m_context->config.limits;
         const auto tick = std::max<Clock::duration>(
             std::chrono::milliseconds(20),
-            std::min({config.hello_timeout, config.idle_timeout, config.stall_timeout}) / 4);
+            std::min({limits.hello_timeout, limits.idle_timeout, limits.stall_timeout,
+                      limits.frame_timeout}) /
+                4);
         while (!m_closed) {
             m_watchdog.expires_after(tick);
             boost::system::error_code ec;
             co_await m_watchdog.async_wait(asio::redirect_error(use_awaitable, ec));
             if (m_closed) break;
-            const auto now = Clock::now();
-            if (m_write_started && now - *m_write_started > config.stall_timeout) {
-                log("session " + std::to_string(m_id) +
-                    ": the client stopped reading (stall timeout); closing");
-                close_now();
-                break;
-            }
-            if (!m_hello && now - m_started > config.hello_timeout) {
-                fail(proto::ErrorCode::timeout, "no Hello within the hello timeout");
-                continue;
-            }
-            if (!m_write_started && !streaming() && m_control.empty() &&
-                now - m_last_read > config.idle_timeout) {
-                fail(proto::ErrorCode::timeout, "idle for longer than the idle timeout");
+            switch (m_clock.check(Clock::now(), busy())) {
+                case Deadline::none:
+                    break;
+                case Deadline::stall:
+                    log("session " + std::to_string(m_id) +
+                        ": error 13: the client stopped reading (stall timeout, " +
+                        std::to_string(m_control.bytes()) + " control bytes unsent); closing");
+                    close_now();
+                    co_return;
+                case Deadline::hello:
+                    fail(proto::ErrorCode::timeout, "no Hello within the hello timeout");
+                    break;
+                case Deadline::frame:
+                    fail(proto::ErrorCode::timeout,
+                         "a frame was not finished within the frame timeout");
+                    break;
+                case Deadline::idle:
+                    fail(proto::ErrorCode::timeout, "idle for longer than the idle timeout");
+                    break;
             }
         }
     }
@@ -669,25 +612,27 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
     tcp::socket m_socket;
     std::shared_ptr<ServerContext> m_context;
     std::shared_ptr<SessionRegistry> m_registry;
-    asio::steady_timer m_wake, m_pace, m_watchdog;
+    asio::steady_timer m_wake, m_pace, m_watchdog, m_read_gate;
     proto::FrameDecoder m_decoder;
     std::uint64_t m_id;
     std::string m_peer;
+    std::string m_address;
     std::string m_client;
-    Clock::time_point m_started, m_last_read;
+    Clock::time_point m_started;
     std::optional<Clock::time_point> m_write_started;
-    std::deque<std::vector<std::uint8_t>> m_control;
-    std::optional<Stream> m_stream;
+    ControlQueue m_control;
+    SessionClock m_clock;
+    std::optional<StreamBuilder> m_stream;
     bool m_hello = false;
+    bool m_paused = false;
+    bool m_pacing = false;
     bool m_closing = false;
     bool m_closed = false;
     bool m_counted = false;
-    SessionFigures m_figures;
-    // Scratch reused by every batch.
-    std::vector<ScheduledNode<3>> m_batch;
-    std::vector<NodeKey> m_keys;
-    std::vector<std::int32_t> m_int_coefficients;
-    std::vector<float> m_float_coefficients;
+    bool m_address_counted = false;
+    std::uint64_t m_wire_bytes = 0;
+    std::uint64_t m_frames_in = 0;
+    std::uint64_t m_read_pauses = 0;
 };
 
 }  // namespace

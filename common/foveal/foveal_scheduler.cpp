@@ -73,6 +73,8 @@ FovealScheduler<D>::FovealScheduler(LevelGrid<D> grid, const FoveaPoint<D>& fove
     FOVEA_CHECK(m_grid.counts.size() == m_grid.block_side.size());
     if (!(stop_rate > 0)) throw UsageError("stop rate must be > 0");
     m_sent_bits.resize(m_grid.counts.size());
+    m_complete.resize(m_grid.counts.size());
+    for (auto& box : m_complete) box.lo.fill(0), box.hi.fill(-1);
     for (int l = 0; l < m_grid.levels(); ++l) {
         std::uint64_t n = 1;
         for (auto v : m_grid.counts[l]) {
@@ -127,6 +129,49 @@ bool FovealScheduler<D>::is_sent(int level, const std::array<std::int64_t, D>& p
 }
 
 template <std::size_t D>
+bool FovealScheduler<D>::Box::empty() const {
+    for (std::size_t i = 0; i < D; ++i)
+        if (hi[i] < lo[i]) return true;
+    return false;
+}
+
+template <std::size_t D>
+std::uint64_t FovealScheduler<D>::Box::size() const {
+    if (empty()) return 0;
+    std::uint64_t n = 1;
+    for (std::size_t i = 0; i < D; ++i) n *= static_cast<std::uint64_t>(hi[i] - lo[i] + 1);
+    return n;
+}
+
+template <std::size_t D>
+bool FovealScheduler<D>::Box::contains(const Box& other) const {
+    if (other.empty()) return true;
+    if (empty()) return false;
+    for (std::size_t i = 0; i < D; ++i)
+        if (other.lo[i] < lo[i] || other.hi[i] > hi[i]) return false;
+    return true;
+}
+
+// Called when every shell below `limit` about the current fovea has been yielded: then every
+// node with ρ < limit is sent (for limit ≥ 1 the rate set holds its ancestors, header
+// comment), which is one box per level. Only the larger of it and the box already known is
+// kept, since a union of boxes is not a box.
+template <std::size_t D>
+void FovealScheduler<D>::note_complete(double limit) {
+    if (!(limit >= 1)) return;
+    for (int l = 0; l < m_grid.levels(); ++l) {
+        Box box;
+        for (std::size_t i = 0; i < D; ++i) {
+            const Interval r =
+                axis_interval(m_grid.counts[l][i], m_grid.block_side[l], m_fovea[i], limit);
+            box.lo[i] = r.lo;
+            box.hi[i] = r.hi;
+        }
+        if (box.size() > m_complete[l].size()) m_complete[l] = box;
+    }
+}
+
+template <std::size_t D>
 void FovealScheduler<D>::load_shell(int shell) {
     m_buffer.clear();
     m_cursor = 0;
@@ -141,7 +186,17 @@ void FovealScheduler<D>::load_shell(int shell) {
             in_range[i] = axis_interval(m_grid.counts[l][i], b, m_fovea[i], inner);
             empty |= out_range[i].hi < out_range[i].lo;
         }
+        ++m_work;
         if (empty) continue;
+        const Box& complete = m_complete[l];
+        {
+            Box outer_box;
+            for (std::size_t i = 0; i < D; ++i) {
+                outer_box.lo[i] = out_range[i].lo;
+                outer_box.hi[i] = out_range[i].hi;
+            }
+            if (complete.contains(outer_box)) continue;
+        }
         // Walk the outer box axis by axis, highest axis outermost; on the last (x) axis, when
         // every other coordinate is inside the inner box, step over the inner interval.
         std::array<std::int64_t, D> p{};
@@ -154,8 +209,10 @@ void FovealScheduler<D>::load_shell(int shell) {
                 rho >= 0.5 ? rho : effective_foveal_distance(m_grid, l, q, m_fovea);
             if (rho_eff < m_stop_rate) m_buffer.push_back({l, q, rho_eff});
         };
-        auto walk = [&](auto&& self, int axis, bool all_inner) -> void {
+        // Rows inside the complete box step over its x interval the same way.
+        auto walk = [&](auto&& self, int axis, bool all_inner, bool all_complete) -> void {
             const Interval& o = out_range[axis];
+            const Interval done_range{complete.lo[axis], complete.hi[axis]};
             if (axis == 0) {
                 const Interval& in = in_range[0];
                 for (std::int64_t x = o.lo; x <= o.hi; ++x) {
@@ -163,17 +220,24 @@ void FovealScheduler<D>::load_shell(int shell) {
                         x = in.hi;  // the loop's ++x steps past the inner interval
                         continue;
                     }
+                    if (all_complete && done_range.contains(x)) {
+                        x = done_range.hi;
+                        continue;
+                    }
+                    ++m_work;
                     p[0] = x;
                     emit(p);
                 }
                 return;
             }
             for (std::int64_t c = o.lo; c <= o.hi; ++c) {
+                ++m_work;
                 p[axis] = c;
-                self(self, axis - 1, all_inner && in_range[axis].contains(c));
+                self(self, axis - 1, all_inner && in_range[axis].contains(c),
+                     all_complete && done_range.contains(c));
             }
         };
-        walk(walk, int(D) - 1, true);
+        walk(walk, int(D) - 1, true, !complete.empty());
     }
     std::sort(m_buffer.begin(), m_buffer.end(), [](const auto& a, const auto& b) {
         if (a.rho_eff != b.rho_eff) return a.rho_eff < b.rho_eff;
@@ -188,6 +252,7 @@ void FovealScheduler<D>::load_shell(int shell) {
 template <std::size_t D>
 void FovealScheduler<D>::advance_past_empty_shells() {
     while (m_cursor >= m_buffer.size()) {
+        if (m_shell >= 1) note_complete(std::min<double>(m_shell, m_stop_rate));
         const int next_shell = m_shell + 1;
         if (m_sent_count == m_total || next_shell - 1 >= m_stop_rate ||
             next_shell - 1 > m_max_rho) {

@@ -94,8 +94,19 @@ class FovealScheduler {
     std::uint64_t sent_count() const { return m_sent_count; }
     std::uint64_t total_count() const { return m_total; }
     bool is_sent(int level, const std::array<std::int64_t, D>& position) const;
+    /// Positions and levels examined while loading shells, over the scheduler's life: the work
+    /// a re-aim costs, so tests can bound it without a clock.
+    std::uint64_t work_count() const { return m_work; }
 
   private:
+    // A box of one level's grid whose every node has been yielded; empty when lo > hi.
+    struct Box {
+        std::array<std::int64_t, D> lo{}, hi{};
+        bool empty() const;
+        std::uint64_t size() const;
+        bool contains(const Box& other) const;
+    };
+    void note_complete(double limit);
     void load_shell(int shell);
     void advance_past_empty_shells();
     std::uint64_t flat_index(int level, const std::array<std::int64_t, D>& position) const;
@@ -110,6 +121,10 @@ class FovealScheduler {
     int m_shell = 0;
     std::vector<ScheduledNode<D>> m_buffer;  // the current shell, sorted
     std::size_t m_cursor = 0;
+    // Per level, the largest box known to be fully sent. A re-aim skips every part of a shell
+    // inside it, so moving the fovea costs what is still unsent, not what was sent already.
+    std::vector<Box> m_complete;
+    std::uint64_t m_work = 0;
 };
 
 }  // namespace fovea::common
