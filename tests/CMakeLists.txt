@@ -45,6 +45,8 @@ fovea_add_test(test_recording     proto/test_recording.cpp      LABELS unit LIBS
 fovea_add_test(test_catalog       server/test_catalog.cpp       LABELS unit LIBS fovea::server)
 fovea_add_test(test_served_volume server/test_served_volume.cpp LABELS unit LIBS fovea::server)
 fovea_add_test(test_served_map    server/test_served_map.cpp    LABELS unit LIBS fovea::server)
+fovea_add_test(test_session_policy server/test_session_policy.cpp LABELS unit LIBS fovea::server)
+fovea_add_test(test_stream_builder server/test_stream_builder.cpp LABELS unit LIBS fovea::server)
 fovea_add_test(test_bandwidth     common/test_bandwidth.cpp     LABELS unit)
 
 fovea_add_test(test_thick_rays    client/test_thick_rays.cpp    LABELS unit LIBS fovea::client)

@@ -209,10 +209,18 @@ void FovealScheduler<D>::load_shell(int shell) {
                 rho >= 0.5 ? rho : effective_foveal_distance(m_grid, l, q, m_fovea);
             if (rho_eff < m_stop_rate) m_buffer.push_back({l, q, rho_eff});
         };
-        // Rows inside the complete box step over its x interval the same way.
+        // Inside the complete box the walk steps over its interval on any axis whose lower
+        // axes the outer box keeps inside it too: that whole slab is sent.
+        std::array<bool, D> lower_inside{};
+        lower_inside[0] = true;
+        for (std::size_t i = 1; i < D; ++i) {
+            lower_inside[i] = lower_inside[i - 1] && out_range[i - 1].lo >= complete.lo[i - 1] &&
+                              out_range[i - 1].hi <= complete.hi[i - 1];
+        }
         auto walk = [&](auto&& self, int axis, bool all_inner, bool all_complete) -> void {
             const Interval& o = out_range[axis];
             const Interval done_range{complete.lo[axis], complete.hi[axis]};
+            const bool skip_done = all_complete && lower_inside[axis];
             if (axis == 0) {
                 const Interval& in = in_range[0];
                 for (std::int64_t x = o.lo; x <= o.hi; ++x) {
@@ -220,7 +228,7 @@ void FovealScheduler<D>::load_shell(int shell) {
                         x = in.hi;  // the loop's ++x steps past the inner interval
                         continue;
                     }
-                    if (all_complete && done_range.contains(x)) {
+                    if (skip_done && done_range.contains(x)) {
                         x = done_range.hi;
                         continue;
                     }
@@ -231,6 +239,10 @@ void FovealScheduler<D>::load_shell(int shell) {
                 return;
             }
             for (std::int64_t c = o.lo; c <= o.hi; ++c) {
+                if (skip_done && done_range.contains(c)) {
+                    c = done_range.hi;
+                    continue;
+                }
                 ++m_work;
                 p[axis] = c;
                 self(self, axis - 1, all_inner && in_range[axis].contains(c),

@@ -230,6 +230,47 @@ TEST(FovealScheduler, AfterAMoveUnsentNodesFollowTheNewFovea) {
     EXPECT_EQ(after, expected);
 }
 
+TEST(FovealScheduler, AReAimSkipsWhatIsCompleteAndStillYieldsTheBruteForceOrder) {
+    const auto grid = volume_grid({64, 64, 64}, 4);
+    const auto first = fovea_from_voxel({30, 30, 30});
+    FovealScheduler<3> s(grid, first, 6.0);
+    std::vector<ScheduledNode<3>> before;
+    while (s.next(before, 1000) > 0) {
+    }
+    // Near the old fovea, with parts of its shells complete and parts not.
+    const auto second = fovea_from_voxel({35, 27, 30});
+    s.set_stop_rate(INFINITY);
+    s.set_fovea(second);
+    std::vector<ScheduledNode<3>> after;
+    while (s.next(after, 1000) > 0) {
+    }
+    auto expected = brute_force_order(grid, second, INFINITY);
+    std::erase_if(expected, [&](const auto& n) {
+        return std::any_of(before.begin(), before.end(), [&](const auto& b) {
+            return b.level == n.level && b.position == n.position;
+        });
+    });
+    EXPECT_EQ(after, expected);
+}
+
+TEST(FovealScheduler, ReAimingCostsWhatIsUnsentNotWhatWasSent) {
+    const auto grid = volume_grid({128, 128, 128}, 4);
+    const auto fovea = fovea_from_voxel({64, 64, 64});
+    FovealScheduler<3> s(grid, fovea);
+    std::vector<ScheduledNode<3>> out;
+    while (s.sent_count() < grid.total_nodes() / 2) s.next(out, 4096);
+    // A flood of SetFovea at (nearly) the same point: each re-aim plus the next batch walks
+    // about the shell in progress again (its surface), not the half of the volume already out,
+    // every node of which a re-aim used to examine.
+    for (int i = 0; i < 100; ++i) {
+        const std::uint64_t work = s.work_count();
+        s.set_fovea(i % 2 ? fovea : fovea_from_voxel({65, 64, 64}));
+        out.clear();
+        ASSERT_GT(s.next(out, 64), 0u);
+        EXPECT_LT(s.work_count() - work, s.sent_count() / 5) << "re-aim " << i;
+    }
+}
+
 TEST(FovealScheduler, RefusesANonPositiveStopRate) {
     EXPECT_THROW(FovealScheduler<3>(volume_grid({8, 8, 8}, 2), {1, 1, 1}, 0.0), UsageError);
 }

@@ -58,8 +58,10 @@ class Streaming : public ::testing::Test {
     static void SetUpTestSuite() {
         s_data = new DataFolder();
         s_cache = new TempDir();
-        s_server = new ServerProcess(FOVEA_SERVER_PATH, {"--data", s_data->path().string(),
-                                                         "--cache", s_cache->path().string()});
+        // 32 concurrent clients from one address: above the default --max-per-address.
+        s_server = new ServerProcess(FOVEA_SERVER_PATH,
+                                     {"--data", s_data->path().string(), "--cache",
+                                      s_cache->path().string(), "--max-per-address", "64"});
     }
     static void TearDownTestSuite() {
         delete s_server;
