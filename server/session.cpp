@@ -195,7 +195,7 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         std::ostringstream line;
         line << "session " << m_id << " from " << m_peer << " closed after " << s << " s";
         if (m_stream) {
-            const SessionFigures& f = m_stream->figures();
+            const SessionFigures f = m_stream->figures();
             line << ": " << m_stream->dataset() << ", " << f.nodes << " nodes in " << f.batches
                  << " batches, " << f.coefficient_bytes << " coefficient bytes, "
                  << m_wire_bytes << " bytes on the wire, " << f.fovea_moves

@@ -77,8 +77,13 @@ void StreamBuilder::apply_pending(Clock::time_point now) {
         }
         m_done_sent = false;
     }
-    m_figures.fovea_moves = m_fovea.received();
-    m_figures.fovea_applied = m_fovea.applied();
+}
+
+SessionFigures StreamBuilder::figures() const {
+    SessionFigures f = m_figures;
+    f.fovea_moves = m_fovea.received();
+    f.fovea_applied = m_fovea.applied();
+    return f;
 }
 
 std::vector<std::uint8_t> StreamBuilder::next_frame(Clock::time_point now) {

@@ -59,7 +59,7 @@ class StreamBuilder {
     int complete_rate();
     std::uint32_t batch_nodes() const { return m_batch_nodes; }
     /// Nodes (tiles) sent, batches, coefficient bytes, fovea moves asked and applied.
-    const SessionFigures& figures() const { return m_figures; }
+    SessionFigures figures() const;
     std::uint64_t limits_received() const { return m_limits.received(); }
     std::uint64_t limits_applied() const { return m_limits.applied(); }
     /// The scheduler's work so far (FovealScheduler::work_count()).

@@ -81,6 +81,11 @@ fovea_add_test(test_streaming     integration/test_streaming.cpp LABELS integrat
 target_compile_definitions(test_streaming PRIVATE FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>")
 add_dependencies(test_streaming fovea-server)
 
+# Hand-written peers against a real fovea-server (issue 10).
+fovea_add_test(test_server_hardening integration/test_server_hardening.cpp LABELS integration)
+target_compile_definitions(test_server_hardening PRIVATE FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>")
+add_dependencies(test_server_hardening fovea-server)
+
 fovea_add_test(test_map_streaming integration/test_map_streaming.cpp LABELS integration
                LIBS fovea::client)
 target_compile_definitions(test_map_streaming PRIVATE FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>")

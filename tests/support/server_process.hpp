@@ -24,6 +24,8 @@ class ServerProcess {
     ServerProcess& operator=(const ServerProcess&) = delete;
 
     std::uint16_t port() const { return m_port; }
+    /// The server's process id (−1 once stopped).
+    pid_t pid() const { return m_pid; }
     bool running();
     /// Sends SIGTERM and waits for the exit; returns the exit code (−1 when killed by a signal).
     int stop(std::chrono::milliseconds timeout = std::chrono::seconds(10));
