@@ -44,8 +44,8 @@ struct SessionFigures {
     std::uint64_t batches = 0;
     std::uint64_t coefficient_bytes = 0;  ///< uncompressed, 4 bytes a coefficient
     std::uint64_t wire_bytes = 0;         ///< everything written to the socket
-    std::uint64_t fovea_moves = 0;    ///< SetFovea messages accepted
-    std::uint64_t fovea_applied = 0;  ///< re-aims of the scheduler they caused (coalesced)
+    std::uint64_t fovea_moves = 0;        ///< SetFovea messages accepted
+    std::uint64_t fovea_applied = 0;      ///< re-aims of the scheduler they caused (coalesced)
 };
 
 /// Everything sessions share: read-only after start, apart from the counters and the log.

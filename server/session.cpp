@@ -147,8 +147,7 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         proto::append_message(frame, message);
         if (!m_control.push(std::move(frame))) {
             return fail(proto::ErrorCode::server_busy,
-                        "more than " +
-                            std::to_string(m_context->config.limits.control_hard_bytes) +
+                        "more than " + std::to_string(m_context->config.limits.control_hard_bytes) +
                             " bytes of answers queued unread");
         }
         m_wake.cancel();
@@ -197,15 +196,14 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         if (m_stream) {
             const SessionFigures f = m_stream->figures();
             line << ": " << m_stream->dataset() << ", " << f.nodes << " nodes in " << f.batches
-                 << " batches, " << f.coefficient_bytes << " coefficient bytes, "
-                 << m_wire_bytes << " bytes on the wire, " << f.fovea_moves
-                 << " fovea moves (" << f.fovea_applied << " applied), "
-                 << m_stream->limits_received() << " limit changes ("
+                 << " batches, " << f.coefficient_bytes << " coefficient bytes, " << m_wire_bytes
+                 << " bytes on the wire, " << f.fovea_moves << " fovea moves (" << f.fovea_applied
+                 << " applied), " << m_stream->limits_received() << " limit changes ("
                  << m_stream->limits_applied() << " applied), complete rate "
                  << m_stream->complete_rate();
         }
-        line << "; " << m_frames_in << " frames in, control queue peak "
-             << m_control.peak_bytes() << " bytes, reading paused " << m_read_pauses << " times";
+        line << "; " << m_frames_in << " frames in, control queue peak " << m_control.peak_bytes()
+             << " bytes, reading paused " << m_read_pauses << " times";
         log(line.str());
         ++m_context->sessions_served;
     }
@@ -329,7 +327,8 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
             session_pace(config.bandwidth_bps, asked_bps, config.limits.min_bandwidth_bps);
         if (!pace) {
             fail(proto::ErrorCode::bad_argument,
-                 "bandwidth_bps " + std::to_string(asked_bps) + " is below this server's minimum of " +
+                 "bandwidth_bps " + std::to_string(asked_bps) +
+                     " is below this server's minimum of " +
                      std::to_string(config.limits.min_bandwidth_bps) +
                      " bit/s (--min-bandwidth); ask 0 for no cap");
         }
@@ -577,10 +576,9 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
     awaitable<void> watchdog() {
         const SessionLimits& limits = m_context->config.limits;
         const auto tick = std::max<Clock::duration>(
-            std::chrono::milliseconds(20),
-            std::min({limits.hello_timeout, limits.idle_timeout, limits.stall_timeout,
-                      limits.frame_timeout}) /
-                4);
+            std::chrono::milliseconds(20), std::min({limits.hello_timeout, limits.idle_timeout,
+                                                     limits.stall_timeout, limits.frame_timeout}) /
+                                               4);
         while (!m_closed) {
             m_watchdog.expires_after(tick);
             boost::system::error_code ec;

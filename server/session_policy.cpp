@@ -113,9 +113,9 @@ Deadline SessionClock::check(Clock::time_point now, bool busy) {
 }
 
 std::chrono::milliseconds AcceptBackoff::on_error() {
-    m_next = m_next.count() == 0 ? std::chrono::milliseconds(10)
-                                 : std::min<std::chrono::milliseconds>(m_next * 2,
-                                                                       std::chrono::seconds(1));
+    m_next = m_next.count() == 0
+                 ? std::chrono::milliseconds(10)
+                 : std::min<std::chrono::milliseconds>(m_next * 2, std::chrono::seconds(1));
     return m_next;
 }
 

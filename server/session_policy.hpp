@@ -127,10 +127,10 @@ class Coalesced {
 /// Why the watchdog ends a session.
 enum class Deadline {
     none,
-    hello,        ///< no Hello within hello_timeout: Error(timeout)
-    idle,         ///< nothing received, nothing to send: Error(timeout)
-    frame,        ///< a frame begun and not finished: Error(timeout)
-    stall,        ///< something to send, nothing written: close (an Error cannot get through)
+    hello,  ///< no Hello within hello_timeout: Error(timeout)
+    idle,   ///< nothing received, nothing to send: Error(timeout)
+    frame,  ///< a frame begun and not finished: Error(timeout)
+    stall,  ///< something to send, nothing written: close (an Error cannot get through)
 };
 
 /// The session's clocks. The session reports events; check() names the deadline passed.

@@ -108,8 +108,8 @@ std::vector<std::uint8_t> StreamBuilder::next_node_frame() {
     proto::NodeBatch batch;
     batch.shell = shell;
     batch.node_count = static_cast<std::uint32_t>(m_batch.size());
-    batch.encoding = m_quantization_step > 0 ? proto::BatchEncoding::quantized
-                                             : proto::BatchEncoding::lossless;
+    batch.encoding =
+        m_quantization_step > 0 ? proto::BatchEncoding::quantized : proto::BatchEncoding::lossless;
     batch.quantization_step = m_quantization_step;
     auto gather = [&]<class C>(std::vector<C>& coefficients) {
         coefficients.resize(7 * m_batch.size());

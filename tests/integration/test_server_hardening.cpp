@@ -180,6 +180,7 @@ class Peer {
         }
         return std::nullopt;
     }
+
   private:
     bool read_exact(std::size_t n, Bytes& out) {
         out.resize(n);
@@ -354,8 +355,8 @@ TEST(ServerHardening, ASetFoveaFloodIsCoalescedAndGoodClientsAreUnaffected) {
 TEST(ServerHardening, LowPacesAreRefusedAndDribblersDoNotHoldSlots) {
     SmallData data;
     ServerProcess server(FOVEA_SERVER_PATH,
-                         args(data, {"--max-clients", "4", "--frame-timeout", "1",
-                                     "--idle-timeout", "1", "--hello-timeout", "1"}));
+                         args(data, {"--max-clients", "4", "--frame-timeout", "1", "--idle-timeout",
+                                     "1", "--hello-timeout", "1"}));
     // Four sockets asking 1 bit/s: refused at Open, so they hold no slot.
     for (int i = 0; i < 4; ++i) {
         Peer p(server.port());

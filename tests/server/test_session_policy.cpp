@@ -1,8 +1,8 @@
 // The session's limits without sockets (issue 10): every clock is passed in, nothing sleeps.
 
-#include "server/session_policy.hpp"
-
 #include <gtest/gtest.h>
+
+#include "server/session_policy.hpp"
 
 namespace fovea::server {
 namespace {

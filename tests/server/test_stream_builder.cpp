@@ -1,8 +1,6 @@
 // StreamBuilder without sockets (issue 10): the frames of one Open, SetFovea and SetLimits
 // coalesced to one application per frame, and what a re-aim costs counted in scheduler work.
 
-#include "server/stream_builder.hpp"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -12,6 +10,7 @@
 #include "common/wavelet/wavelet_volume.hpp"
 #include "proto/node_codec.hpp"
 #include "proto/wire.hpp"
+#include "server/stream_builder.hpp"
 
 namespace fovea::server {
 namespace {
@@ -21,8 +20,8 @@ const Clock::time_point t0 = Clock::time_point{} + std::chrono::seconds(1000);
 std::shared_ptr<const ServedVolume> phantom(int side) {
     const auto volume = common::make_phantom(
         common::parse_phantom_spec("phantom:shepp-logan:" + std::to_string(side)));
-    return ServedVolume::from_transform(common::forward_transform(volume, 3),
-                                        volume.value_range(), CacheKey{});
+    return ServedVolume::from_transform(common::forward_transform(volume, 3), volume.value_range(),
+                                        CacheKey{});
 }
 
 proto::Message decode(const std::vector<std::uint8_t>& bytes) {
