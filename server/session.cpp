@@ -235,6 +235,8 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
                 }
                 if (m_closing) break;
                 if (m_control.over_soft()) {
+                    // The frames held back are the server's delay, not the client's.
+                    m_clock.on_bytes(Clock::now(), false);
                     ++m_read_pauses;
                     m_read_gate.expires_at(Clock::time_point::max());
                     boost::system::error_code ec;
