@@ -313,6 +313,8 @@ TEST(ServerHardening, AListDatasetsFloodThatNeverReadsIsCutOffAndBoundedInMemory
     // near where it was.
     EXPECT_LT(rss_peak - rss_before, 64 * 1024) << requests << " requests sent; log:\n"
                                                 << server.log();
+    // The reference, three good clients and the flood: the flood's close line is written.
+    ASSERT_TRUE(sessions_closed(server, 5));
     const std::string log = server.log();
     EXPECT_TRUE(std::regex_search(log, std::regex("reading paused [1-9]"))) << log;
     EXPECT_TRUE(server.running());
