@@ -50,6 +50,8 @@ fovea_add_test(test_recording     proto/test_recording.cpp      LABELS unit LIBS
 fovea_add_test(test_catalog       server/test_catalog.cpp       LABELS integration LIBS fovea::server)
 fovea_add_test(test_served_volume server/test_served_volume.cpp LABELS unit LIBS fovea::server)
 fovea_add_test(test_served_map    server/test_served_map.cpp    LABELS integration LIBS fovea::server)
+fovea_add_test(test_session_policy server/test_session_policy.cpp LABELS unit LIBS fovea::server)
+fovea_add_test(test_stream_builder server/test_stream_builder.cpp LABELS unit LIBS fovea::server)
 fovea_add_test(test_bandwidth     common/test_bandwidth.cpp     LABELS unit)
 
 fovea_add_test(test_thick_rays    client/test_thick_rays.cpp    LABELS unit LIBS fovea::client)
@@ -84,6 +86,11 @@ fovea_add_test(test_streaming     integration/test_streaming.cpp LABELS integrat
                LIBS fovea::client)
 target_compile_definitions(test_streaming PRIVATE FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>")
 add_dependencies(test_streaming fovea-server)
+
+# Hand-written peers against a real fovea-server (issue 10).
+fovea_add_test(test_server_hardening integration/test_server_hardening.cpp LABELS integration)
+target_compile_definitions(test_server_hardening PRIVATE FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>")
+add_dependencies(test_server_hardening fovea-server)
 
 fovea_add_test(test_map_streaming integration/test_map_streaming.cpp LABELS integration
                LIBS fovea::client)
