@@ -218,7 +218,7 @@ TEST_F(FoveaView, ScriptedSessionPicksInTheBrainAndMatchesTheHeadlessClient) {
     // The server saw the move (its session line comes once the client has closed).
     bool moved = false;
     for (int i = 0; i < 100 && !moved; ++i) {
-        moved = s_server->log().find(", 1 fovea moves,") != std::string::npos;
+        moved = s_server->log().find(", 1 fovea moves (1 applied)") != std::string::npos;
         if (!moved) std::this_thread::sleep_for(50ms);
     }
     EXPECT_TRUE(moved) << s_server->log();

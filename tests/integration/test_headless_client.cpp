@@ -198,10 +198,10 @@ TEST_F(HeadlessClient, StandardInputMovesTheFovea) {
                                "fovea 150,200,150\n");
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.out.find("1035837 nodes"), std::string::npos) << r.out;
-    for (int i = 0; i < 50 && s_server->log().find(", 1 fovea moves,") == std::string::npos; ++i) {
+    for (int i = 0; i < 50 && s_server->log().find(", 1 fovea moves (1 applied)") == std::string::npos; ++i) {
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-    EXPECT_NE(s_server->log().find(", 1 fovea moves,"), std::string::npos) << s_server->log();
+    EXPECT_NE(s_server->log().find(", 1 fovea moves (1 applied)"), std::string::npos) << s_server->log();
 }
 
 TEST_F(HeadlessClient, ListsTheDataSets) {
