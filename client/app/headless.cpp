@@ -95,6 +95,7 @@ struct Channel {
     std::deque<proto::Message> to_send;  // sent by the receiving thread, which owns the socket
     std::uint64_t caught_up_us = 0;      // every frame received from now on arrives later
     bool ended = false;
+    bool stop = false;    // the main thread gave up on the stream (data it cannot apply)
     std::string failure;  // why the stream ended early ("" for a normal end)
 };
 
@@ -108,6 +109,10 @@ void receive_loop(Connection& connection, Channel& ch, Clock::time_point t0,
             std::deque<proto::Message> sends;
             {
                 std::lock_guard lock(ch.mutex);
+                if (ch.stop) {
+                    ch.ended = true;
+                    break;
+                }
                 sends.swap(ch.to_send);
             }
             for (const auto& m : sends) {
@@ -315,29 +320,44 @@ int stream(const std::string& server, const std::string& dataset, const proto::F
     const auto every_us = static_cast<std::uint64_t>(options.every.count()) * 1000;
     std::uint64_t tick = every_us;
     std::string failure;
-    while (true) {
-        std::this_thread::sleep_until(t0 + std::chrono::microseconds(tick));
-        std::unique_lock lock(ch.mutex);
-        ch.cv.wait(lock, [&] { return ch.ended || ch.caught_up_us >= tick; });
-        const bool after_tick = !ch.arrivals.empty() && ch.arrivals.back().t_us > tick;
-        if (ch.ended && !after_tick) {
-            // Nothing after this tick: everything left goes into the final frame.
-            std::deque<Arrival> rest;
-            rest.swap(ch.arrivals);
-            failure = ch.failure;
+    // What the player cannot apply (a malformed stream) ends the session: the receiver is
+    // stopped and joined before the error leaves, so nothing is left running.
+    const auto stop_receiver = [&] {
+        {
+            std::lock_guard lock(ch.mutex);
+            ch.stop = true;
+        }
+        receiver.join();
+        connection->close();
+    };
+    try {
+        while (true) {
+            std::this_thread::sleep_until(t0 + std::chrono::microseconds(tick));
+            std::unique_lock lock(ch.mutex);
+            ch.cv.wait(lock, [&] { return ch.ended || ch.caught_up_us >= tick; });
+            const bool after_tick = !ch.arrivals.empty() && ch.arrivals.back().t_us > tick;
+            if (ch.ended && !after_tick) {
+                // Nothing after this tick: everything left goes into the final frame.
+                std::deque<Arrival> rest;
+                rest.swap(ch.arrivals);
+                failure = ch.failure;
+                lock.unlock();
+                for (const auto& a : rest) player.feed(a);
+                break;
+            }
+            std::deque<Arrival> due;
+            while (!ch.arrivals.empty() && ch.arrivals.front().t_us <= tick) {
+                due.push_back(std::move(ch.arrivals.front()));
+                ch.arrivals.pop_front();
+            }
             lock.unlock();
-            for (const auto& a : rest) player.feed(a);
-            break;
+            for (const auto& a : due) player.feed(a);
+            if (player.changed()) player.frame(tick);
+            tick += every_us;
         }
-        std::deque<Arrival> due;
-        while (!ch.arrivals.empty() && ch.arrivals.front().t_us <= tick) {
-            due.push_back(std::move(ch.arrivals.front()));
-            ch.arrivals.pop_front();
-        }
-        lock.unlock();
-        for (const auto& a : due) player.feed(a);
-        if (player.changed()) player.frame(tick);
-        tick += every_us;
+    } catch (...) {
+        stop_receiver();
+        throw;
     }
     receiver.join();
     player.finish(micros_since(t0));

@@ -22,6 +22,7 @@
 #include "client/render/view.hpp"
 #include "client/render/world_view.hpp"
 #include "common/volume/volume_io.hpp"
+#include "tests/support/fake_server.hpp"
 #include "tests/support/server_process.hpp"
 
 namespace fovea::test {
@@ -516,6 +517,26 @@ TEST_F(FoveaView, BadTransferFunctionsAreRefusedBeforeConnecting) {
             EXPECT_EQ(r.err.find("connect"), std::string::npos) << program << ": " << r.err;
         }
     }
+}
+
+// A stream the player cannot apply (a node before its parent, from a fake server written from
+// PROTOCOL.md) ends fovea-view with the reason and exit 1 — no crash, no flood of follow-on
+// errors, no window left open.
+TEST_F(FoveaView, AStreamItCannotApplyEndsItWithTheReason) {
+    ASSERT_TRUE(s_xvfb->running()) << "Xvfb could not start (Debian package xvfb)";
+    FakeServer server({small_volume_opened(), one_node_batch({1, {0, 0, 0}})});
+    TempDir tmp;
+    std::ofstream(tmp / "script") << "wait 20000\nquit\n";
+    const ProcessRun r = run_process(
+        "DISPLAY=" + s_xvfb->display() + " LIBGL_ALWAYS_SOFTWARE=1",
+        std::string(FOVEA_VIEW_PATH) + " --server 127.0.0.1:" + std::to_string(server.port()) +
+            " --dataset x --fovea 1,1,1 --size 64 --no-panel --script " +
+            (tmp / "script").string());
+    // Exit 1, not the script's quit (0): it stopped on the error.
+    EXPECT_EQ(r.code, 1) << r.out << r.err;
+    EXPECT_NE(r.err.find("the stream cannot be applied"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("its parent has not arrived"), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one line:\n" << r.err;
 }
 
 TEST_F(FoveaView, WithoutADisplayNamesTheWaysOut) {

@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "proto/node_codec.hpp"
+#include "tests/support/fake_server.hpp"
 #include "tests/support/hand_bytes.hpp"
 #include "tests/support/server_process.hpp"
 #include "tests/support/test_support.hpp"
@@ -31,84 +32,6 @@ std::string slurp(const fs::path& p) {
     s << in.rdbuf();
     return s.str();
 }
-
-bool read_exactly(int fd, std::uint8_t* p, std::size_t n) {
-    while (n > 0) {
-        const ssize_t got = ::recv(fd, p, n, 0);
-        if (got <= 0) return false;
-        p += got;
-        n -= static_cast<std::size_t>(got);
-    }
-    return true;
-}
-
-/// Reads one frame's header and payload (§2); returns its type, 0 when the peer went away.
-std::uint16_t read_frame(int fd) {
-    std::uint8_t h[16];
-    if (!read_exactly(fd, h, 16)) return 0;
-    const std::uint32_t length = std::uint32_t(h[8]) | std::uint32_t(h[9]) << 8 |
-                                 std::uint32_t(h[10]) << 16 | std::uint32_t(h[11]) << 24;
-    std::vector<std::uint8_t> payload(std::min<std::uint32_t>(length, 1u << 20));
-    if (length > payload.size() || !read_exactly(fd, payload.data(), length)) return 0;
-    return static_cast<std::uint16_t>(h[6] | h[7] << 8);
-}
-
-void send_all(int fd, const std::vector<std::uint8_t>& bytes) {
-    std::size_t at = 0;
-    while (at < bytes.size()) {
-        const ssize_t n = ::send(fd, bytes.data() + at, bytes.size() - at, MSG_NOSIGNAL);
-        if (n <= 0) return;
-        at += static_cast<std::size_t>(n);
-    }
-}
-
-/// One-connection fake server on 127.0.0.1: answers Hello with Welcome and Open with
-/// `after_open`, then keeps the connection open until the client closes it.
-class FakeServer {
-  public:
-    explicit FakeServer(std::vector<std::vector<std::uint8_t>> after_open)
-        : m_after_open(std::move(after_open)) {
-        m_listener = ::socket(AF_INET, SOCK_STREAM, 0);
-        sockaddr_in a{};
-        a.sin_family = AF_INET;
-        a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-        a.sin_port = 0;
-        EXPECT_EQ(::bind(m_listener, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
-        EXPECT_EQ(::listen(m_listener, 1), 0);
-        socklen_t len = sizeof a;
-        ::getsockname(m_listener, reinterpret_cast<sockaddr*>(&a), &len);
-        m_port = ntohs(a.sin_port);
-        m_thread = std::thread([this] { serve(); });
-    }
-    ~FakeServer() {
-        ::shutdown(m_listener, SHUT_RDWR);
-        ::close(m_listener);
-        m_thread.join();
-    }
-    std::uint16_t port() const { return m_port; }
-
-  private:
-    void serve() {
-        const int fd = ::accept(m_listener, nullptr, nullptr);
-        if (fd < 0) return;
-        if (read_frame(fd) == 1) {  // Hello
-            HandBytes welcome;
-            welcome.u16(1).str("hostile").u32(16u << 20).u32(0);
-            send_all(fd, hand_frame(2, welcome.data()));
-            if (read_frame(fd) == 5) {  // Open
-                for (const auto& frame : m_after_open) send_all(fd, frame);
-            }
-            while (read_frame(fd) != 0) {
-            }
-        }
-        ::close(fd);
-    }
-
-    std::vector<std::vector<std::uint8_t>> m_after_open;
-    int m_listener = -1;
-    std::uint16_t m_port = 0;
-    std::thread m_thread;
-};
 
 /// MapOpened (§3.12) around a hand-written raw topology.
 std::vector<std::uint8_t> map_opened(const HandBytes& raw_topology, double side_deg = 10) {
@@ -198,6 +121,32 @@ TEST(HostileServer, AMapOpenedSideOverAWholeTurnNamesTheExactValue) {
 
 // ---------------------------------------------------------------------------------------------
 // Whole-world and antimeridian maps from the real server.
+
+/// fovea-client streaming a volume from the fake server.
+ClientRun run_volume_client(std::uint16_t port, const fs::path& out) {
+    const std::string cmd = std::string(FOVEA_CLIENT_PATH) +
+                            " --server 127.0.0.1:" + std::to_string(port) +
+                            " --dataset x --fovea 1,1,1 --size 32 --out " + out.string() + " > " +
+                            (out / "log").string() + " 2>&1";
+    fs::create_directories(out);
+    ClientRun r;
+    r.status = std::system(cmd.c_str());
+    r.output = slurp(out / "log");
+    return r;
+}
+
+TEST(HostileServer, ANodeWhoseParentNeverCameEndsTheVolumeClient) {
+    TempDir tmp;
+    // Level 1 before its level-0 parent: the encoder allows the block, the order is the attack.
+    FakeServer server({small_volume_opened(), one_node_batch({1, {0, 0, 0}})});
+    expect_refused(run_volume_client(server.port(), tmp / "out"), {"NodeBatch", "parent"});
+}
+
+TEST(HostileServer, DetailsFarOutsideTheSourceRangeEndTheVolumeClient) {
+    TempDir tmp;
+    FakeServer server({small_volume_opened(), one_node_batch({0, {0, 0, 0}}, 1 << 30)});
+    expect_refused(run_volume_client(server.port(), tmp / "out"), {"NodeBatch"});
+}
 
 /// Runs fovea-client map against a real server serving `geojson` as <name>.geojson.
 void expect_streams_and_draws(const std::string& name, const std::string& geojson,
