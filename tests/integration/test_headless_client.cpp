@@ -198,10 +198,12 @@ TEST_F(HeadlessClient, StandardInputMovesTheFovea) {
                                "fovea 150,200,150\n");
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.out.find("1035837 nodes"), std::string::npos) << r.out;
-    for (int i = 0; i < 50 && s_server->log().find(", 1 fovea moves (1 applied)") == std::string::npos; ++i) {
+    for (int i = 0;
+         i < 50 && s_server->log().find(", 1 fovea moves (1 applied)") == std::string::npos; ++i) {
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-    EXPECT_NE(s_server->log().find(", 1 fovea moves (1 applied)"), std::string::npos) << s_server->log();
+    EXPECT_NE(s_server->log().find(", 1 fovea moves (1 applied)"), std::string::npos)
+        << s_server->log();
 }
 
 TEST_F(HeadlessClient, ListsTheDataSets) {
@@ -321,8 +323,16 @@ TEST(HeadlessClientAlone, ADroppedConnectionStillWritesWhatArrived) {
     TempDir data, out;
     fs::create_symlink(require_dataset("ch2.nii.gz"), data / "ch2.nii.gz");
     ServerProcess server(FOVEA_SERVER_PATH, {"--data", data.path().string()});
+    // The server goes away once the client has shown a first refining frame, however loaded
+    // the machine: then something has arrived and much has not.
     std::thread killer([&] {
-        std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+        const auto shown = [&] {
+            for (const auto& e : fs::directory_iterator(out.path()))
+                if (e.path().filename().string().rfind("frame_", 0) == 0) return true;
+            return false;
+        };
+        for (int i = 0; i < 1200 && !shown(); ++i)
+            std::this_thread::sleep_for(std::chrono::milliseconds(50));
         server.stop();
     });
     // 2 Mbit/s: ch2 takes about 11 s, so the server goes away mid-stream.

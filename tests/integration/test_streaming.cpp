@@ -357,12 +357,16 @@ TEST_F(Streaming, AFoveaOutsideTheVolumeIsRefused) {
 TEST_F(Streaming, PauseStopsTheStreamAndResumeFinishesIt) {
     auto c = connect_and_hello(s_server->port());
     expect_message<proto::Welcome>(*c);
-    c->send(open_request("ch2", {90, 100, 90}));
+    // Paced, so the stream lasts seconds and a Pause sent after three batches stops it midway
+    // however loaded the machine is; how much was in flight then is the kernel's business.
+    auto open = open_request("ch2", {90, 100, 90});
+    open.bandwidth_bps = 20'000'000;
+    c->send(open);
     client::CoefficientStore store;
     store.open(expect_message<proto::Opened>(*c));
     for (int i = 0; i < 3; ++i) store.apply(expect_message<proto::NodeBatch>(*c));
     c->send(proto::Pause{});
-    // Whatever was in flight arrives; then nothing until Resume.
+    // Whatever was in flight arrives; then nothing for 1.5 s, and the stream is unfinished.
     std::size_t after_pause = 0;
     try {
         while (true) {
@@ -372,8 +376,8 @@ TEST_F(Streaming, PauseStopsTheStreamAndResumeFinishesIt) {
         }
     } catch (const client::NetError&) {
     }
-    EXPECT_LT(after_pause, 64u);
-    EXPECT_LT(store.node_count(), store.opened().total_nodes);
+    EXPECT_LT(store.node_count(), store.opened().total_nodes / 2)
+        << after_pause << " batches after Pause";
     c->send(proto::Resume{});
     while (true) {
         proto::Message m = c->receive(30s);
