@@ -25,17 +25,10 @@ cmake --build "$build" -j "$(nproc)" --target fovea-server fovea-client
 out="$root/out"
 rm -rf "$out"
 mkdir -p "$out"
-port_file=$(mktemp)
-"$build/server/fovea-server" "${data_args[@]}" --port 0 --port-file "$port_file" \
-    2> "$out/server.log" &
-server_pid=$!
-trap 'kill "$server_pid" 2>/dev/null || true; rm -f "$port_file"' EXIT
-for _ in $(seq 1 600); do
-    [ -s "$port_file" ] && break
-    kill -0 "$server_pid" 2>/dev/null || { cat "$out/server.log" >&2; exit 1; }
-    sleep 0.1
-done
-port=$(cat "$port_file")
+source "$root/scripts/lib/server.sh"
+trap 'kill "${server_pid:-}" 2>/dev/null || true' EXIT
+start_server "$build" "$out/server.log" "${data_args[@]}"
+port=$server_port
 echo "demo: fovea-server on 127.0.0.1:$port"
 
 # 10 Mbit/s, so the picture visibly refines from coarse to fine around the fovea.
@@ -51,6 +44,5 @@ echo "demo: fovea-server on 127.0.0.1:$port"
 kill -TERM "$server_pid"
 wait "$server_pid" || true
 trap - EXIT
-rm -f "$port_file"
 echo "demo: frames in $out ($(ls "$out"/frame_*.png 2>/dev/null | wc -l) refining frames + final.png)"
 echo "demo: the oblique replay and a turntable in $out/oblique"

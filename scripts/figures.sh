@@ -14,18 +14,11 @@ cmake --build "$build" -j "$(nproc)" --target fovea-server fovea-client
 command -v oiiotool >/dev/null || { echo "figures.sh: oiiotool not found (scripts/setup-deps.sh)" >&2; exit 1; }
 
 work=$(mktemp -d)
-port_file="$work/port"
-"$build/server/fovea-server" --data "$root/datasets" --port 0 --port-file "$port_file" \
-    2> "$work/server.log" &
-server_pid=$!
-trap 'kill "$server_pid" 2>/dev/null || true; rm -rf "$work"' EXIT
-for _ in $(seq 1 600); do
-    [ -s "$port_file" ] && break
-    kill -0 "$server_pid" 2>/dev/null || { cat "$work/server.log" >&2; exit 1; }
-    sleep 0.1
-done
+source "$root/scripts/lib/server.sh"
+trap 'kill "${server_pid:-}" 2>/dev/null || true; rm -rf "$work"' EXIT
+start_server "$build" "$work/server.log" --data "$root/datasets"
 view=(--size 320 --view az=35,el=20 --emphasis on)
-"$build/client/fovea-client" --server "127.0.0.1:$(cat "$port_file")" --dataset ch2 \
+"$build/client/fovea-client" --server "127.0.0.1:$server_port" --dataset ch2 \
     --fovea 60,120,90 --until rate=8 --every 10s "${view[@]}" --record "$work/ch2.fvs" \
     --out "$work/stream" >/dev/null
 "$build/client/fovea-client" replay "$work/ch2.fvs" "${view[@]}" --out "$work/default" >/dev/null

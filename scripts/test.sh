@@ -21,7 +21,13 @@ if [ -n "$sanitize" ]; then
     build="$root/build-${sanitize//,/-}"
     cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
         -DFOVEA_SANITIZE="$sanitize" -DFOVEA_BUILD_BENCH=OFF >/dev/null
-    cmake --build "$build" -j "$(nproc)"
+    targets=()
+    # TSan: only what the streaming tests run (server sessions, client receive/render threads).
+    if [ "$sanitize" = thread ] && [ $# -eq 0 ]; then
+        targets=(--target fovea-server fovea-client test_streaming test_server_hardening
+                 test_headless_client test_session_policy test_stream_builder)
+    fi
+    cmake --build "$build" -j "$(nproc)" "${targets[@]}"
     # Any report fails the test that caused it (the build also sets -fno-sanitize-recover).
     export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
     export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
@@ -30,7 +36,7 @@ if [ -n "$sanitize" ]; then
     args=("$@")
     # TSan: the tests where threads meet (server sessions, client receive and render threads).
     if [ "$sanitize" = thread ] && [ ${#args[@]} -eq 0 ]; then
-        args=(-R "Streaming|ServerProcessOptions|HeadlessClient|Session|Pacer")
+        args=(-R "Streaming|ServerProcessOptions|HeadlessClient|Replay|ServerHardening|AcceptBackoff|AddressCounter|BatchNodes|Coalesced|ControlQueue|Pacer|SessionClock|SessionPace|StreamBuilder")
     fi
     cd "$build"
     ctest --output-on-failure -j "$(nproc)" --timeout 900 "${args[@]}"

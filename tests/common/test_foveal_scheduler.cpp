@@ -210,6 +210,23 @@ TEST(FovealScheduler, FoveaMoveNeverRepeatsANodeAndKeepsParentsFirst) {
     }
 }
 
+// The scheduler's remaining nodes, drained, are the brute-force order about `fovea` less what
+// was sent `before`.
+void expect_rest_in_brute_force_order(FovealScheduler<3>& s, const LevelGrid<3>& grid,
+                                      const FoveaPoint<3>& fovea,
+                                      const std::vector<ScheduledNode<3>>& before) {
+    std::vector<ScheduledNode<3>> after;
+    while (s.next(after, 1000) > 0) {
+    }
+    auto expected = brute_force_order(grid, fovea, INFINITY);
+    std::erase_if(expected, [&](const auto& n) {
+        return std::any_of(before.begin(), before.end(), [&](const auto& b) {
+            return b.level == n.level && b.position == n.position;
+        });
+    });
+    EXPECT_EQ(after, expected);
+}
+
 TEST(FovealScheduler, AfterAMoveUnsentNodesFollowTheNewFovea) {
     const auto grid = volume_grid({64, 64, 64}, 4);
     const auto first = fovea_from_voxel({3, 3, 3});
@@ -218,16 +235,7 @@ TEST(FovealScheduler, AfterAMoveUnsentNodesFollowTheNewFovea) {
     std::vector<ScheduledNode<3>> before;
     s.next(before, 500);
     s.set_fovea(second);
-    std::vector<ScheduledNode<3>> after;
-    while (s.next(after, 1000) > 0) {
-    }
-    auto expected = brute_force_order(grid, second, INFINITY);
-    std::erase_if(expected, [&](const auto& n) {
-        return std::any_of(before.begin(), before.end(), [&](const auto& b) {
-            return b.level == n.level && b.position == n.position;
-        });
-    });
-    EXPECT_EQ(after, expected);
+    expect_rest_in_brute_force_order(s, grid, second, before);
 }
 
 TEST(FovealScheduler, AReAimSkipsWhatIsCompleteAndStillYieldsTheBruteForceOrder) {
@@ -241,16 +249,7 @@ TEST(FovealScheduler, AReAimSkipsWhatIsCompleteAndStillYieldsTheBruteForceOrder)
     const auto second = fovea_from_voxel({35, 27, 30});
     s.set_stop_rate(INFINITY);
     s.set_fovea(second);
-    std::vector<ScheduledNode<3>> after;
-    while (s.next(after, 1000) > 0) {
-    }
-    auto expected = brute_force_order(grid, second, INFINITY);
-    std::erase_if(expected, [&](const auto& n) {
-        return std::any_of(before.begin(), before.end(), [&](const auto& b) {
-            return b.level == n.level && b.position == n.position;
-        });
-    });
-    EXPECT_EQ(after, expected);
+    expect_rest_in_brute_force_order(s, grid, second, before);
 }
 
 TEST(FovealScheduler, ReAimingCostsWhatIsUnsentNotWhatWasSent) {
