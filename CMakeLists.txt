@@ -52,6 +52,8 @@ endforeach()
 find_package(nlohmann_json REQUIRED CONFIG)
 find_package(zstd REQUIRED CONFIG)
 find_package(Boost 1.74 REQUIRED)
+# TLS for the sessions (issue 10): Boost.Asio's ssl::stream over the system's OpenSSL.
+find_package(OpenSSL REQUIRED)
 find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)

@@ -27,7 +27,7 @@ add_library(fovea_client
 )
 add_library(fovea::client ALIAS fovea_client)
 target_link_libraries(fovea_client PUBLIC fovea::proto
-                      PRIVATE Boost::headers Threads::Threads OpenImageIO::OpenImageIO
+                      PRIVATE Boost::headers Threads::Threads OpenSSL::SSL OpenImageIO::OpenImageIO
                               nlohmann_json::nlohmann_json PkgConfig::CAIRO)
 
 # The headless front end: a library the tests link, and a thin main.

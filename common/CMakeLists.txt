@@ -5,6 +5,8 @@ add_library(fovea_common
   util/parallel.cpp
   util/large_buffer.cpp
   util/bandwidth.cpp
+  util/log_text.cpp
+  util/token_file.cpp
   volume/volume.cpp
   volume/phantom.cpp
   volume/volume_io.cpp

@@ -12,6 +12,8 @@ packages=(
   libnifti2-dev libteem-dev zlib1g-dev
   # command lines and JSON
   libcli11-dev nlohmann-json3-dev
+  # TLS for the sessions (OpenSSL; the openssl tool makes the tests' throwaway certificates)
+  libssl-dev openssl
   # content hashes for the preprocessing cache keys
   libxxhash-dev
   # tests and benchmarks (VolPack: the shear-warp peer of the render benchmark; gnuplot: its plots)

@@ -4,6 +4,7 @@ add_library(fovea_server
   served_volume.cpp
   served_map.cpp
   session.cpp
+  session_stream.cpp
   session_policy.cpp
   stream_builder.cpp
   server.cpp
@@ -11,7 +12,7 @@ add_library(fovea_server
 add_library(fovea::server ALIAS fovea_server)
 target_include_directories(fovea_server PRIVATE ${XXHASH_INCLUDE_DIR})
 target_link_libraries(fovea_server PUBLIC fovea::proto Boost::headers Threads::Threads
-                      PRIVATE ${XXHASH_LIBRARY})
+                      PRIVATE ${XXHASH_LIBRARY} OpenSSL::SSL)
 
 add_executable(fovea-server main.cpp)
 target_link_libraries(fovea-server PRIVATE fovea::server CLI11::CLI11)

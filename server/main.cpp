@@ -8,6 +8,7 @@
 #include <mutex>
 
 #include "common/util/errors.hpp"
+#include "common/util/token_file.hpp"
 #include "server/server.hpp"
 
 int main(int argc, char** argv) {
@@ -28,7 +29,15 @@ int main(int argc, char** argv) {
     app.add_option("--bandwidth", bandwidth, "per-session cap, e.g. 100M (bit/s) or 10MB/s");
     app.add_option("--max-clients", config.max_clients, "most concurrent sessions (default 64)")
         ->check(CLI::Range(1, 100000));
-    app.add_option("--token-file", token_file, "clients must present this file's token in Hello");
+    app.add_option("--token-file", token_file,
+                   "clients must present this file's token (its first line, without CR/LF) in "
+                   "Hello; needs TLS or --allow-plaintext-token");
+    app.add_option("--tls-cert", config.tls_cert_file,
+                   "PEM certificate chain: serve over TLS (with --tls-key)");
+    app.add_option("--tls-key", config.tls_key_file, "PEM private key of --tls-cert");
+    bool allow_plaintext_token = false;
+    app.add_flag("--allow-plaintext-token", allow_plaintext_token,
+                 "accept --token-file without TLS, the token travelling in plain text");
     app.add_option("--name", config.name, "server name sent in Welcome");
     app.add_option("--max-per-address", config.max_per_address,
                    "most concurrent sessions from one client address (default 16; 0 = no cap)")
@@ -76,18 +85,18 @@ int main(int argc, char** argv) {
         config.limits.control_hard_bytes =
             std::max<std::size_t>(4 * control_bytes, control_bytes + (4 << 20));
         if (!bandwidth.empty()) config.bandwidth_bps = parse_bandwidth_bps(bandwidth);
-        if (!token_file.empty()) {
-            std::ifstream in(token_file);
-            if (!in)
-                throw fovea::common::UsageError("--token-file " + token_file + ": cannot read");
-            std::getline(in, config.token);
-            if (config.token.empty()) {
-                throw fovea::common::UsageError("--token-file " + token_file + ": empty token");
-            }
+        if (!token_file.empty()) config.token = fovea::common::read_token_file(token_file);
+        const bool tls = !config.tls_cert_file.empty() || !config.tls_key_file.empty();
+        if (!config.token.empty() && !tls && !allow_plaintext_token) {
+            throw fovea::common::UsageError(
+                "--token-file without --tls-cert/--tls-key: clients would send the token in "
+                "plain text; serve over TLS, or add --allow-plaintext-token to accept that");
         }
         auto context = std::make_shared<ServerContext>();
         context->config = config;
         context->log = log;
+        // Certificate and key are checked before the data sets load, which can take minutes.
+        Server server(context);
         context->catalog = data_dir.empty() ? Catalog::phantoms() : Catalog::scan(data_dir);
         for (const auto& w : context->catalog.warnings()) log(w);
         if (cache_dir.empty() && !data_dir.empty()) cache_dir = data_dir + "/.fovea-cache";
@@ -116,8 +125,8 @@ int main(int argc, char** argv) {
             throw std::runtime_error("no data set could be loaded");
         }
         log("serving " + std::to_string(context->volumes.size() + context->maps.size()) +
-            " data sets" + (config.token.empty() ? "" : " (token required)"));
-        Server server(context);
+            " data sets" + (config.token.empty() ? "" : " (token required)") +
+            (tls ? " over TLS" : ""));
         server.listen();
         server.run(/*handle_signals=*/true);
         log("stopped after " + std::to_string(context->sessions_served.load()) + " sessions");

@@ -20,7 +20,15 @@ class ServerImpl {
           m_acceptor(m_io),
           m_signals(m_io),
           m_accept_timer(m_io),
-          m_registry(std::make_shared<SessionRegistry>()) {}
+          m_registry(std::make_shared<SessionRegistry>()) {
+        const auto& config = m_context->config;
+        if (config.tls_cert_file.empty() != config.tls_key_file.empty()) {
+            throw common::UsageError("--tls-cert and --tls-key go together: give both or neither");
+        }
+        if (!config.tls_cert_file.empty()) {
+            m_tls = make_server_tls_context(config.tls_cert_file, config.tls_key_file);
+        }
+    }
 
     void listen() {
         const auto& config = m_context->config;
@@ -43,7 +51,8 @@ class ServerImpl {
             std::ofstream(tmp) << m_port << "\n";
             std::filesystem::rename(tmp, config.port_file);
         }
-        m_context->log("listening on " + config.bind + ":" + std::to_string(m_port));
+        m_context->log("listening on " + config.bind + ":" + std::to_string(m_port) +
+                       (m_tls ? " (TLS)" : " (plain TCP)"));
         accept();
     }
 
@@ -66,7 +75,7 @@ class ServerImpl {
                 m_backoff.on_success();
                 boost::system::error_code nodelay_ec;
                 socket.set_option(tcp::no_delay(true), nodelay_ec);
-                start_session(std::move(socket), m_context, m_registry);
+                start_session(std::move(socket), m_context, m_registry, m_tls);
                 accept();
             });
     }
@@ -117,6 +126,7 @@ class ServerImpl {
     }
 
     std::shared_ptr<ServerContext> m_context;
+    std::shared_ptr<asio::ssl::context> m_tls;  // null: plain TCP
     asio::io_context m_io;
     tcp::acceptor m_acceptor;
     asio::signal_set m_signals;

@@ -30,6 +30,9 @@ struct ServerConfig {
     std::uint64_t bandwidth_bps = 0;  ///< per-session cap in bits/s; 0 = uncapped
     int max_clients = 64;
     std::string token;  ///< required in Hello when non-empty
+    /// PEM certificate chain and private key: TLS for every session when both are set,
+    /// plain TCP when both are empty (one without the other is a usage error).
+    std::string tls_cert_file, tls_key_file;
     std::string name = "fovea-server";
     std::uint32_t batch_nodes = 4096;  ///< largest NodeBatch, nodes
     std::uint32_t batch_tiles = 32;    ///< largest TileBatch, tiles
@@ -67,6 +70,8 @@ class ServerImpl;
 /// handler's io context; everything else from the owning thread.
 class Server {
   public:
+    /// Loads the TLS certificate and key of context->config when it names them: throws
+    /// common::UsageError naming the file when they cannot be used.
     explicit Server(std::shared_ptr<ServerContext> context);
     ~Server();
     /// Binds and listens; throws std::runtime_error naming the address when that fails.

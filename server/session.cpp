@@ -8,6 +8,7 @@
 #include "common/foveal/fovea.hpp"
 #include "common/foveal/foveal_scheduler.hpp"
 #include "common/util/errors.hpp"
+#include "common/util/log_text.hpp"
 #include "proto/node_codec.hpp"
 #include "server/stream_builder.hpp"
 
@@ -75,18 +76,18 @@ std::string describe(const tcp::socket& socket) {
 class Session final : public SessionRegistry::Handle, public std::enable_shared_from_this<Session> {
   public:
     Session(tcp::socket socket, std::shared_ptr<ServerContext> context,
-            std::shared_ptr<SessionRegistry> registry)
-        : m_socket(std::move(socket)),
+            std::shared_ptr<SessionRegistry> registry, std::shared_ptr<asio::ssl::context> tls)
+        : m_link(std::move(socket), std::move(tls)),
           m_context(std::move(context)),
           m_registry(std::move(registry)),
-          m_wake(m_socket.get_executor()),
-          m_pace(m_socket.get_executor()),
-          m_watchdog(m_socket.get_executor()),
-          m_read_gate(m_socket.get_executor()),
+          m_wake(m_link.get_executor()),
+          m_pace(m_link.get_executor()),
+          m_watchdog(m_link.get_executor()),
+          m_read_gate(m_link.get_executor()),
           m_decoder(max_client_payload),
           m_id(m_context->next_session_id++),
-          m_peer(describe(m_socket)),
-          m_address(address_of(m_socket)),
+          m_peer(describe(m_link.socket())),
+          m_address(address_of(m_link.socket())),
           m_started(Clock::now()),
           m_control(m_context->config.limits),
           m_clock(m_context->config.limits, m_started) {}
@@ -95,8 +96,8 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         const int active = ++m_context->active_sessions;
         m_counted = true;
         auto self = shared_from_this();
-        log("session " + std::to_string(m_id) + " from " + m_peer + " opened (" +
-            std::to_string(active) + " active)");
+        log("session " + std::to_string(m_id) + " from " + m_peer + " opened" +
+            (m_link.is_tls() ? " over TLS" : "") + " (" + std::to_string(active) + " active)");
         const int from_address = m_context->addresses.add(m_address);
         m_address_counted = true;
         const int per_address = m_context->config.max_per_address;
@@ -110,16 +111,18 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
                      " clients from this address (--max-per-address); try again later");
         }
         asio::co_spawn(
-            m_socket.get_executor(), [self]() { return self->reader(); }, asio::detached);
+            m_link.get_executor(), [self]() { return self->reader(); }, asio::detached);
         asio::co_spawn(
-            m_socket.get_executor(), [self]() { return self->writer(); }, asio::detached);
+            m_link.get_executor(), [self]() { return self->writer(); }, asio::detached);
         asio::co_spawn(
-            m_socket.get_executor(), [self]() { return self->watchdog(); }, asio::detached);
+            m_link.get_executor(), [self]() { return self->watchdog(); }, asio::detached);
     }
 
     void shut_down() override {
         auto self = shared_from_this();
-        asio::post(m_socket.get_executor(), [self] {
+        asio::post(m_link.get_executor(), [self] {
+            // Before the TLS handshake no Error can reach the client: just close.
+            if (!self->m_ready) return self->close_now();
             self->fail(proto::ErrorCode::shutting_down, "the server is shutting down");
         });
     }
@@ -177,9 +180,7 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         if (m_closed) return;
         m_closed = true;
         m_closing = true;
-        boost::system::error_code ec;
-        m_socket.shutdown(tcp::socket::shutdown_both, ec);
-        m_socket.close(ec);
+        m_link.close();
         m_wake.cancel();
         m_pace.cancel();
         m_watchdog.cancel();
@@ -209,6 +210,20 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
     }
 
     awaitable<void> reader() {
+        // The writer holds what is queued (a server_busy Error, say) until the handshake is
+        // done; the watchdog's hello deadline bounds a handshake that never comes.
+        try {
+            co_await m_link.handshake();
+        } catch (const boost::system::system_error& e) {
+            if (!m_closed) {
+                log("session " + std::to_string(m_id) + " from " + m_peer +
+                    ": TLS handshake failed: " + printable_for_log(e.code().message(), 200));
+                close_now();
+            }
+            co_return;
+        }
+        m_ready = true;
+        m_wake.cancel();
         std::array<std::uint8_t, 16384> buffer;
         try {
             while (!m_closing) {
@@ -244,8 +259,7 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
                     continue;
                 }
                 m_clock.on_bytes(Clock::now(), partial);
-                const std::size_t n =
-                    co_await m_socket.async_read_some(asio::buffer(buffer), use_awaitable);
+                const std::size_t n = co_await m_link.read_some(asio::buffer(buffer));
                 m_decoder.feed({buffer.data(), n});
                 m_clock.on_bytes(Clock::now(), true);
             }
@@ -291,7 +305,9 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         }
         m_hello = true;
         m_clock.on_hello();
-        m_client = hello.client_name;
+        // The name is the client's to choose: escaped, so it cannot forge or colour log lines.
+        m_client = printable_for_log(hello.client_name);
+        log("session " + std::to_string(m_id) + ": hello from " + m_client);
         send(proto::Welcome{proto::protocol_version, m_context->config.name, max_client_payload,
                             m_context->config.batch_nodes});
     }
@@ -410,7 +426,8 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         if (!require_hello()) return;
         if (m_stream) return fail(proto::ErrorCode::unexpected_message, "Open sent twice");
         if (const auto why = invalid_name_reason(open.dataset)) {
-            return fail(proto::ErrorCode::invalid_name, "data set '" + open.dataset + "': " + *why);
+            return fail(proto::ErrorCode::invalid_name,
+                        "data set '" + printable_for_log(open.dataset) + "': " + *why);
         }
         if (const auto map = m_context->maps.find(open.dataset); map != m_context->maps.end()) {
             return open_map(open, map->second);
@@ -418,7 +435,8 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         const auto it = m_context->volumes.find(open.dataset);
         if (it == m_context->volumes.end()) {
             return fail(proto::ErrorCode::unknown_dataset,
-                        "no data set named '" + open.dataset + "' (ListDatasets lists them)");
+                        "no data set named '" + printable_for_log(open.dataset) +
+                            "' (ListDatasets lists them)");
         }
         const ServedVolume& volume = *it->second;
         const WaveletHeader& header = volume.header();
@@ -519,7 +537,8 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
 
     void on(const proto::Error& error) {
         log("session " + std::to_string(m_id) + ": the client reports error " +
-            std::to_string(static_cast<int>(error.code)) + ": " + error.sentence);
+            std::to_string(static_cast<int>(error.code)) + ": " +
+            printable_for_log(error.sentence, 512));
         stop_soon();
     }
 
@@ -530,7 +549,7 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
 
     awaitable<void> write(const std::vector<std::uint8_t>& frame) {
         m_write_started = Clock::now();
-        co_await asio::async_write(m_socket, asio::buffer(frame), use_awaitable);
+        co_await m_link.write(asio::buffer(frame));
         m_write_started.reset();
         m_clock.on_written(Clock::now());
         m_wire_bytes += frame.size();
@@ -539,6 +558,12 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
     awaitable<void> writer() {
         try {
             while (!m_closed) {
+                if (!m_ready) {
+                    m_wake.expires_at(Clock::time_point::max());
+                    boost::system::error_code ec;
+                    co_await m_wake.async_wait(asio::redirect_error(use_awaitable, ec));
+                    continue;
+                }
                 if (!m_control.empty()) {
                     const std::vector<std::uint8_t> frame = m_control.pop();
                     if (!m_control.over_soft()) m_read_gate.cancel();
@@ -586,7 +611,14 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
             boost::system::error_code ec;
             co_await m_watchdog.async_wait(asio::redirect_error(use_awaitable, ec));
             if (m_closed) break;
-            switch (m_clock.check(Clock::now(), busy())) {
+            const Deadline deadline = m_clock.check(Clock::now(), busy());
+            if (deadline != Deadline::none && !m_ready) {
+                log("session " + std::to_string(m_id) + " from " + m_peer +
+                    ": no TLS handshake within the hello timeout; closing");
+                close_now();
+                co_return;
+            }
+            switch (deadline) {
                 case Deadline::none:
                     break;
                 case Deadline::stall:
@@ -609,7 +641,7 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         }
     }
 
-    tcp::socket m_socket;
+    SessionStream m_link;  // plain TCP or TLS
     std::shared_ptr<ServerContext> m_context;
     std::shared_ptr<SessionRegistry> m_registry;
     asio::steady_timer m_wake, m_pace, m_watchdog, m_read_gate;
@@ -623,6 +655,7 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
     ControlQueue m_control;
     SessionClock m_clock;
     std::optional<StreamBuilder> m_stream;
+    bool m_ready = false;  // the TLS handshake is done (at once over plain TCP)
     bool m_hello = false;
     bool m_paused = false;
     bool m_pacing = false;
@@ -638,8 +671,10 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
 }  // namespace
 
 void start_session(tcp::socket socket, std::shared_ptr<ServerContext> context,
-                   std::shared_ptr<SessionRegistry> registry) {
-    auto session = std::make_shared<Session>(std::move(socket), std::move(context), registry);
+                   std::shared_ptr<SessionRegistry> registry,
+                   std::shared_ptr<asio::ssl::context> tls) {
+    auto session = std::make_shared<Session>(std::move(socket), std::move(context), registry,
+                                             std::move(tls));
     registry->add(session);
     session->start();
 }

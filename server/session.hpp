@@ -15,14 +15,17 @@
 #include <vector>
 
 #include "server/server.hpp"
+#include "server/session_stream.hpp"
 
 namespace fovea::server {
 
 class SessionRegistry;
 
-/// Starts a session on an accepted socket (whose executor is a strand).
+/// Starts a session on an accepted socket (whose executor is a strand): TLS with `tls`, plain
+/// TCP when it is null.
 void start_session(boost::asio::ip::tcp::socket socket, std::shared_ptr<ServerContext> context,
-                   std::shared_ptr<SessionRegistry> registry);
+                   std::shared_ptr<SessionRegistry> registry,
+                   std::shared_ptr<boost::asio::ssl::context> tls);
 
 /// The live sessions, so a shutdown can reach them. Thread safety: all members lock.
 class SessionRegistry {

@@ -53,6 +53,7 @@ fovea_add_test(test_served_map    server/test_served_map.cpp    LABELS integrati
 fovea_add_test(test_session_policy server/test_session_policy.cpp LABELS unit LIBS fovea::server)
 fovea_add_test(test_stream_builder server/test_stream_builder.cpp LABELS unit LIBS fovea::server)
 fovea_add_test(test_bandwidth     common/test_bandwidth.cpp     LABELS unit)
+fovea_add_test(test_log_text      common/test_log_text.cpp      LABELS unit)
 
 fovea_add_test(test_thick_rays    client/test_thick_rays.cpp    LABELS unit LIBS fovea::client)
 fovea_add_test(test_view          client/test_view.cpp          LABELS unit LIBS fovea::client)
@@ -110,6 +111,14 @@ fovea_add_test(test_hostile_server integration/test_hostile_server.cpp LABELS in
 target_compile_definitions(test_hostile_server PRIVATE
   FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
 add_dependencies(test_hostile_server fovea-server fovea-client)
+
+# TLS, tokens and the plain-text refusals against real processes, with certificates the test
+# makes itself (issue 10).
+fovea_add_test(test_tls           integration/test_tls.cpp      LABELS integration
+               LIBS fovea::client)
+target_compile_definitions(test_tls PRIVATE
+  FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
+add_dependencies(test_tls fovea-server fovea-client)
 
 fovea_add_test(test_headless_client integration/test_headless_client.cpp LABELS integration
                LIBS fovea::client nlohmann_json::nlohmann_json)

@@ -7,6 +7,7 @@
 #include <mutex>
 #include <thread>
 
+#include "client/app/access_options.hpp"
 #include "client/app/map_command.hpp"
 #include "client/app/player.hpp"
 #include "client/io/recording_file.hpp"
@@ -192,10 +193,10 @@ PlayerOptions resolve(CommonOptions& o) {
     return p;
 }
 
-int list_datasets(const std::string& server, std::ostream& out) {
+int list_datasets(const std::string& server, const Access& access, std::ostream& out) {
     const auto [host, port] = parse_host_port(server);
-    auto c = Connection::connect(host, port, 5s);
-    say_hello(*c, "fovea-client");
+    auto c = Connection::connect(host, port, 5s, access.tls);
+    say_hello(*c, "fovea-client", access.token);
     c->send(proto::ListDatasets{});
     for (const auto& d : expect_message<proto::DatasetList>(*c, 10s).datasets) {
         out << d.name << "  " << (d.kind == proto::DatasetKind::map ? "map" : "volume") << "  "
@@ -247,13 +248,13 @@ int replay(const std::string& file, PlayerOptions options, std::ostream& out, st
     return 0;
 }
 
-int stream(const std::string& server, const std::string& dataset, const proto::FoveaSpec& fovea,
-           const Until& until, std::uint64_t bandwidth_bps, double quantize,
+int stream(const std::string& server, const Access& access, const std::string& dataset,
+           const proto::FoveaSpec& fovea, const Until& until, std::uint64_t bandwidth_bps, double quantize,
            const std::string& record_path, PlayerOptions options, std::istream& in,
            std::ostream& out, std::ostream& err) {
     const auto [host, port] = parse_host_port(server);
     const auto t0 = Clock::now();
-    auto connection = Connection::connect(host, port, 5s);
+    auto connection = Connection::connect(host, port, 5s, access.tls);
     std::optional<RecordingFile> recording;
     if (!record_path.empty()) recording.emplace(record_path, unix_micros());
     Player player(options);
@@ -276,7 +277,8 @@ int stream(const std::string& server, const std::string& dataset, const proto::F
         return m;
     };
 
-    send(proto::Hello{proto::protocol_version, proto::protocol_version, "fovea-client", ""});
+    send(proto::Hello{proto::protocol_version, proto::protocol_version, "fovea-client",
+                      access.token});
     receive();
     proto::Open open;
     open.dataset = dataset;
@@ -364,6 +366,8 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
                                                   replay_file;
     double quantize = 0;
     app.add_option("--server", server, "HOST:PORT of fovea-server");
+    AccessArgs access_args;
+    add_access_options(app, access_args);
     app.add_option("--dataset", dataset, "data set name (see list)");
     app.add_option("--fovea", fovea, "fovea voxel i,j,k");
     app.add_option("--fovea-mm", fovea_mm,
@@ -434,7 +438,7 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     try {
         if (list->parsed()) {
             if (server.empty()) throw UsageError("list needs --server HOST:PORT");
-            return list_datasets(server, out);
+            return list_datasets(server, access_args.resolve(), out);
         }
         if (map_cmd->parsed()) {
             if (server.empty() || dataset.empty() || fovea.empty()) {
@@ -446,6 +450,7 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
                 throw UsageError("--fovea '" + fovea + "': expected LON,LAT in degrees");
             }
             map_options.server = server;
+            map_options.access = access_args.resolve();
             map_options.dataset = dataset;
             map_options.lon = pos[0];
             map_options.lat = pos[1];
@@ -468,7 +473,7 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
             fovea_mm.empty()
                 ? voxel_spec(parse_voxel(fovea, "--fovea"))
                 : proto::FoveaSpec{proto::FoveaKind::world_mm, parse_vec3(fovea_mm, "--fovea-mm")};
-        return stream(server, dataset, spec, until, bps, quantize, record, options, in, out, err);
+        return stream(server, access_args.resolve(), dataset, spec, until, bps, quantize, record, options, in, out, err);
     } catch (const UsageError& e) {
         err << "fovea-client: " << e.what() << "\n";
         return 2;

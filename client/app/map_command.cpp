@@ -102,8 +102,8 @@ std::string draw_map(const geo::MapData& data, const MapCommandOptions& o, doubl
 int run_map_command(const MapCommandOptions& o, std::ostream& out) {
     const auto [host, port] = parse_host_port(o.server);
     const auto t0 = Clock::now();
-    auto c = Connection::connect(host, port, 5s);
-    say_hello(*c, "fovea-client");
+    auto c = Connection::connect(host, port, 5s, o.access.tls);
+    say_hello(*c, "fovea-client", o.access.token);
     proto::Open open;
     open.dataset = o.dataset;
     open.fovea = {proto::FoveaKind::lon_lat, {o.lon, o.lat, 0}};

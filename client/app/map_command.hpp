@@ -8,11 +8,13 @@
 
 #include "client/map/line_smoothing.hpp"
 #include "client/map/map_view.hpp"
+#include "client/net/connection.hpp"
 
 namespace fovea::client {
 
 struct MapCommandOptions {
     std::string server;  ///< HOST:PORT
+    Access access;       ///< TLS and token
     std::string dataset;
     double lon = 0, lat = 0;
     double distortion = 3;

@@ -1,6 +1,7 @@
 #pragma once
-// A client's TCP connection to fovea-server: frames in, frames out, with timeouts. Asio lives
-// only here (and in server/); callers see messages.
+// A client's connection to fovea-server, plain TCP or TLS: frames in, frames out, with
+// timeouts. Asio and OpenSSL live only here (and in server/); callers see messages. The frames
+// inside TLS are the same bytes as over plain TCP (PROTOCOL.md §1.5).
 
 #include <chrono>
 #include <cstdint>
@@ -30,11 +31,34 @@ class NetError : public std::runtime_error {
     bool m_timed_out = false;
 };
 
+/// How a client reaches a server beyond its address.
+struct TlsOptions {
+    bool enabled = false;  ///< TLS (1.2 or later) instead of plain TCP
+    /// PEM file of the CA that must have signed the server's certificate; empty = the
+    /// system's trusted CAs. The certificate must also name the host given to connect().
+    std::string ca_file;
+};
+
+/// What the security flags of a client's command line resolve to.
+struct Access {
+    TlsOptions tls;
+    std::string token;  ///< sent in Hello; empty when the server needs none
+};
+
+/// Resolves --tls, --ca, --token-file and --allow-plaintext-token (PROTOCOL.md §1.5): reads
+/// the token (common::read_token_file), and refuses --ca without --tls and a token over plain
+/// TCP unless `allow_plaintext_token`. Throws common::UsageError naming the flag or file.
+Access resolve_access(bool tls, const std::string& ca_file, const std::string& token_file,
+                      bool allow_plaintext_token);
+
 class Connection {
   public:
-    /// Connects to host:port within `timeout`; throws NetError naming the address.
+    /// Connects to host:port within `timeout` (the TLS handshake included, with `tls`);
+    /// throws NetError naming the address and why: unreachable, a failed handshake, a
+    /// certificate that does not verify against the CA or does not name `host`.
     static std::unique_ptr<Connection> connect(const std::string& host, std::uint16_t port,
-                                               std::chrono::milliseconds timeout);
+                                               std::chrono::milliseconds timeout,
+                                               const TlsOptions& tls = {});
     virtual ~Connection() = default;
 
     /// Sends one message (blocking, within `timeout`).

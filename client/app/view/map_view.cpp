@@ -8,6 +8,7 @@
 #include <ostream>
 #include <thread>
 
+#include "client/app/access_options.hpp"
 #include "client/app/view/script.hpp"
 #include "client/app/view/view_common.hpp"
 #include "client/app/view/window.hpp"
@@ -31,6 +32,7 @@ struct MapViewArgs {
     std::string server, dataset, fovea, layers, where, script;
     double distortion = 3, gamma = 0.01, extent_km = 150;
     int size = 512;
+    AccessArgs access;
 };
 
 class MapView {
@@ -216,6 +218,7 @@ int run_map_view(int argc, const char* const* argv, std::ostream& out, std::ostr
     CLI::App app{"fovea-view map: a fisheye map from fovea-server in a window"};
     MapViewArgs a;
     app.add_option("--server", a.server, "HOST:PORT of fovea-server")->required();
+    add_access_options(app, a.access);
     app.add_option("--dataset", a.dataset, "map data set name")->required();
     app.add_option("--fovea", a.fovea, "map fovea LON,LAT in degrees")->required();
     app.add_option("--d", a.distortion, "fisheye distortion factor (default 3)");
@@ -239,6 +242,7 @@ int run_map_view(int argc, const char* const* argv, std::ostream& out, std::ostr
             throw UsageError("--fovea '" + a.fovea + "': expected LON,LAT in degrees");
         }
         if (!a.script.empty()) read_script(a.script);
+        const Access access = a.access.resolve();  // a bad flag fails before the window opens
         std::unique_ptr<Window> window;
         try {
             window = std::make_unique<Window>(a.size, a.size, 0, "fovea-view map " + a.dataset);
@@ -247,8 +251,8 @@ int run_map_view(int argc, const char* const* argv, std::ostream& out, std::ostr
             return 1;
         }
         const auto [host, port] = parse_host_port(a.server);
-        auto connection = Connection::connect(host, port, 5s);
-        say_hello(*connection, "fovea-view");
+        auto connection = Connection::connect(host, port, 5s, access.tls);
+        say_hello(*connection, "fovea-view", access.token);
         proto::Open open;
         open.dataset = a.dataset;
         open.fovea = {proto::FoveaKind::lon_lat, {ll[0], ll[1], 0}};

@@ -18,6 +18,7 @@ int run_view(int argc, const char* const* argv, std::ostream& out, std::ostream&
     CLI::App app{"fovea-view: stream a volume from fovea-server into a window"};
     detail::ViewArgs a;
     app.add_option("--server", a.server, "HOST:PORT of fovea-server")->required();
+    add_access_options(app, a.access);
     app.add_option("--dataset", a.dataset, "data set name")->required();
     auto* fovea =
         app.add_option("--fovea", a.fovea, "first fovea voxel i,j,k (default: the centre)");

@@ -920,9 +920,10 @@ class App {
 // start, so an unknown data set is one clear error. With --fovea-mm the stream opens at the
 // centre voxel and `moved_to` is the voxel the world position falls in, known once Opened
 // gives the affine (the caller sends it as a SetFovea).
-proto::Opened open_stream(Connection& c, const ViewArgs& args, std::uint64_t bandwidth_bps,
-                          Position3& fovea_out, std::optional<Position3>& moved_to) {
-    say_hello(c, "fovea-view");
+proto::Opened open_stream(Connection& c, const ViewArgs& args, const std::string& token,
+                          std::uint64_t bandwidth_bps, Position3& fovea_out,
+                          std::optional<Position3>& moved_to) {
+    say_hello(c, "fovea-view", token);
     Position3 fovea{};
     if (args.fovea.empty()) {
         c.send(proto::ListDatasets{});
@@ -967,6 +968,7 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
         throw UsageError("--fovea and --fovea-mm: give one of them");
     if (!args.fovea_mm.empty()) parse_vec3(args.fovea_mm, "--fovea-mm");  // fails early too
     check_transfer_function_spec(args.tf);  // a preset name, or a ParaView file that loads
+    const Access access = args.access.resolve();
 
     // The display first: without one there is nothing to do, whatever the server says.
     std::unique_ptr<Window> window;
@@ -981,10 +983,11 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
 
     const auto t0 = Clock::now();
     const auto [host, port] = parse_host_port(args.server);
-    auto connection = Connection::connect(host, port, 5s);
+    auto connection = Connection::connect(host, port, 5s, access.tls);
     Position3 fovea{};
     std::optional<Position3> moved_to;
-    const proto::Opened opened = open_stream(*connection, args, bps, fovea, moved_to);
+    const proto::Opened opened =
+        open_stream(*connection, args, access.token, bps, fovea, moved_to);
 
     Log log(out);
     Shared sh;

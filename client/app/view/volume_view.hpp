@@ -6,6 +6,8 @@
 #include <iosfwd>
 #include <string>
 
+#include "client/app/access_options.hpp"
+
 namespace fovea::client::view::detail {
 
 /// The volume view's command-line options (parsed by run_view).
@@ -14,6 +16,7 @@ struct ViewArgs {
     std::string bandwidth, script;
     int size = 0;
     bool no_panel = false;
+    AccessArgs access;  ///< --tls, --ca, --token-file, --allow-plaintext-token
 };
 
 /// Opens the window, connects, opens args.dataset and shows it refining until Esc, quit or the
