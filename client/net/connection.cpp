@@ -95,7 +95,7 @@ class AsioConnection final : public Connection {
                 // A TLS server drops a plain client at its first bytes, before any answer.
                 const std::string hint =
                     m_received == 0 && !m_tls
-                        ? " before any answer (a server started with --tls-cert needs --tls)"
+                        ? " before any answer (a TLS server, one started with --tls-cert, needs --tls)"
                         : "";
                 throw NetError("the connection to " + m_where + " was closed" + hint + ": " +
                                result.message());

@@ -32,25 +32,25 @@ void write_file(const fs::path& p, const std::string& content) {
     std::ofstream(p, std::ios::binary) << content;
 }
 
-struct Run {
+struct ProcessRun {
     int code = -1;
     std::string out, err;
     double seconds = 0;
 };
 
 // Runs `binary args` under a 60 s cap (a hang fails the test, never blocks the suite).
-Run run(const std::string& binary, const std::string& args) {
+ProcessRun run(const std::string& binary, const std::string& args) {
     TempDir tmp;
     const std::string cmd = "timeout 60 " + binary + " " + args + " </dev/null >" +
                             (tmp / "out").string() + " 2>" + (tmp / "err").string();
     const auto t0 = Clock::now();
     const int status = std::system(cmd.c_str());
-    Run r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(tmp / "out"), slurp(tmp / "err")};
+    ProcessRun r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(tmp / "out"), slurp(tmp / "err")};
     r.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     return r;
 }
 
-Run client(const std::string& args) { return run(FOVEA_CLIENT_PATH, args); }
+ProcessRun client(const std::string& args) { return run(FOVEA_CLIENT_PATH, args); }
 
 void openssl(const std::string& args) {
     const std::string cmd = "openssl " + args + " >/dev/null 2>&1";
@@ -126,10 +126,10 @@ ServerProcess* Tls::s_plain = nullptr;
 TEST_F(Tls, StreamsWithATokenAndEndsOnTheSameFinalFrameAsPlainTcp) {
     TempDir tls_out, plain_out;
     const std::string stream = " --dataset sl32 --fovea 16,16,16 --every 1s --out ";
-    const Run a = client(server(*s_tls) + tls_args(s_certs->ca) + stream +
+    const ProcessRun a = client(server(*s_tls) + tls_args(s_certs->ca) + stream +
                          tls_out.path().string());
     ASSERT_EQ(a.code, 0) << a.err;
-    const Run b = client(server(*s_plain) + stream + plain_out.path().string());
+    const ProcessRun b = client(server(*s_plain) + stream + plain_out.path().string());
     ASSERT_EQ(b.code, 0) << b.err;
     const std::string final_tls = slurp(tls_out / "final.png");
     ASSERT_FALSE(final_tls.empty());
@@ -138,37 +138,37 @@ TEST_F(Tls, StreamsWithATokenAndEndsOnTheSameFinalFrameAsPlainTcp) {
 }
 
 TEST_F(Tls, TheCertificateNamesLocalhostTooAndListAndMapConnectOverTls) {
-    const Run r = client("list " + server(*s_tls, "localhost") + tls_args(s_certs->ca));
+    const ProcessRun r = client("list " + server(*s_tls, "localhost") + tls_args(s_certs->ca));
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.out.find("sl32"), std::string::npos) << r.out;
-    // `map` gets through TLS and the token: the server answers that sl32 is no map.
+    // `map` gets through TLS and the token: the server itself refuses a lon/lat fovea for sl32.
     TempDir out;
-    const Run m = client("map " + server(*s_tls) + tls_args(s_certs->ca) +
+    const ProcessRun m = client("map " + server(*s_tls) + tls_args(s_certs->ca) +
                          " --dataset sl32 --fovea 0,0 --out " + out.path().string());
     EXPECT_NE(m.code, 0);
-    EXPECT_NE(m.err.find("is a volume"), std::string::npos) << m.err;
+    EXPECT_NE(m.err.find("a volume's fovea is a voxel index"), std::string::npos) << m.err;
 }
 
 TEST_F(Tls, AWrongTokenIsRefusedClearly) {
     write_file(*s_data / "wrong-token", "not-the-token\n");
-    const Run r = client("list " + server(*s_tls) + " --tls --ca " + s_certs->ca.string() +
+    const ProcessRun r = client("list " + server(*s_tls) + " --tls --ca " + s_certs->ca.string() +
                          " --token-file " + (*s_data / "wrong-token").string());
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.err.find("wrong token"), std::string::npos) << r.err;
-    const Run none = client("list " + server(*s_tls) + " --tls --ca " + s_certs->ca.string());
+    const ProcessRun none = client("list " + server(*s_tls) + " --tls --ca " + s_certs->ca.string());
     EXPECT_EQ(none.code, 1);
     EXPECT_NE(none.err.find("needs a token"), std::string::npos) << none.err;
 }
 
 TEST_F(Tls, ACrTerminatedClientTokenFileWorks) {
     write_file(*s_data / "cr-token", std::string(token) + "\r");
-    const Run r = client("list " + server(*s_tls) + " --tls --ca " + s_certs->ca.string() +
+    const ProcessRun r = client("list " + server(*s_tls) + " --tls --ca " + s_certs->ca.string() +
                          " --token-file " + (*s_data / "cr-token").string());
     EXPECT_EQ(r.code, 0) << r.err;
 }
 
 TEST_F(Tls, ACertificateFromAnotherCaFailsVerification) {
-    const Run r = client("list " + server(*s_tls) + tls_args(s_certs->other_ca));
+    const ProcessRun r = client("list " + server(*s_tls) + tls_args(s_certs->other_ca));
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.err.find("TLS handshake with fovea-server at 127.0.0.1:"), std::string::npos)
         << r.err;
@@ -177,7 +177,7 @@ TEST_F(Tls, ACertificateFromAnotherCaFailsVerification) {
 }
 
 TEST_F(Tls, APlainClientToATlsServerFailsFast) {
-    const Run r = client("list " + server(*s_tls) + " --token-file " +
+    const ProcessRun r = client("list " + server(*s_tls) + " --token-file " +
                          (*s_data / "token").string() + " --allow-plaintext-token");
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.err.find("TLS"), std::string::npos) << r.err;
@@ -186,7 +186,7 @@ TEST_F(Tls, APlainClientToATlsServerFailsFast) {
 }
 
 TEST_F(Tls, ATlsClientToAPlainServerFailsFast) {
-    const Run r = client("list " + server(*s_plain) + " --tls --ca " + s_certs->ca.string());
+    const ProcessRun r = client("list " + server(*s_plain) + " --tls --ca " + s_certs->ca.string());
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.err.find("TLS handshake with fovea-server at"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("plain TCP"), std::string::npos) << r.err;
@@ -194,12 +194,12 @@ TEST_F(Tls, ATlsClientToAPlainServerFailsFast) {
 }
 
 TEST_F(Tls, AClientRefusesATokenOverPlainTcpWithoutTheFlag) {
-    const Run r = client("list " + server(*s_plain) + " --token-file " +
+    const ProcessRun r = client("list " + server(*s_plain) + " --token-file " +
                          (*s_data / "token").string());
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("plain text"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("--allow-plaintext-token"), std::string::npos) << r.err;
-    const Run ca_only = client("list " + server(*s_plain) + " --ca " + s_certs->ca.string());
+    const ProcessRun ca_only = client("list " + server(*s_plain) + " --ca " + s_certs->ca.string());
     EXPECT_EQ(ca_only.code, 2);
     EXPECT_NE(ca_only.err.find("needs --tls"), std::string::npos) << ca_only.err;
 }
@@ -208,7 +208,7 @@ TEST_F(Tls, AnEmptyOrMissingTokenFileIsAUsageErrorNamingIt) {
     write_file(*s_data / "empty-token", "\n");
     for (const char* name : {"empty-token", "no-such-token"}) {
         const std::string path = (*s_data / name).string();
-        const Run r =
+        const ProcessRun r =
             client("list " + server(*s_tls) + " --tls --ca " + s_certs->ca.string() +
                    " --token-file " + path);
         EXPECT_EQ(r.code, 2) << name;
@@ -244,7 +244,7 @@ TEST_F(Tls, AConnectionGivesNetErrorOnAFailedVerification) {
 TEST(TlsServer, ATokenWithoutTlsNeedsTheFlag) {
     TempDir dir;
     write_file(dir / "token", "t\n");
-    const Run r = run(FOVEA_SERVER_PATH, "--port 0 --token-file " + (dir / "token").string());
+    const ProcessRun r = run(FOVEA_SERVER_PATH, "--port 0 --token-file " + (dir / "token").string());
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("plain text"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("--allow-plaintext-token"), std::string::npos) << r.err;
@@ -257,7 +257,7 @@ TEST(TlsServer, ATokenWithoutTlsNeedsTheFlag) {
     ServerProcess server(FOVEA_SERVER_PATH, {"--data", data.path().string(), "--token-file",
                                              (dir / "token").string(), "--allow-plaintext-token"});
     const std::string at = "--server 127.0.0.1:" + std::to_string(server.port());
-    const Run ok =
+    const ProcessRun ok =
         client("list " + at + " --token-file " + (dir / "token").string() +
                " --allow-plaintext-token");
     EXPECT_EQ(ok.code, 0) << ok.err;
@@ -269,21 +269,21 @@ TEST(TlsServer, BadCertificateOrKeyFilesAreRefusedAtStartupNamingThem) {
     TempDir dir;
     write_file(dir / "junk.pem", "not a certificate\n");
     const std::string junk = (dir / "junk.pem").string();
-    const Run bad_cert =
+    const ProcessRun bad_cert =
         run(FOVEA_SERVER_PATH, "--port 0 --tls-cert " + junk + " --tls-key " + certs.key.string());
     EXPECT_EQ(bad_cert.code, 2);
     EXPECT_NE(bad_cert.err.find("--tls-cert " + junk), std::string::npos) << bad_cert.err;
-    const Run bad_key =
+    const ProcessRun bad_key =
         run(FOVEA_SERVER_PATH, "--port 0 --tls-cert " + certs.cert.string() + " --tls-key " + junk);
     EXPECT_EQ(bad_key.code, 2);
     EXPECT_NE(bad_key.err.find("--tls-key " + junk), std::string::npos) << bad_key.err;
     // A key of another certificate (the CA's) does not match.
     const std::string ca_key = (certs.dir / "ca.key").string();
-    const Run mismatch = run(FOVEA_SERVER_PATH,
+    const ProcessRun mismatch = run(FOVEA_SERVER_PATH,
                              "--port 0 --tls-cert " + certs.cert.string() + " --tls-key " + ca_key);
     EXPECT_EQ(mismatch.code, 2);
     EXPECT_NE(mismatch.err.find("--tls-key " + ca_key), std::string::npos) << mismatch.err;
-    const Run half = run(FOVEA_SERVER_PATH, "--port 0 --tls-cert " + certs.cert.string());
+    const ProcessRun half = run(FOVEA_SERVER_PATH, "--port 0 --tls-cert " + certs.cert.string());
     EXPECT_EQ(half.code, 2);
     EXPECT_NE(half.err.find("both or neither"), std::string::npos) << half.err;
 }
