@@ -434,9 +434,9 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         }
         const auto it = m_context->volumes.find(open.dataset);
         if (it == m_context->volumes.end()) {
-            return fail(proto::ErrorCode::unknown_dataset,
-                        "no data set named '" + printable_for_log(open.dataset) +
-                            "' (ListDatasets lists them)");
+            return fail(proto::ErrorCode::unknown_dataset, "no data set named '" +
+                                                               printable_for_log(open.dataset) +
+                                                               "' (ListDatasets lists them)");
         }
         const ServedVolume& volume = *it->second;
         const WaveletHeader& header = volume.header();
@@ -673,8 +673,8 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
 void start_session(tcp::socket socket, std::shared_ptr<ServerContext> context,
                    std::shared_ptr<SessionRegistry> registry,
                    std::shared_ptr<asio::ssl::context> tls) {
-    auto session = std::make_shared<Session>(std::move(socket), std::move(context), registry,
-                                             std::move(tls));
+    auto session =
+        std::make_shared<Session>(std::move(socket), std::move(context), registry, std::move(tls));
     registry->add(session);
     session->start();
 }

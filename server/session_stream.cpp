@@ -22,9 +22,9 @@ std::shared_ptr<ssl::context> make_server_tls_context(const std::string& cert_fi
     // OpenSSL checks the key against the certificate loaded above as it loads it.
     context->use_private_key_file(key_file, ssl::context::pem, ec);
     if (ec) {
-        throw common::UsageError("--tls-key " + key_file +
-                                 ": not a readable PEM private key of --tls-cert's certificate: " +
-                                 ec.message());
+        throw common::UsageError(
+            "--tls-key " + key_file +
+            ": not a readable PEM private key of --tls-cert's certificate: " + ec.message());
     }
     return context;
 }

@@ -33,9 +33,7 @@ class SessionStream {
     SessionStream(const SessionStream&) = delete;
     SessionStream& operator=(const SessionStream&) = delete;
 
-    boost::asio::ip::tcp::socket::executor_type get_executor() {
-        return m_socket.get_executor();
-    }
+    boost::asio::ip::tcp::socket::executor_type get_executor() { return m_socket.get_executor(); }
     bool is_tls() const { return m_tls.has_value(); }
     /// The TCP socket underneath (for addresses and options).
     boost::asio::ip::tcp::socket& socket() { return m_socket; }

@@ -17,7 +17,9 @@ struct AccessArgs {
     bool allow_plaintext_token = false;
 
     /// Throws common::UsageError naming the flag or file (see resolve_access).
-    Access resolve() const { return resolve_access(tls, ca_file, token_file, allow_plaintext_token); }
+    Access resolve() const {
+        return resolve_access(tls, ca_file, token_file, allow_plaintext_token);
+    }
 };
 
 /// Adds the four flags to `app`, bound to `args`.

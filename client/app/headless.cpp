@@ -249,8 +249,8 @@ int replay(const std::string& file, PlayerOptions options, std::ostream& out, st
 }
 
 int stream(const std::string& server, const Access& access, const std::string& dataset,
-           const proto::FoveaSpec& fovea, const Until& until, std::uint64_t bandwidth_bps, double quantize,
-           const std::string& record_path, PlayerOptions options, std::istream& in,
+           const proto::FoveaSpec& fovea, const Until& until, std::uint64_t bandwidth_bps,
+           double quantize, const std::string& record_path, PlayerOptions options, std::istream& in,
            std::ostream& out, std::ostream& err) {
     const auto [host, port] = parse_host_port(server);
     const auto t0 = Clock::now();
@@ -473,7 +473,8 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
             fovea_mm.empty()
                 ? voxel_spec(parse_voxel(fovea, "--fovea"))
                 : proto::FoveaSpec{proto::FoveaKind::world_mm, parse_vec3(fovea_mm, "--fovea-mm")};
-        return stream(server, access_args.resolve(), dataset, spec, until, bps, quantize, record, options, in, out, err);
+        return stream(server, access_args.resolve(), dataset, spec, until, bps, quantize, record,
+                      options, in, out, err);
     } catch (const UsageError& e) {
         err << "fovea-client: " << e.what() << "\n";
         return 2;

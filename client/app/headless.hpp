@@ -9,6 +9,9 @@
 //   fovea-client replay FILE.fvs [render options]
 //   fovea-client list --server HOST:PORT
 //
+// Every command that connects (streaming, list, map) also takes [--tls [--ca FILE]]
+// [--token-file FILE [--allow-plaintext-token]] (PROTOCOL.md §1.5).
+//
 // Standard input may move the fovea mid-run: a line `fovea i,j,k`.
 
 #include <iosfwd>

@@ -93,10 +93,10 @@ class AsioConnection final : public Connection {
             }
             if (result) {
                 // A TLS server drops a plain client at its first bytes, before any answer.
-                const std::string hint =
-                    m_received == 0 && !m_tls
-                        ? " before any answer (a TLS server, one started with --tls-cert, needs --tls)"
-                        : "";
+                const std::string hint = m_received == 0 && !m_tls
+                                             ? " before any answer (a TLS server, one started with "
+                                               "--tls-cert, needs --tls)"
+                                             : "";
                 throw NetError("the connection to " + m_where + " was closed" + hint + ": " +
                                result.message());
             }
@@ -151,22 +151,22 @@ class AsioConnection final : public Connection {
         // SNI, for a server behind a name-based proxy; an address is never sent as a name.
         if (!is_address) ::SSL_set_tlsext_host_name(m_tls->native_handle(), host.c_str());
         std::string verify_failure;
-        m_tls->set_verify_callback([&verify_failure, host, check = ssl::host_name_verification(
-                                                               host)](bool preverified,
-                                                                      ssl::verify_context& vc) {
-            if (!preverified) {
-                if (verify_failure.empty()) {
-                    verify_failure = ::X509_verify_cert_error_string(
-                        ::X509_STORE_CTX_get_error(vc.native_handle()));
+        m_tls->set_verify_callback(
+            [&verify_failure, host, check = ssl::host_name_verification(host)](
+                bool preverified, ssl::verify_context& vc) {
+                if (!preverified) {
+                    if (verify_failure.empty()) {
+                        verify_failure = ::X509_verify_cert_error_string(
+                            ::X509_STORE_CTX_get_error(vc.native_handle()));
+                    }
+                    return false;
                 }
-                return false;
-            }
-            if (!check(preverified, vc)) {
-                verify_failure = "the certificate does not name " + host;
-                return false;
-            }
-            return true;
-        });
+                if (!check(preverified, vc)) {
+                    verify_failure = "the certificate does not name " + host;
+                    return false;
+                }
+                return true;
+            });
         boost::system::error_code result = asio::error::would_block;
         m_tls->async_handshake(ssl::stream_base::client,
                                [&](const boost::system::error_code& e) { result = e; });
@@ -178,8 +178,9 @@ class AsioConnection final : public Connection {
             throw NetError("TLS handshake with fovea-server at " + m_where +
                            " failed: certificate verification failed: " + verify_failure);
         }
-        throw NetError("TLS handshake with fovea-server at " + m_where + " failed: " +
-                       result.message() + " (a server started without --tls-cert speaks plain TCP)");
+        throw NetError("TLS handshake with fovea-server at " + m_where +
+                       " failed: " + result.message() +
+                       " (a server started without --tls-cert speaks plain TCP)");
     }
 
     void run_for(std::chrono::milliseconds timeout, boost::system::error_code& result) {

@@ -33,11 +33,15 @@ TEST(PrintableForLog, EscapesTheBackslashSoEscapesAreUnambiguous) {
 }
 
 TEST(PrintableForLog, EscapesBytesThatAreNotUtf8AndInvisibleCodePoints) {
-    EXPECT_EQ(printable_for_log("ab\xc0\xaf"), "ab\\xC0\\xAF");              // overlong '/'
-    EXPECT_EQ(printable_for_log("\xed\xa0\x80"), "\\xED\\xA0\\x80");         // a surrogate
-    EXPECT_EQ(printable_for_log("cut\xe2\x9c"), "cut\\xE2\\x9C");            // cut short
-    EXPECT_EQ(printable_for_log("\xc2\x9b" "2J"), "\\u{009B}2J");            // C1 CSI
-    EXPECT_EQ(printable_for_log("abc\xe2\x80\xae" "gpj"), "abc\\u{202E}gpj");  // bidi override
+    EXPECT_EQ(printable_for_log("ab\xc0\xaf"), "ab\\xC0\\xAF");       // overlong '/'
+    EXPECT_EQ(printable_for_log("\xed\xa0\x80"), "\\xED\\xA0\\x80");  // a surrogate
+    EXPECT_EQ(printable_for_log("cut\xe2\x9c"), "cut\\xE2\\x9C");     // cut short
+    EXPECT_EQ(printable_for_log("\xc2\x9b"
+                                "2J"),
+              "\\u{009B}2J");  // C1 CSI
+    EXPECT_EQ(printable_for_log("abc\xe2\x80\xae"
+                                "gpj"),
+              "abc\\u{202E}gpj");  // bidi override
     EXPECT_EQ(printable_for_log("\xef\xbb\xbfx"), "\\u{FEFF}x");
 }
 
@@ -48,8 +52,7 @@ TEST(PrintableForLog, CapsTheLengthAndSaysHowLongTheTextWas) {
     // An escape is never cut in half.
     EXPECT_EQ(printable_for_log("abcdefghi\n", 10), "abcdefghi…(10 bytes)");
     // The default cap holds the longest string the protocol allows.
-    EXPECT_LE(printable_for_log(std::string(4096, '\n')).size(),
-              common::log_text_max_bytes + 20);
+    EXPECT_LE(printable_for_log(std::string(4096, '\n')).size(), common::log_text_max_bytes + 20);
 }
 
 std::string token_from(const TempDir& dir, const std::string& content) {

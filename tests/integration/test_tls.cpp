@@ -45,7 +45,8 @@ ProcessRun run(const std::string& binary, const std::string& args) {
                             (tmp / "out").string() + " 2>" + (tmp / "err").string();
     const auto t0 = Clock::now();
     const int status = std::system(cmd.c_str());
-    ProcessRun r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(tmp / "out"), slurp(tmp / "err")};
+    ProcessRun r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(tmp / "out"),
+                 slurp(tmp / "err")};
     r.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     return r;
 }
@@ -96,9 +97,9 @@ class Tls : public ::testing::Test {
         write_file(*s_data / "token", std::string(token) + "\n");
         const std::string data = s_data->path().string();
         s_tls = new ServerProcess(
-            FOVEA_SERVER_PATH, {"--data", data, "--token-file", (*s_data / "server-token").string(),
-                                "--tls-cert", s_certs->cert.string(), "--tls-key",
-                                s_certs->key.string()});
+            FOVEA_SERVER_PATH,
+            {"--data", data, "--token-file", (*s_data / "server-token").string(), "--tls-cert",
+             s_certs->cert.string(), "--tls-key", s_certs->key.string()});
         s_plain = new ServerProcess(FOVEA_SERVER_PATH, {"--data", data});
     }
     static void TearDownTestSuite() {
@@ -126,8 +127,8 @@ ServerProcess* Tls::s_plain = nullptr;
 TEST_F(Tls, StreamsWithATokenAndEndsOnTheSameFinalFrameAsPlainTcp) {
     TempDir tls_out, plain_out;
     const std::string stream = " --dataset sl32 --fovea 16,16,16 --every 1s --out ";
-    const ProcessRun a = client(server(*s_tls) + tls_args(s_certs->ca) + stream +
-                         tls_out.path().string());
+    const ProcessRun a =
+        client(server(*s_tls) + tls_args(s_certs->ca) + stream + tls_out.path().string());
     ASSERT_EQ(a.code, 0) << a.err;
     const ProcessRun b = client(server(*s_plain) + stream + plain_out.path().string());
     ASSERT_EQ(b.code, 0) << b.err;
@@ -144,7 +145,7 @@ TEST_F(Tls, TheCertificateNamesLocalhostTooAndListAndMapConnectOverTls) {
     // `map` gets through TLS and the token: the server itself refuses a lon/lat fovea for sl32.
     TempDir out;
     const ProcessRun m = client("map " + server(*s_tls) + tls_args(s_certs->ca) +
-                         " --dataset sl32 --fovea 0,0 --out " + out.path().string());
+                                " --dataset sl32 --fovea 0,0 --out " + out.path().string());
     EXPECT_NE(m.code, 0);
     EXPECT_NE(m.err.find("a volume's fovea is a voxel index"), std::string::npos) << m.err;
 }
@@ -152,10 +153,11 @@ TEST_F(Tls, TheCertificateNamesLocalhostTooAndListAndMapConnectOverTls) {
 TEST_F(Tls, AWrongTokenIsRefusedClearly) {
     write_file(*s_data / "wrong-token", "not-the-token\n");
     const ProcessRun r = client("list " + server(*s_tls) + " --tls --ca " + s_certs->ca.string() +
-                         " --token-file " + (*s_data / "wrong-token").string());
+                                " --token-file " + (*s_data / "wrong-token").string());
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.err.find("wrong token"), std::string::npos) << r.err;
-    const ProcessRun none = client("list " + server(*s_tls) + " --tls --ca " + s_certs->ca.string());
+    const ProcessRun none =
+        client("list " + server(*s_tls) + " --tls --ca " + s_certs->ca.string());
     EXPECT_EQ(none.code, 1);
     EXPECT_NE(none.err.find("needs a token"), std::string::npos) << none.err;
 }
@@ -163,7 +165,7 @@ TEST_F(Tls, AWrongTokenIsRefusedClearly) {
 TEST_F(Tls, ACrTerminatedClientTokenFileWorks) {
     write_file(*s_data / "cr-token", std::string(token) + "\r");
     const ProcessRun r = client("list " + server(*s_tls) + " --tls --ca " + s_certs->ca.string() +
-                         " --token-file " + (*s_data / "cr-token").string());
+                                " --token-file " + (*s_data / "cr-token").string());
     EXPECT_EQ(r.code, 0) << r.err;
 }
 
@@ -178,7 +180,7 @@ TEST_F(Tls, ACertificateFromAnotherCaFailsVerification) {
 
 TEST_F(Tls, APlainClientToATlsServerFailsFast) {
     const ProcessRun r = client("list " + server(*s_tls) + " --token-file " +
-                         (*s_data / "token").string() + " --allow-plaintext-token");
+                                (*s_data / "token").string() + " --allow-plaintext-token");
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.err.find("TLS"), std::string::npos) << r.err;
     EXPECT_LT(r.seconds, 10) << "no hang";
@@ -194,8 +196,8 @@ TEST_F(Tls, ATlsClientToAPlainServerFailsFast) {
 }
 
 TEST_F(Tls, AClientRefusesATokenOverPlainTcpWithoutTheFlag) {
-    const ProcessRun r = client("list " + server(*s_plain) + " --token-file " +
-                         (*s_data / "token").string());
+    const ProcessRun r =
+        client("list " + server(*s_plain) + " --token-file " + (*s_data / "token").string());
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("plain text"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("--allow-plaintext-token"), std::string::npos) << r.err;
@@ -208,17 +210,16 @@ TEST_F(Tls, AnEmptyOrMissingTokenFileIsAUsageErrorNamingIt) {
     write_file(*s_data / "empty-token", "\n");
     for (const char* name : {"empty-token", "no-such-token"}) {
         const std::string path = (*s_data / name).string();
-        const ProcessRun r =
-            client("list " + server(*s_tls) + " --tls --ca " + s_certs->ca.string() +
-                   " --token-file " + path);
+        const ProcessRun r = client("list " + server(*s_tls) + " --tls --ca " +
+                                    s_certs->ca.string() + " --token-file " + path);
         EXPECT_EQ(r.code, 2) << name;
         EXPECT_NE(r.err.find(path), std::string::npos) << r.err;
     }
 }
 
 TEST_F(Tls, AHostileClientNameIsLoggedEscaped) {
-    auto c = client::Connection::connect("127.0.0.1", s_tls->port(), 5s,
-                                         {true, s_certs->ca.string()});
+    auto c =
+        client::Connection::connect("127.0.0.1", s_tls->port(), 5s, {true, s_certs->ca.string()});
     client::say_hello(*c, "evil\x1b[2J\nsession 999 from 10.0.0.1:1 opened", token);
     c->close();
     const std::string log = s_tls->log();
@@ -235,8 +236,7 @@ TEST_F(Tls, AConnectionGivesNetErrorOnAFailedVerification) {
                                     {true, s_certs->other_ca.string()});
         ADD_FAILURE() << "the handshake passed with the wrong CA";
     } catch (const client::NetError& e) {
-        EXPECT_NE(std::string(e.what()).find("certificate verification failed"),
-                  std::string::npos)
+        EXPECT_NE(std::string(e.what()).find("certificate verification failed"), std::string::npos)
             << e.what();
     }
 }
@@ -244,22 +244,21 @@ TEST_F(Tls, AConnectionGivesNetErrorOnAFailedVerification) {
 TEST(TlsServer, ATokenWithoutTlsNeedsTheFlag) {
     TempDir dir;
     write_file(dir / "token", "t\n");
-    const ProcessRun r = run(FOVEA_SERVER_PATH, "--port 0 --token-file " + (dir / "token").string());
+    const ProcessRun r =
+        run(FOVEA_SERVER_PATH, "--port 0 --token-file " + (dir / "token").string());
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("plain text"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("--allow-plaintext-token"), std::string::npos) << r.err;
 
     // With the flag on both sides the token goes through in plain text.
     TempDir data;
-    common::write_volume(
-        common::make_phantom(common::parse_phantom_spec("phantom:shepp-logan:16")),
-        data / "sl16.nrrd");
+    common::write_volume(common::make_phantom(common::parse_phantom_spec("phantom:shepp-logan:16")),
+                         data / "sl16.nrrd");
     ServerProcess server(FOVEA_SERVER_PATH, {"--data", data.path().string(), "--token-file",
                                              (dir / "token").string(), "--allow-plaintext-token"});
     const std::string at = "--server 127.0.0.1:" + std::to_string(server.port());
-    const ProcessRun ok =
-        client("list " + at + " --token-file " + (dir / "token").string() +
-               " --allow-plaintext-token");
+    const ProcessRun ok = client("list " + at + " --token-file " + (dir / "token").string() +
+                                 " --allow-plaintext-token");
     EXPECT_EQ(ok.code, 0) << ok.err;
     EXPECT_NE(ok.out.find("sl16"), std::string::npos) << ok.out;
 }
@@ -279,8 +278,8 @@ TEST(TlsServer, BadCertificateOrKeyFilesAreRefusedAtStartupNamingThem) {
     EXPECT_NE(bad_key.err.find("--tls-key " + junk), std::string::npos) << bad_key.err;
     // A key of another certificate (the CA's) does not match.
     const std::string ca_key = (certs.dir / "ca.key").string();
-    const ProcessRun mismatch = run(FOVEA_SERVER_PATH,
-                             "--port 0 --tls-cert " + certs.cert.string() + " --tls-key " + ca_key);
+    const ProcessRun mismatch = run(
+        FOVEA_SERVER_PATH, "--port 0 --tls-cert " + certs.cert.string() + " --tls-key " + ca_key);
     EXPECT_EQ(mismatch.code, 2);
     EXPECT_NE(mismatch.err.find("--tls-key " + ca_key), std::string::npos) << mismatch.err;
     const ProcessRun half = run(FOVEA_SERVER_PATH, "--port 0 --tls-cert " + certs.cert.string());

@@ -4,7 +4,7 @@
 //   fovea-view --server HOST:PORT --dataset NAME [--fovea i,j,k | --fovea-mm x,y,z]
 //              [--view +x] [--size N] [--tf PRESET|FILE]
 //              [--renderer thick|straightforward|leaves] [--bandwidth RATE] [--no-panel]
-//              [--script FILE]
+//              [--script FILE] [--tls [--ca FILE]] [--token-file FILE [--allow-plaintext-token]]
 //
 // A window shows the picture refining as nodes arrive. Three threads: the receiver owns the
 // socket (as in fovea-client), the render thread owns the Player and renders whenever data

@@ -986,8 +986,7 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
     auto connection = Connection::connect(host, port, 5s, access.tls);
     Position3 fovea{};
     std::optional<Position3> moved_to;
-    const proto::Opened opened =
-        open_stream(*connection, args, access.token, bps, fovea, moved_to);
+    const proto::Opened opened = open_stream(*connection, args, access.token, bps, fovea, moved_to);
 
     Log log(out);
     Shared sh;
