@@ -529,6 +529,32 @@ TEST_F(FoveaView, WithoutADisplayNamesTheWaysOut) {
     EXPECT_TRUE(r.out.empty()) << r.out;
 }
 
+TEST_F(FoveaView, TakesTheClientsSecurityFlags) {
+    ASSERT_TRUE(s_xvfb->running()) << "Xvfb could not start (Debian package xvfb)";
+    const std::string env = "DISPLAY=" + s_xvfb->display() + " LIBGL_ALWAYS_SOFTWARE=1";
+    TempDir tmp;
+    std::ofstream(tmp / "token") << "t0ken\r\n";
+    std::ofstream(tmp / "empty");
+    const std::string view = std::string(FOVEA_VIEW_PATH) + " ";
+    for (const std::string map : {"", "map --fovea 0,0 "}) {
+        // A token over plain TCP and an empty token file are refused before any window.
+        const ProcessRun plain =
+            run_process(env, view + map + server_arg() + " --dataset ch2 --token-file " +
+                                 (tmp / "token").string());
+        EXPECT_EQ(plain.code, 2) << map;
+        EXPECT_NE(plain.err.find("--allow-plaintext-token"), std::string::npos) << plain.err;
+        const ProcessRun empty =
+            run_process(env, view + map + server_arg() + " --dataset ch2 --tls --token-file " +
+                                 (tmp / "empty").string());
+        EXPECT_EQ(empty.code, 2) << map;
+        EXPECT_NE(empty.err.find((tmp / "empty").string()), std::string::npos) << empty.err;
+    }
+    // --tls reaches the connection: this fixture's server speaks plain TCP.
+    const ProcessRun tls = run_process(env, view + server_arg() + " --dataset ch2 --tls");
+    EXPECT_EQ(tls.code, 1);
+    EXPECT_NE(tls.err.find("TLS handshake with fovea-server at"), std::string::npos) << tls.err;
+}
+
 TEST(FoveaViewMap, AClickMovesTheMapFoveaAndPlusChangesTheDistortion) {
     TempDir data, tmp;
     fs::create_symlink(require_dataset("counties-10m.json"), data / "counties-10m.json");
