@@ -439,7 +439,9 @@ TEST(ServerProcessOptions, WithoutDataItServesThePhantoms) {
 TEST(ServerProcessOptions, ATokenFileRequiresTheToken) {
     TempDir tmp;
     std::ofstream(tmp / "token") << "s3cret\n";
-    ServerProcess server(FOVEA_SERVER_PATH, {"--token-file", (tmp / "token").string()});
+    // Over plain TCP a token needs the server's consent (PROTOCOL.md §1.5; test_tls has TLS).
+    ServerProcess server(FOVEA_SERVER_PATH,
+                         {"--token-file", (tmp / "token").string(), "--allow-plaintext-token"});
     {
         auto c = connect_and_hello(server.port(), "wrong");
         const proto::Message m = c->receive(10s);
