@@ -101,8 +101,15 @@ struct ProcessRun {
 // Runs `command` through the shell with `env` before it; captures both streams.
 ProcessRun run_process(const std::string& env, const std::string& command) {
     TempDir tmp;
-    const std::string cmd = env + " timeout 180 " + command + " >" + (tmp / "out").string() +
-                            " 2>" + (tmp / "err").string() + " </dev/null";
+#if defined(__SANITIZE_ADDRESS__)
+    // Mesa's software GL driver leaks ~112 bytes and is unloaded before LSan looks, so its
+    // frames have no module to suppress by; everything else ASan checks stays on.
+    const std::string sanitizer_env = " ASAN_OPTIONS=${ASAN_OPTIONS:-}:detect_leaks=0";
+#else
+    const std::string sanitizer_env;
+#endif
+    const std::string cmd = env + sanitizer_env + " timeout 180 " + command + " >" +
+                            (tmp / "out").string() + " 2>" + (tmp / "err").string() + " </dev/null";
     const int status = std::system(cmd.c_str());
     return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(tmp / "out"), slurp(tmp / "err")};
 }

@@ -310,13 +310,25 @@ TEST(ServerHardening, AListDatasetsFloodThatNeverReadsIsCutOffAndBoundedInMemory
     EXPECT_TRUE(flood_closed);
     EXPECT_TRUE(log_shows(server, "stall timeout")) << server.log();
     // Unbounded, the flood held about 33 bytes per request byte sent; bounded, the server stays
-    // near where it was.
-    EXPECT_LT(rss_peak - rss_before, 64 * 1024) << requests << " requests sent; log:\n"
-                                                << server.log();
+    // near where it was. Under ASan freed memory waits in its quarantine (256 MiB by default),
+    // so RSS says less there; the queue's peak below is the bound in every build.
+#if defined(__SANITIZE_ADDRESS__)
+    constexpr long rss_allowance_kb = (64 + 256) * 1024;
+#else
+    constexpr long rss_allowance_kb = 64 * 1024;
+#endif
+    EXPECT_LT(rss_peak - rss_before, rss_allowance_kb) << requests << " requests sent; log:\n"
+                                                       << server.log();
     // The reference, three good clients and the flood: the flood's close line is written.
     ASSERT_TRUE(sessions_closed(server, 5));
     const std::string log = server.log();
-    EXPECT_TRUE(std::regex_search(log, std::regex("reading paused [1-9]"))) << log;
+    // The flood's session (the one that paused reading) never queued past the hard cap:
+    // 65536 + 4 MiB with --control-queue 65536.
+    std::smatch peak;
+    ASSERT_TRUE(std::regex_search(
+        log, peak, std::regex(R"(control queue peak ([0-9]+) bytes, reading paused [1-9])")))
+        << log;
+    EXPECT_LE(std::stoull(peak[1]), 65536u + (4u << 20));
     EXPECT_TRUE(server.running());
 }
 
