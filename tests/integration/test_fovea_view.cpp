@@ -24,19 +24,13 @@
 #include "common/volume/volume_io.hpp"
 #include "tests/support/fake_server.hpp"
 #include "tests/support/server_process.hpp"
+#include "tests/support/test_support.hpp"
 
 namespace fovea::test {
 namespace {
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
-
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
 
 // An X server of our own on a free display number; killed on destruction.
 class Xvfb {

@@ -16,6 +16,7 @@
 #include "common/volume/volume_io.hpp"
 #include "tests/client/render_fixtures.hpp"
 #include "tests/support/server_process.hpp"
+#include "tests/support/test_support.hpp"
 
 namespace fovea::test {
 namespace {
@@ -26,13 +27,6 @@ struct ClientRun {
     int code = -1;
     std::string out, err;
 };
-
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
 
 // Runs fovea-client with `args`; `stdin_text` is fed to its standard input.
 ClientRun client(const std::string& args, const std::string& stdin_text = "") {

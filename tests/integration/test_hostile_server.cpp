@@ -26,13 +26,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-
 /// MapOpened (§3.12) around a hand-written raw topology.
 std::vector<std::uint8_t> map_opened(const HandBytes& raw_topology, double side_deg = 10) {
     const auto topology = proto::zstd_compress(raw_topology.data(), 1);

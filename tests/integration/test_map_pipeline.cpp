@@ -14,6 +14,7 @@
 #include "common/util/errors.hpp"
 #include "tests/support/geos_judge.hpp"
 #include "tests/support/server_process.hpp"
+#include "tests/support/test_support.hpp"
 
 namespace fovea::test {
 namespace {
@@ -57,13 +58,6 @@ TEST(MapPipeline, TheFilterKeepsConnecticutsEightCountiesAndItsState) {
     for (const auto& feature : counties().features) kept += f.keeps(feature);
     EXPECT_EQ(kept, 9u);
     EXPECT_THROW(FeatureFilter::parse("", "nonsense"), common::UsageError);
-}
-
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
 }
 
 TEST(MapPipeline, FoveaClientMapWritesEveryOutput) {

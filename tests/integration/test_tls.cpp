@@ -13,6 +13,7 @@
 #include "common/volume/phantom.hpp"
 #include "common/volume/volume_io.hpp"
 #include "tests/support/server_process.hpp"
+#include "tests/support/test_support.hpp"
 
 namespace fovea::test {
 namespace {
@@ -20,13 +21,6 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
-
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
 
 void write_file(const fs::path& p, const std::string& content) {
     std::ofstream(p, std::ios::binary) << content;

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <fstream>
 #include <limits>
+#include <sstream>
 
 namespace fovea::test {
 
@@ -17,6 +19,13 @@ std::filesystem::path require_dataset(const std::string& file_name) {
                       << " is missing: run scripts/fetch-datasets.sh (tests never skip it)";
     }
     return path;
+}
+
+std::string slurp(const std::filesystem::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
 }
 
 TempDir::TempDir() {

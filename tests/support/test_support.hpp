@@ -20,6 +20,9 @@ std::filesystem::path test_data_dir();
 /// with a message that names scripts/fetch-datasets.sh.
 std::filesystem::path require_dataset(const std::string& file_name);
 
+/// The whole file as bytes in a string (empty when it cannot be read).
+std::string slurp(const std::filesystem::path& path);
+
 /// A fresh empty folder under the system temp dir, removed when the object dies.
 class TempDir {
   public:
