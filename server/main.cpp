@@ -66,10 +66,14 @@ int main(int argc, char** argv) {
 
     std::mutex log_mutex;
     auto log = [&log_mutex](const std::string& line) {
-        const auto now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-        char stamp[32];
-        std::strftime(stamp, sizeof stamp, "%F %T", std::localtime(&now));
+        // Sessions log from every I/O thread: the local-time conversion (tzset's state) is
+        // taken under the same lock as the write (a race TSan found with localtime).
         std::lock_guard lock(log_mutex);
+        const auto now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+        std::tm local{};
+        localtime_r(&now, &local);
+        char stamp[32];
+        std::strftime(stamp, sizeof stamp, "%F %T", &local);
         std::cerr << stamp << " fovea-server: " << line << std::endl;
     };
     try {
