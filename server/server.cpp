@@ -17,9 +17,10 @@ class ServerImpl {
   public:
     explicit ServerImpl(std::shared_ptr<ServerContext> context)
         : m_context(std::move(context)),
-          m_acceptor(m_io),
-          m_signals(m_io),
-          m_accept_timer(m_io),
+          m_control(asio::make_strand(m_io)),
+          m_acceptor(m_control),
+          m_signals(m_control),
+          m_accept_timer(m_control),
           m_registry(std::make_shared<SessionRegistry>()) {
         const auto& config = m_context->config;
         if (config.tls_cert_file.empty() != config.tls_key_file.empty()) {
@@ -98,7 +99,7 @@ class ServerImpl {
     }
 
     void stop() {
-        asio::post(m_io, [this] {
+        asio::post(m_control, [this] {
             if (m_stopping) return;
             m_stopping = true;
             boost::system::error_code ec;
@@ -128,6 +129,9 @@ class ServerImpl {
     std::shared_ptr<ServerContext> m_context;
     std::shared_ptr<asio::ssl::context> m_tls;  // null: plain TCP
     asio::io_context m_io;
+    // The acceptor, the signals and the accept timer are touched from their handlers and from
+    // stop(); one strand serialises them across the I/O threads (a race TSan found).
+    asio::strand<asio::io_context::executor_type> m_control;
     tcp::acceptor m_acceptor;
     asio::signal_set m_signals;
     asio::steady_timer m_accept_timer;

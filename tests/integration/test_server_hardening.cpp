@@ -465,7 +465,7 @@ TEST(ServerHardening, SigtermReachesASessionWaitingInThePacingTimer) {
     f = p.receive();  // Opened
     ASSERT_TRUE(f);
     EXPECT_EQ(f->type, 6);
-    EXPECT_EQ(server.stop(), 0);
+    EXPECT_EQ(server.stop(), 0) << server.log();
     const auto e = p.error_before_close();
     ASSERT_TRUE(e) << server.log();
     EXPECT_EQ(e->error_code(), code_shutting_down);
