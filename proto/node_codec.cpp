@@ -379,8 +379,10 @@ DecodeStatus decode_node_block(std::span<const std::uint8_t> payload, std::uint3
         zstd_decompress(payload, max_node_block_bytes(expected_count), s.raw, why);
     if (unpacked != DecodeStatus::ok) return unpacked;
 
-    out.keys.resize(expected_count);
-    out.coefficients.resize(std::size_t{7} * expected_count);
+    // The outputs grow group by group, each by what the body really holds: a claimed count
+    // sizes nothing before its bytes are there.
+    out.keys.clear();
+    out.coefficients.clear();
     ByteReader r(s.raw);
     int previous_level = -1;
     std::size_t total = 0;
@@ -411,6 +413,12 @@ DecodeStatus decode_node_block(std::span<const std::uint8_t> payload, std::uint3
                           where + ": the block holds more than the expected " +
                               std::to_string(expected_count) + " nodes");
         }
+        if (count > r.remaining()) {
+            return refuse(why, DecodeStatus::malformed,
+                          where + ": " + std::to_string(count) + " nodes claimed, " +
+                              std::to_string(r.remaining()) + " bytes left");
+        }
+        out.keys.resize(total + count);
         const common::Dims3 grid = layout.nodes(level);
         std::uint64_t code = 0;
         for (std::size_t i = 0; i < count; ++i) {
@@ -447,6 +455,7 @@ DecodeStatus decode_node_block(std::span<const std::uint8_t> payload, std::uint3
                               " bytes of coefficients needed, " + std::to_string(r.remaining()) +
                               " left");
         }
+        out.coefficients.resize(7 * (total + count));
         C* dest = out.coefficients.data() + 7 * total;
         if (quantization_step > 0) {
             read_group_coefficients<C, true>(planes.data(), count, quantization_step, dest);

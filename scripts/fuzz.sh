@@ -47,6 +47,8 @@ mkdir -p "$out/crashes"
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:allocator_may_return_null=1"
 export LSAN_OPTIONS="suppressions=$root/tests/fuzz/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+# The file readers' targets write one file per input: in memory where the machine allows.
+[ -w /dev/shm ] && export TMPDIR=/dev/shm
 summary="$out/summary.md"
 {
     echo "| target | executions | coverage (edges) | features | crashes |"

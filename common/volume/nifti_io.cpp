@@ -87,9 +87,11 @@ bool gzip_stream_is_intact(const std::string& file, std::string& why) {
         why = "cannot open";
         return false;
     }
-    std::vector<char> buffer(1 << 20);
+    // Read only to reach the end and its checksum; nothing is kept, so nothing is zeroed.
+    constexpr unsigned buffer_bytes = 1 << 16;
+    const auto buffer = std::make_unique_for_overwrite<char[]>(buffer_bytes);
     int got = 0;
-    while ((got = gzread(gz, buffer.data(), static_cast<unsigned>(buffer.size()))) > 0) {
+    while ((got = gzread(gz, buffer.get(), buffer_bytes)) > 0) {
     }
     int code = Z_OK;
     const char* message = gzerror(gz, &code);

@@ -10,6 +10,7 @@
 #include <unistd.h>
 #include <zlib.h>
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -138,11 +139,30 @@ bool gzip_stream_is_intact(std::FILE* file, std::uintmax_t expected, std::string
     return ok;
 }
 
+/// Teem reads whatever it recognises (plain-text tables, PNM, VTK) through the same call, and
+/// its text reader leaks on malformed input; a .nrrd or .nhdr file starts with NRRD000n.
+void require_nrrd_magic(const std::string& name) {
+    char magic[8] = {};
+    if (std::FILE* f = std::fopen(name.c_str(), "rb")) {
+        const std::size_t got = std::fread(magic, 1, sizeof magic, f);
+        std::fclose(f);
+        if (got == sizeof magic && std::memcmp(magic, "NRRD000", 7) == 0 && magic[7] >= '1' &&
+            magic[7] <= '9') {
+            return;
+        }
+    } else {
+        throw FormatError(name + ": cannot open: " + std::strerror(errno));
+    }
+    throw FormatError(name + ": not a NRRD file: it does not begin with the magic NRRD0001 to "
+                             "NRRD0009 (header)");
+}
+
 }  // namespace
 
 Volume read_nrrd(const std::filesystem::path& path) {
     const std::string name = path.string();
     if (!std::filesystem::exists(path)) throw FormatError(name + ": no such file");
+    require_nrrd_magic(name);
 
     // Step 1: the header, with the data file left open at the first sample.
     OwnedNrrd header(nrrdNew());

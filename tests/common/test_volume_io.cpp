@@ -783,6 +783,19 @@ TEST(NrrdIo, IncludesTeemsReasonForABadHeader) {
     EXPECT_NE(message.find("nrrd"), std::string::npos) << message;
 }
 
+TEST(NrrdIo, RefusesWhatTeemWouldReadAsAnotherFormat) {
+    // Teem takes a table of numbers for its plain-text format (and leaks on a bad one).
+    TempDir dir;
+    for (const char* text : {"2 3 4\n5 6 7\n", "P5\n2 2\n255\nabcd", ""}) {
+        write_text(dir / "t.nrrd", text);
+        EXPECT_EQ(format_error_of([&] { read_nrrd(dir / "t.nrrd"); }),
+                  (dir / "t.nrrd").string() +
+                      ": not a NRRD file: it does not begin with the magic NRRD0001 to NRRD0009 "
+                      "(header)")
+            << text;
+    }
+}
+
 TEST(NrrdIo, RefusesAMissingFile) {
     TempDir dir;
     EXPECT_EQ(format_error_of([&] { read_nrrd(dir / "none.nrrd"); }),

@@ -348,6 +348,19 @@ TEST(NodeBlock, RefusesShortCoefficientsAndCutVarints) {
     EXPECT_EQ(why, "node block: level 0: the position of node 0 is cut off");
 }
 
+TEST(NodeBlock, AClaimedCountSizesNothingBeforeItsBytesArrive) {
+    Bytes raw{0};
+    append_varint(raw, 60000);
+    std::string why;
+    NodeBlock<std::int32_t> out;
+    EXPECT_EQ(decode_node_block<std::int32_t>(zstd_compress(raw, 1), 60000, small_layout, 0,
+                                              out, &why),
+              DecodeStatus::malformed);
+    EXPECT_EQ(why, "node block: level 0: 60000 nodes claimed, 0 bytes left");
+    EXPECT_EQ(out.keys.capacity(), 0u);
+    EXPECT_EQ(out.coefficients.capacity(), 0u);
+}
+
 TEST(NodeBlock, RefusesGarbageBytes) {
     std::mt19937 rng(5);
     Bytes garbage(200);
