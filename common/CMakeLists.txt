@@ -4,6 +4,8 @@ add_library(fovea_common
   util/errors.cpp
   util/parallel.cpp
   util/large_buffer.cpp
+  util/reserved_array.cpp
+  util/process_memory.cpp
   util/bandwidth.cpp
   util/log_text.cpp
   util/token_file.cpp

@@ -36,6 +36,7 @@ fovea_add_test(test_s_transform   common/test_s_transform.cpp   LABELS unit
 fovea_add_test(test_foveated_octree common/test_foveated_octree.cpp LABELS unit)
 fovea_add_test(test_foveal_scheduler common/test_foveal_scheduler.cpp LABELS unit)
 fovea_add_test(test_fovea         common/test_fovea.cpp         LABELS unit)
+fovea_add_test(test_reserved_array common/test_reserved_array.cpp LABELS unit)
 
 # CLI runs: fovea-tool is run as a process and its output matched.
 fovea_add_test(test_fovea_tool    common/test_fovea_tool.cpp    LABELS integration

@@ -11,6 +11,7 @@
 #include "client/render/thick_ray_renderer.hpp"
 #include "common/foveal/fovea.hpp"
 #include "common/util/errors.hpp"
+#include "common/util/process_memory.hpp"
 #include "common/volume/volume_io.hpp"
 
 namespace fovea::client {
@@ -26,7 +27,9 @@ nlohmann::json view_json(const WorldView& v) {
 
 }  // namespace
 
-Player::Player(PlayerOptions options) : m_options(std::move(options)) {
+Player::Player(PlayerOptions options)
+    : m_options(std::move(options)),
+      m_store(m_options.keep_node_set || m_options.renderer == RendererKind::straightforward) {
     // A bad name or file fails here, before anything streams, not at Opened.
     check_transfer_function_spec(m_options.tf);
     std::filesystem::create_directories(m_options.out_dir);
@@ -142,7 +145,15 @@ void Player::write_frame(const std::string& name, std::uint64_t t_us) {
                      {"oblique", stats.oblique},
                      {"rays", stats.rays},
                      {"splits", stats.splits},
-                     {"warp_pixels", stats.warp_pixels}});
+                     {"warp_pixels", stats.warp_pixels},
+                     {"octree_bytes", m_store.octree_bytes()}});
+    // After the picture is written, so its buffers count too: what the process holds then.
+    if (const auto memory = read_process_memory()) {
+        m_log.back()["memory"] = {{"rss_bytes", memory->rss_bytes},
+                                  {"pss_bytes", memory->pss_bytes},
+                                  {"private_bytes", memory->private_bytes},
+                                  {"anonymous_bytes", memory->anonymous_bytes}};
+    }
     m_changed = false;
 }
 

@@ -34,6 +34,9 @@ struct PlayerOptions {
     std::chrono::milliseconds every{100};
     bool write_frames = true;  ///< false: only final.png (and frames.json)
     int turntable = 0;         ///< > 0: finish() also writes this many turn_NNN pictures
+    /// Keep the node set beside the octree, so the straightforward renderer can be chosen later
+    /// (it is kept anyway when `renderer` is straightforward).
+    bool keep_node_set = false;
 };
 
 /// One timed message: received from the server, or sent by the client (Open, SetFovea).

@@ -51,7 +51,8 @@ constexpr double adaptive_min_transmittance = 1.0 / 1024;
 // 1 − e^(−σa) + e^(−σa)(1 − e^(−σb)) = 1 − e^(−σ(a+b))), so the walk takes either as one leaf
 // — VolPack skips transparent voxels by run-length coding for the same reason. Uniform
 // subtrees collapse only without emphasis, whose weight belongs to each super-voxel. Derived
-// per frame from the octree and the transfer function in one pass over the cells.
+// per frame from the octree and the transfer function in one pass over the groups; only split
+// cells keep an entry (4 bytes a node), a leaf's is its value's.
 template <Coefficient C>
 class ShadedCells {
   public:
@@ -59,27 +60,31 @@ class ShadedCells {
 
     ShadedCells(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
                 bool per_leaf_weights)
-        : m_entry(octree.cell_count()) {
-        // Children come after their parent: downwards, every cell follows its subtree.
-        for (std::size_t c = m_entry.size(); c-- > 0;) {
-            const auto& cell = octree.cell(static_cast<std::uint32_t>(c));
-            if (cell.children == 0) {
-                m_entry[c] = static_cast<std::uint32_t>(tf.index(double(cell.value)));
-                continue;
-            }
-            const std::uint32_t* kids = &m_entry[cell.children];
+        : m_octree(octree), m_tf(tf), m_split_entry(octree.cell_count() / 8) {
+        // Child groups come after their parent's: downwards, every group follows its subtree.
+        for (std::size_t g = m_split_entry.size(); g-- > 0;) {
+            std::uint32_t kids[8];
+            for (int k = 0; k < 8; ++k) kids[k] = entry(static_cast<std::uint32_t>(8 * g + k));
             bool same = kids[0] != mixed, transparent = same;
             for (int k = 0; k < 8 && transparent; ++k) {
                 transparent = kids[k] != mixed && tf.at(kids[k]).sigma == 0;
             }
             for (int k = 1; k < 8 && same; ++k) same = kids[k] == kids[0];
-            m_entry[c] = transparent || (same && !per_leaf_weights) ? kids[0] : mixed;
+            m_split_entry[g] = transparent || (same && !per_leaf_weights) ? kids[0] : mixed;
         }
     }
-    std::uint32_t entry(std::uint32_t c) const { return m_entry[c]; }
+    std::uint32_t entry(std::uint32_t c) const {
+        if (const std::uint32_t first = m_octree.children(c); first != 0) {
+            return m_split_entry[first >> 3];
+        }
+        return static_cast<std::uint32_t>(m_tf.index(double(m_octree.leaf_value(c))));
+    }
 
   private:
-    std::vector<std::uint32_t> m_entry;
+    const SuperVoxelOctree<C>& m_octree;
+    const BakedTransferFunction& m_tf;
+    /// Per group: the entry of the cell it splits (level-0 groups: unused).
+    std::vector<std::uint32_t> m_split_entry;
 };
 
 // Parametric octree traversal (after Revelles, Ureña and Lastra 2000): a ray enters each node
@@ -130,7 +135,7 @@ class ParametricWalk {
         if (entry != ShadedCells<C>::mixed) {
             return m_shade(entry, origin, side, std::min(t_out, m_hi) - std::max(t_in, m_lo));
         }
-        const std::uint32_t children = m_octree.cell(c).children;
+        const std::uint32_t children = m_octree.children(c);
         const std::int64_t h = side / 2;
         double tm[3];
         for (int k = 0; k < 3; ++k) {

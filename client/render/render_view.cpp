@@ -81,6 +81,13 @@ Image render_view(const WaveletHeader& header, std::span<const C> approximation,
                   const BakedTransferFunction& tf, const RenderSettings& settings,
                   RendererKind kind, const FoveaPoint<3>& fovea, RenderStats* stats) {
     const auto t0 = std::chrono::steady_clock::now();
+    if (kind == RendererKind::straightforward && nodes.size() != octree.node_count()) {
+        throw UsageError("the straightforward renderer reconstructs from the node set, and " +
+                         std::to_string(nodes.size()) + " of the " +
+                         std::to_string(octree.node_count()) +
+                         " held nodes are in it (the store keeps it only when opened for "
+                         "that renderer)");
+    }
     const Camera camera = make_camera(header, settings);
     RenderStats local;
     Image image;

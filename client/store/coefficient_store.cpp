@@ -136,7 +136,7 @@ std::size_t CoefficientStore::apply(const proto::NodeBatch& batch) {
                     throw FormatError("NodeBatch (shell " + std::to_string(batch.shell) +
                                       "): " + e.what());
                 }
-                held.nodes.insert(block.keys[i], d);
+                if (m_keep_node_set) held.nodes.insert(block.keys[i], d);
             }
             m_complete_rate = std::max(m_complete_rate, batch.complete_rate);
             return block.keys.size();
@@ -145,7 +145,11 @@ std::size_t CoefficientStore::apply(const proto::NodeBatch& batch) {
 }
 
 std::size_t CoefficientStore::node_count() const {
-    return std::visit([](const auto& held) { return held.nodes.size(); }, m_held);
+    return std::visit([](const auto& held) { return held.octree.node_count(); }, m_held);
+}
+
+std::size_t CoefficientStore::octree_bytes() const {
+    return std::visit([](const auto& held) { return held.octree.memory_bytes(); }, m_held);
 }
 
 Volume CoefficientStore::foveated_volume() const {

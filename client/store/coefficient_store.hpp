@@ -1,8 +1,11 @@
 #pragma once
 // CoefficientStore: what a client holds of a stream — the Opened header, the level-0
-// approximation, every node received so far, and the super-voxel octree they define, updated
-// node by node (memory O(m), never O(n³)). Fed from Opened and NodeBatch messages; a node
-// received twice, before its parent, or outside the volume's grids is an error.
+// approximation and the super-voxel octree the nodes received so far define, updated node by
+// node (memory O(m), never O(n³)). The octree alone determines every held coefficient, so that
+// is the one copy; the node set beside it is kept only for the straightforward reference
+// renderer, which reconstructs from the nodes themselves. Fed from Opened and NodeBatch
+// messages; a node received twice, before its parent, or outside the volume's grids is an
+// error.
 
 #include <cstdint>
 #include <span>
@@ -17,6 +20,11 @@ namespace fovea::client {
 
 class CoefficientStore {
   public:
+    /// `keep_node_set`: also keep every node in a NodeSet (for the straightforward renderer;
+    /// about twice the memory).
+    explicit CoefficientStore(bool keep_node_set = false) : m_keep_node_set(keep_node_set) {}
+    bool keeps_node_set() const { return m_keep_node_set; }
+
     /// Starts a stream from its Opened message. Throws common::FormatError naming the field
     /// when the header is inconsistent (dims, padding, levels, approximation size).
     void open(const proto::Opened& opened);
@@ -30,10 +38,13 @@ class CoefficientStore {
     proto::CoefficientType coefficient_type() const { return m_coefficients; }
     const proto::Opened& opened() const { return m_opened; }
     std::size_t node_count() const;
+    /// Bytes the octree's cells take (the held coefficients' one copy).
+    std::size_t octree_bytes() const;
     /// The highest shell the server reported complete.
     std::uint32_t complete_rate() const { return m_complete_rate; }
 
-    /// Calls f(approximation span, node set, octree) with the stream's coefficient type.
+    /// Calls f(approximation span, node set, octree) with the stream's coefficient type; the
+    /// node set is empty unless the store keeps it.
     template <class F>
     decltype(auto) visit(F&& f) const {
         return std::visit(
@@ -54,6 +65,7 @@ class CoefficientStore {
         SuperVoxelOctree<C> octree;
     };
 
+    bool m_keep_node_set = false;
     bool m_open = false;
     proto::Opened m_opened;
     common::WaveletHeader m_header;

@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "common/foveal/foveal_scheduler.hpp"
 #include "common/util/errors.hpp"
 #include "common/wavelet/foveated_octree.hpp"
 #include "tests/client/render_fixtures.hpp"
@@ -27,6 +28,58 @@ TEST(SuperVoxelOctree, MatchesTheFoveatedOctreeAtEveryRate) {
         EXPECT_EQ(held.octree.node_count(), held.nodes.size());
     }
     EXPECT_EQ(test::hold_rate_set(wv, {0, 0, 0}, INFINITY).octree.rasterize(), v);
+}
+
+TEST(SuperVoxelOctree, MatchesTheFoveatedOctreeOnFloatCoefficients) {
+    const auto v = test::random_volume({33, 20, 27}, common::ScalarType::f32, 5);
+    const auto wv = common::WaveletVolume<float>::forward(v);
+    for (double rate : {1.0, 3.0, double(INFINITY)}) {
+        const auto held = test::hold_rate_set(wv, {3, 19, 26}, rate);
+        const auto reference = common::FoveatedOctree<float>::build(held.header,
+                                                                    held.approximation, held.nodes);
+        EXPECT_EQ(held.octree.rasterize(), reference.rasterize()) << rate;
+    }
+}
+
+TEST(SuperVoxelOctree, ASplitCellKeepsTheValueItHadAsALeaf) {
+    // The coarse lookups (thick rays) read a split cell's value: the approximation of its
+    // block, which is what the leaf held before its node arrived.
+    const auto v = test::random_volume({40, 24, 17}, common::ScalarType::i16, 9);
+    const auto wv = common::WaveletVolume<std::int32_t>::forward(v, 3);
+    const auto header = wv.header();
+    const std::vector<std::int32_t> approximation(wv.approximation().begin(),
+                                                  wv.approximation().end());
+    SuperVoxelOctree<std::int32_t> octree(header, approximation);
+    common::FovealScheduler<3> s(common::volume_level_grid(wv.layout()),
+                                 common::fovea_from_voxel({20, 2, 16}), INFINITY);
+    std::vector<common::ScheduledNode<3>> order;
+    while (s.next(order, 1 << 16) > 0) {
+    }
+    std::vector<std::pair<std::uint32_t, std::int32_t>> was;
+    for (const auto& n : order) {
+        const std::int64_t side = header.layout.block_side(n.level);
+        const auto found =
+            octree.find(n.position[0] * side, n.position[1] * side, n.position[2] * side, side);
+        ASSERT_FALSE(found.split);
+        was.emplace_back(found.cell, octree.cell(found.cell).value);
+        octree.apply({n.level, n.position}, wv.node({n.level, n.position}));
+    }
+    for (const auto& [cell, value] : was) {
+        ASSERT_TRUE(octree.is_split(cell));
+        ASSERT_EQ(octree.cell(cell).value, value);
+        ASSERT_EQ(octree.cell(cell).children, octree.children(cell));
+    }
+    EXPECT_EQ(octree.rasterize(), v);
+}
+
+TEST(SuperVoxelOctree, HoldsFortyBytesANodeAndAtMostOneGrowthStep) {
+    const auto v = test::random_volume({64, 64, 64}, common::ScalarType::u8, 2);
+    const auto wv = common::WaveletVolume<std::int32_t>::forward(v, 3);
+    const auto held = test::hold_rate_set(wv, {0, 0, 0}, INFINITY);
+    const std::size_t groups = (8 * 8 * 8 + 7) / 8 + held.octree.node_count();
+    EXPECT_EQ(held.octree.cell_count(), 8 * groups);
+    EXPECT_GE(held.octree.memory_bytes(), 40 * groups);
+    EXPECT_LE(held.octree.memory_bytes(), 40 * groups + (std::size_t{8} << 20));
 }
 
 TEST(SuperVoxelOctree, ALeafCursorFindsWhatFindFindsAlongAnyPath) {

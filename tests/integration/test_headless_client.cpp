@@ -71,6 +71,18 @@ TEST_F(HeadlessClient, WritesRefiningFramesAndAFinalEqualToTheFullStraightforwar
     ASSERT_EQ(r.code, 0) << r.err;
     const auto frames = nlohmann::json::parse(slurp(out / "frames.json"));
     ASSERT_GE(frames.size(), 3u) << "a capped stream refines over several frames";
+    // One copy of each held coefficient: the octree's 40 bytes a node (a group of 8 cells) and
+    // at most one 8 MiB growth step beyond them.
+    const auto& last = frames.back();
+    const std::uint64_t held_nodes = last["nodes"], octree = last["octree_bytes"];
+    EXPECT_GE(octree, 40 * held_nodes);
+    EXPECT_LE(octree, 40 * held_nodes + (std::uint64_t{8} << 20) + (std::uint64_t{64} << 10));
+    ASSERT_TRUE(last.contains("memory"));
+    EXPECT_LE(last["memory"]["private_bytes"].get<std::uint64_t>(),
+              last["memory"]["rss_bytes"].get<std::uint64_t>());
+    EXPECT_LE(last["memory"]["pss_bytes"].get<std::uint64_t>(),
+              last["memory"]["rss_bytes"].get<std::uint64_t>());
+    EXPECT_GE(last["memory"]["anonymous_bytes"].get<std::uint64_t>(), octree);
     std::uint64_t nodes = 0;
     for (const auto& f : frames) {
         EXPECT_TRUE(fs::exists(out / f["file"].get<std::string>()));

@@ -88,6 +88,7 @@ char axis_letter(const Vec3& v) {
 struct Settings {
     RenderSettings render;
     RendererKind renderer = RendererKind::thick;
+    bool reference_kept = false;  ///< the node set is kept: R can reach straightforward
     std::string tf = "mri-brain";
 };
 
@@ -628,8 +629,12 @@ class App {
                 change([](Settings& s) { s.render.post_filter = !s.render.post_filter; });
                 break;
             case Key::renderer:
+                // The straightforward reference needs the node set, which the player keeps
+                // only when the window was started with it (it doubles the memory).
                 change([](Settings& s) {
-                    s.renderer = s.renderer == RendererKind::thick ? RendererKind::straightforward
+                    s.renderer = s.renderer == RendererKind::thick
+                                     ? (s.reference_kept ? RendererKind::straightforward
+                                                         : RendererKind::leaves)
                                  : s.renderer == RendererKind::straightforward
                                      ? RendererKind::leaves
                                      : RendererKind::thick;
@@ -959,6 +964,7 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
     settings.render.view = parse_world_view(args.view);
     settings.render.size = args.size;
     settings.renderer = parse_renderer(args.renderer);
+    settings.reference_kept = settings.renderer == RendererKind::straightforward;
     settings.tf = args.tf;
     if (args.size < 0 || args.size > 16384)
         throw UsageError("--size must be 0..16384 (0: one pixel per smallest voxel spacing)");
