@@ -1,6 +1,6 @@
 # fovea::client — what a client does with a stream: store/ (coefficients held and the
 # super-voxel octree), render/ (thick rays, references, transfer functions; no sockets, no
-# files), net/ (the connection: Asio only here), io/ (image files: OpenImageIO only here),
+# files), net/ (the connection: Asio only here), io/ (image files, through common's image module),
 # map/ (fisheye, smoothing, drawing: Cairo only in map_drawing.cpp).
 add_library(fovea_client
   store/coefficient_store.cpp
@@ -27,7 +27,7 @@ add_library(fovea_client
 )
 add_library(fovea::client ALIAS fovea_client)
 target_link_libraries(fovea_client PUBLIC fovea::proto
-                      PRIVATE Boost::headers Threads::Threads OpenSSL::SSL OpenImageIO::OpenImageIO
+                      PRIVATE Boost::headers Threads::Threads OpenSSL::SSL
                               nlohmann_json::nlohmann_json PkgConfig::CAIRO)
 
 # The headless front end: a library the tests link, and a thin main.

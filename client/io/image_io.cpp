@@ -1,7 +1,5 @@
 #include "client/io/image_io.hpp"
 
-#include <OpenImageIO/imageio.h>
-
 #include <algorithm>
 #include <cctype>
 #include <cstdint>
@@ -9,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "common/image/image_codec.hpp"
 #include "common/util/errors.hpp"
 
 namespace fovea::client {
@@ -37,58 +36,50 @@ void write_image(const Image& image, const std::filesystem::path& path) {
     }
     FOVEA_CHECK(image.rgb.size() == static_cast<std::size_t>(3) * image.width * image.height);
 
-    const std::string name = path.string();
-    auto out = OIIO::ImageOutput::create(name);
-    if (!out) fail(path, "cannot write an image of this type", OIIO::geterror());
-
     // EXR keeps the renderer's floats exactly; every other format gets the same 8-bit
     // quantisation as PNG, with no gamma, so the bytes are the linear values.
-    const bool as_float = lower_extension(path) == ".exr";
-    const OIIO::ImageSpec spec(image.width, image.height, 3,
-                               as_float ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::UINT8);
-    if (!out->open(name, spec)) fail(path, "cannot open the image for writing", out->geterror());
-    bool written = false;
-    if (as_float) {
-        written = out->write_image(OIIO::TypeDesc::FLOAT, image.rgb.data());
+    const auto& codec = common::image_codec();
+    std::string error;
+    if (lower_extension(path) == ".exr") {
+        error = codec.write(path.string(), image.width, image.height, 3, common::PixelType::f32,
+                            image.rgb.data());
     } else {
         const auto bytes = to_rgb8(image);
-        written = out->write_image(OIIO::TypeDesc::UINT8, bytes.data());
+        error = codec.write(path.string(), image.width, image.height, 3, common::PixelType::u8,
+                            bytes.data());
     }
-    if (!written) {
-        const std::string error = out->geterror();
-        out->close();
-        fail(path, "cannot write the image", error);
-    }
-    if (!out->close()) fail(path, "cannot finish writing the image", out->geterror());
+    if (!error.empty()) throw common::FormatError(path.string() + ": " + error);
 }
 
 Image read_image(const std::filesystem::path& path) {
     const std::string name = path.string();
-    auto in = OIIO::ImageInput::open(name);
-    if (!in) fail(path, "cannot read the image", OIIO::geterror());
-    const OIIO::ImageSpec& spec = in->spec();
-    const int channels = spec.nchannels;
-    if (spec.width <= 0 || spec.height <= 0 || channels <= 0) {
+    const auto& codec = common::image_codec();
+    std::vector<common::ImageHeader> pages;
+    if (const std::string error = codec.read_headers(name, 1, pages); !error.empty()) {
+        throw common::FormatError(name + ": " + error);
+    }
+    if (pages.empty() || pages[0].width <= 0 || pages[0].height <= 0 || pages[0].channels <= 0) {
         fail(path, "the image has no pixels", "");
     }
+    const common::ImageHeader& spec = pages[0];
+    const int channels = spec.channels;
 
     // 8-bit files are read as bytes and divided by 255 here: OIIO's own conversion multiplies
     // by 1/255, which differs in the last bit for some levels, and a PNG written from v must
     // read back as exactly to_rgb8(v) / 255. Other formats convert to float in OIIO.
     const std::size_t count = static_cast<std::size_t>(spec.width) * spec.height;
     std::vector<float> pixels(count * channels);
-    if (spec.format == OIIO::TypeDesc::UINT8) {
+    std::string error;
+    if (spec.type == common::PixelType::u8) {
         std::vector<std::uint8_t> bytes(pixels.size());
-        if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::UINT8, bytes.data())) {
-            fail(path, "cannot read the image's pixels", in->geterror());
-        }
+        error = codec.read_pixels(name, 0, 1, channels, common::PixelType::u8, bytes.data());
         for (std::size_t i = 0; i < bytes.size(); ++i) {
             pixels[i] = static_cast<float>(bytes[i]) / 255.f;
         }
-    } else if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, pixels.data())) {
-        fail(path, "cannot read the image's pixels", in->geterror());
+    } else {
+        error = codec.read_pixels(name, 0, 1, channels, common::PixelType::f32, pixels.data());
     }
-    in->close();
+    if (!error.empty()) throw common::FormatError(name + ": " + error);
 
     Image image(spec.width, spec.height);
     for (std::size_t p = 0; p < count; ++p) {

@@ -1,5 +1,6 @@
 #pragma once
-// Image files through OpenImageIO (the only place the client sees OIIO).
+// The client's pictures as image files, through the image module (common/image: OpenImageIO,
+// loaded when the first picture is written).
 
 #include <filesystem>
 

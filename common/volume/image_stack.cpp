@@ -1,10 +1,9 @@
-// Image stacks through OpenImageIO: a folder of 2-D slices, or a multi-page TIFF.
+// Image stacks through the image module (OpenImageIO): a folder of 2-D slices, or a multi-page
+// TIFF.
 //
 // Orientation: image row r, column c of slice k is voxel (x = c, y = r, z = k), a straight
 // copy with no flip, so a stack's first row is y = 0. (write_slice_image draws +y upward for
 // viewing; the two are not meant to round-trip.)
-#include <OpenImageIO/imageio.h>
-
 #include <algorithm>
 #include <cctype>
 #include <cstring>
@@ -13,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "common/image/image_codec.hpp"
 #include "common/util/errors.hpp"
 #include "common/volume/volume_io.hpp"
 
@@ -67,33 +67,34 @@ bool natural_less(const std::string& a, const std::string& b) {
     return a < b;
 }
 
-std::optional<ScalarType> scalar_type_of(OIIO::TypeDesc format) {
-    switch (format.basetype) {
-        case OIIO::TypeDesc::UINT8:
+std::optional<ScalarType> scalar_type_of(PixelType type) {
+    switch (type) {
+        case PixelType::u8:
             return ScalarType::u8;
-        case OIIO::TypeDesc::UINT16:
+        case PixelType::u16:
             return ScalarType::u16;
-        case OIIO::TypeDesc::INT16:
+        case PixelType::i16:
             return ScalarType::i16;
-        case OIIO::TypeDesc::FLOAT:
+        case PixelType::f32:
             return ScalarType::f32;
-        default:
-            return std::nullopt;
+        case PixelType::other:
+            break;
     }
+    return std::nullopt;
 }
 
-OIIO::TypeDesc oiio_type_of(ScalarType type) {
+PixelType pixel_type_of(ScalarType type) {
     switch (type) {
         case ScalarType::u8:
-            return OIIO::TypeDesc::UINT8;
+            return PixelType::u8;
         case ScalarType::u16:
-            return OIIO::TypeDesc::UINT16;
+            return PixelType::u16;
         case ScalarType::i16:
-            return OIIO::TypeDesc::INT16;
+            return PixelType::i16;
         case ScalarType::f32:
-            return OIIO::TypeDesc::FLOAT;
+            return PixelType::f32;
     }
-    return OIIO::TypeDesc::UNKNOWN;
+    return PixelType::other;
 }
 
 /// One slice to read: a file and its subimage (page).
@@ -105,38 +106,36 @@ struct SliceRef {
 /// What every slice must share with the first.
 struct SliceShape {
     int width = 0, height = 0, channels = 0;
-    OIIO::TypeDesc format;
+    PixelType type = PixelType::other;
+    std::string type_name;
 };
 
-std::unique_ptr<OIIO::ImageInput> open_image(const std::string& file) {
-    // Keep the gray channel as stored: with alpha present, OIIO would otherwise premultiply.
-    OIIO::ImageSpec config;
-    config.attribute("oiio:UnassociatedAlpha", 1);
-    auto in = OIIO::ImageInput::open(file, &config);
-    if (!in) throw FormatError(file + ": cannot read the image: " + OIIO::geterror());
-    return in;
+std::vector<ImageHeader> read_headers(const std::string& file, std::size_t max_pages) {
+    std::vector<ImageHeader> headers;
+    const std::string error = image_codec().read_headers(file, max_pages, headers);
+    if (!error.empty()) throw FormatError(file + ": " + error);
+    return headers;
 }
 
 /// Checks one slice's spec against the shape (or sets the shape from the first slice).
-void check_slice(const OIIO::ImageSpec& spec, const std::string& where, SliceShape& shape,
+void check_slice(const ImageHeader& spec, const std::string& where, SliceShape& shape,
                  bool first, const std::string& first_where) {
     if (spec.depth != 1) {
         throw FormatError(where + ": a 3-D image (depth " + std::to_string(spec.depth) +
                           ") cannot be a slice (depth)");
     }
-    const bool gray = spec.nchannels == 1;
-    const bool gray_alpha = spec.nchannels == 2 && spec.alpha_channel == 1;
+    const bool gray = spec.channels == 1;
+    const bool gray_alpha = spec.channels == 2 && spec.alpha_channel == 1;
     if (!gray && !gray_alpha) {
-        throw FormatError(where + ": " + std::to_string(spec.nchannels) +
+        throw FormatError(where + ": " + std::to_string(spec.channels) +
                           " channels, expected one gray channel (or gray + alpha) (channels)");
     }
-    const OIIO::TypeDesc format = spec.channelformat(0);
-    if (!scalar_type_of(format)) {
-        throw FormatError(where + ": unsupported pixel format " + std::string(format.c_str()) +
+    if (!scalar_type_of(spec.type)) {
+        throw FormatError(where + ": unsupported pixel format " + spec.type_name +
                           ", expected uint8, uint16, int16 or float (format)");
     }
     if (first) {
-        shape = {spec.width, spec.height, spec.nchannels, format};
+        shape = {spec.width, spec.height, spec.channels, spec.type, spec.type_name};
         return;
     }
     if (spec.width != shape.width || spec.height != shape.height) {
@@ -145,11 +144,11 @@ void check_slice(const OIIO::ImageSpec& spec, const std::string& where, SliceSha
                           std::to_string(shape.width) + "x" + std::to_string(shape.height) +
                           " (size)");
     }
-    if (spec.nchannels != shape.channels || format != shape.format) {
-        throw FormatError(where + ": slice has " + std::to_string(spec.nchannels) +
-                          " channels of " + std::string(format.c_str()) + " but " + first_where +
-                          " has " + std::to_string(shape.channels) + " of " +
-                          std::string(shape.format.c_str()) + " (format)");
+    if (spec.channels != shape.channels || spec.type_name != shape.type_name) {
+        throw FormatError(where + ": slice has " + std::to_string(spec.channels) +
+                          " channels of " + spec.type_name + " but " + first_where + " has " +
+                          std::to_string(shape.channels) + " of " + shape.type_name +
+                          " (format)");
     }
 }
 
@@ -168,15 +167,14 @@ Volume read_image_stack(const std::filesystem::path& path) {
     // Step 1: list the slices and check that they agree, reading headers only.
     if (multipage) {
         if (!std::filesystem::exists(path)) throw FormatError(name + ": no such file");
-        auto in = open_image(name);
-        OIIO::ImageSpec spec;
-        for (int page = 0; in->seek_subimage(page, 0, spec); ++page) {
-            const SliceRef ref{name, page};
-            check_slice(spec, slice_name(ref, true), shape, page == 0, name + " page 0");
+        // One page past the side limit, so check_dims names a stack that is too deep.
+        const auto pages =
+            read_headers(name, static_cast<std::size_t>(volume_limits::max_side) + 1);
+        for (std::size_t page = 0; page < pages.size(); ++page) {
+            const SliceRef ref{name, static_cast<int>(page)};
+            check_slice(pages[page], slice_name(ref, true), shape, page == 0, name + " page 0");
             slices.push_back(ref);
-            if (static_cast<std::int64_t>(slices.size()) > volume_limits::max_side) break;
         }
-        in->close();
     } else {
         std::vector<std::string> files;
         std::error_code ec;
@@ -186,9 +184,9 @@ Volume read_image_stack(const std::filesystem::path& path) {
         if (ec) throw FormatError(name + ": cannot list the folder (" + ec.message() + ")");
         std::sort(files.begin(), files.end(), natural_less);
         for (std::size_t i = 0; i < files.size(); ++i) {
-            auto in = open_image(files[i]);
-            check_slice(in->spec(), files[i], shape, i == 0, files[0]);
-            in->close();
+            const auto first_page = read_headers(files[i], 1);
+            if (first_page.empty()) throw FormatError(files[i] + ": the image has no pages");
+            check_slice(first_page[0], files[i], shape, i == 0, files[0]);
             slices.push_back({files[i], 0});
         }
     }
@@ -199,18 +197,22 @@ Volume read_image_stack(const std::filesystem::path& path) {
     check_dims(dims, name + " (slices)");
 
     // Step 2: the pixels, channel 0 of each slice, in the slices' own type.
-    const ScalarType type = *scalar_type_of(shape.format);
+    const ScalarType type = *scalar_type_of(shape.type);
     Volume volume(dims, type);
     const std::size_t slice_bytes =
         static_cast<std::size_t>(dims[0] * dims[1]) * bytes_per_sample(type);
     auto out = volume.bytes();
-    std::unique_ptr<OIIO::ImageInput> in;
-    for (std::size_t k = 0; k < slices.size(); ++k) {
-        if (!in || !multipage) in = open_image(slices[k].file);
-        if (!in->read_image(slices[k].subimage, 0, 0, 1, oiio_type_of(type),
-                            out.data() + k * slice_bytes)) {
-            throw FormatError(slice_name(slices[k], multipage) +
-                              ": cannot read the pixels: " + in->geterror());
+    const ImageCodec& codec = image_codec();
+    if (multipage) {
+        const std::string error = codec.read_pixels(name, 0, static_cast<int>(slices.size()), 1,
+                                                    pixel_type_of(type), out.data());
+        if (!error.empty()) throw FormatError(name + ": " + error);
+    } else {
+        for (std::size_t k = 0; k < slices.size(); ++k) {
+            const std::string error = codec.read_pixels(slices[k].file, 0, 1, 1,
+                                                        pixel_type_of(type),
+                                                        out.data() + k * slice_bytes);
+            if (!error.empty()) throw FormatError(slices[k].file + ": " + error);
         }
     }
     volume.set_source(name);

@@ -1,7 +1,6 @@
 // Dispatch from a spec or path to the reader for its format, and slice images for viewing.
 #include "common/volume/volume_io.hpp"
 
-#include <OpenImageIO/imageio.h>
 
 #include <algorithm>
 #include <array>
@@ -10,6 +9,7 @@
 #include <tuple>
 #include <vector>
 
+#include "common/image/image_codec.hpp"
 #include "common/util/errors.hpp"
 #include "common/volume/phantom.hpp"
 
@@ -161,14 +161,10 @@ void write_slice_image(const Volume& volume, int axis, std::int64_t index,
         }
     }
 
-    auto out = OIIO::ImageOutput::create(name);
-    if (!out) throw FormatError(name + ": no image writer for this extension: " + OIIO::geterror());
-    const OIIO::ImageSpec spec(static_cast<int>(width), static_cast<int>(height), 1,
-                               OIIO::TypeDesc::UINT8);
-    if (!out->open(name, spec) || !out->write_image(OIIO::TypeDesc::UINT8, pixels.data()) ||
-        !out->close()) {
-        throw FormatError(name + ": cannot write the slice image: " + out->geterror());
-    }
+    const std::string error = image_codec().write(name, static_cast<int>(width),
+                                                  static_cast<int>(height), 1, PixelType::u8,
+                                                  pixels.data());
+    if (!error.empty()) throw FormatError(name + ": " + error);
 }
 
 }  // namespace fovea::common

@@ -37,7 +37,7 @@ Volume read_den(const std::filesystem::path& path);
 /// (bytes to skip, default 0) are optional.
 Volume read_raw(const std::filesystem::path& path);
 /// A folder of same-sized single-channel 2-D images, one z slice each in natural name order,
-/// or a multi-page TIFF, one page a slice; through OpenImageIO.
+/// or a multi-page TIFF, one page a slice; through the image module (OpenImageIO).
 Volume read_image_stack(const std::filesystem::path& path);
 
 /// Writes by extension: .nrrd (gzip), .nhdr, .nii, .nii.gz. Exact samples, the volume's type,
@@ -48,7 +48,7 @@ void write_nifti(const Volume& volume, const std::filesystem::path& path);
 
 /// Axis of a slice: 0 = x (a y-z image), 1 = y (x-z), 2 = z (x-y).
 /// Writes slice `index` along `axis` as an 8-bit gray image (PNG, or whatever the extension
-/// asks of OpenImageIO). u8 samples are written as they are; other types are mapped linearly
+/// asks of the image module). u8 samples are written as they are; other types are mapped linearly
 /// from [lo, hi] to [0, 255] (lo = hi = 0 means the volume's value range). Row 0 is the top:
 /// image rows run downward along the second in-plane axis reversed, so +y (or +z) is up.
 void write_slice_image(const Volume& volume, int axis, std::int64_t index,

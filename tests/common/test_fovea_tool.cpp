@@ -30,9 +30,10 @@ std::string read_file(const std::filesystem::path& p) {
     return s.str();
 }
 
-ToolRun run_tool(const std::string& args) {
+/// Runs fovea-tool with `args`; `prefix` goes before the program (e.g. "env NAME=VALUE ").
+ToolRun run_tool(const std::string& args, const std::string& prefix = "") {
     test::TempDir tmp;
-    const std::string cmd = std::string(FOVEA_TOOL_PATH) + " " + args + " >" +
+    const std::string cmd = prefix + std::string(FOVEA_TOOL_PATH) + " " + args + " >" +
                             (tmp / "out").string() + " 2>" + (tmp / "err").string();
     const int status = std::system(cmd.c_str());
     return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_file(tmp / "out"),
@@ -103,6 +104,31 @@ TEST(FoveaTool, FoveateWritesASliceImage) {
     ASSERT_TRUE(in) << OIIO::geterror();
     EXPECT_EQ(in->spec().width, 181);
     EXPECT_EQ(in->spec().height, 217);
+}
+
+TEST(FoveaTool, AnImageModuleThatCannotLoadIsNamedAndOnlyImageWorkFails) {
+    test::TempDir tmp;
+    const std::string bogus = (tmp / "libfovea_image_oiio.so").string();
+    std::ofstream(bogus) << "not a shared object";
+    const std::string with_bogus_module = "env FOVEA_IMAGE_MODULE=" + bogus + " ";
+    // Without images the tool never loads the module.
+    ToolRun r = run_tool("info phantom:marschner-lobb:16", with_bogus_module);
+    EXPECT_EQ(r.code, 0) << r.err;
+    // With one it says which file failed, and writes nothing.
+    r = run_tool("foveate phantom:shepp-logan:32 --fovea 1,2,3 --rate 1 --slice z=3 --out " +
+                     (tmp / "t.png").string(),
+                 with_bogus_module);
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("cannot load the image module (libfovea_image_oiio.so, OpenImageIO)"),
+              std::string::npos)
+        << r.err;
+    EXPECT_NE(r.err.find(bogus + ": "), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(tmp / "t.png"));
+    // The same run with the module found works.
+    r = run_tool("foveate phantom:shepp-logan:32 --fovea 1,2,3 --rate 1 --slice z=3 --out " +
+                 (tmp / "t.png").string());
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(std::filesystem::exists(tmp / "t.png"));
 }
 
 TEST(FoveaTool, ErrorsNameTheProblemAndExitNonZero) {
