@@ -10,6 +10,7 @@
 #include "client/render/reference_renderers.hpp"
 #include "client/render/thick_ray_renderer.hpp"
 #include "common/foveal/fovea.hpp"
+#include "common/image/image_codec.hpp"
 #include "common/util/errors.hpp"
 #include "common/util/process_memory.hpp"
 #include "common/volume/volume_io.hpp"
@@ -33,6 +34,17 @@ Player::Player(PlayerOptions options)
     // A bad name or file fails here, before anything streams, not at Opened.
     check_transfer_function_spec(m_options.tf);
     std::filesystem::create_directories(m_options.out_dir);
+    // Loading OpenImageIO's libraries takes a few hundred milliseconds: done while the
+    // connection and the first messages are under way, not when the first picture is due.
+    // A module that cannot load is reported by that first write.
+    if (m_options.write_frames) {
+        m_image_module = std::async(std::launch::async, [] {
+            try {
+                common::image_codec();
+            } catch (const std::exception&) {
+            }
+        });
+    }
 }
 
 void Player::feed(const Arrival& a) {

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <future>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -94,6 +95,8 @@ class Player {
 
     PlayerOptions m_options;
     CoefficientStore m_store;
+    /// The image module loading in the background while the stream starts (see Player()).
+    std::future<void> m_image_module;
     std::optional<BakedTransferFunction> m_tf;
     void set_fovea(const proto::FoveaSpec& spec);
 
