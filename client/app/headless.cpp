@@ -95,6 +95,9 @@ struct Channel {
     std::deque<Arrival> arrivals;
     std::deque<proto::Message> to_send;  // sent by the receiving thread, which owns the socket
     std::uint64_t caught_up_us = 0;      // every frame received from now on arrives later
+    // The receiver is waiting for bytes with nothing received and not yet timestamped: a
+    // frame it returns now gets a time after now, so the render thread need not wait for it.
+    bool receiving = false;
     bool ended = false;
     bool stop = false;    // the main thread gave up on the stream (data it cannot apply)
     std::string failure;  // why the stream ended early ("" for a normal end)
@@ -115,21 +118,27 @@ void receive_loop(Connection& connection, Channel& ch, Clock::time_point t0,
                     break;
                 }
                 sends.swap(ch.to_send);
+                // Back from a read that timed out: the sends below get times of their own.
+                if (!sends.empty()) ch.receiving = false;
             }
             for (const auto& m : sends) {
                 connection.send(m);
-                const std::uint64_t t = micros_since(t0);
+                std::uint64_t t = 0;
+                {
+                    std::lock_guard lock(ch.mutex);
+                    t = micros_since(t0);
+                    ch.caught_up_us = t;
+                    ch.arrivals.push_back({t, true, m, 0});
+                }
                 if (recording) {
                     std::vector<std::uint8_t> frame;
                     proto::append_message(frame, m);
                     recording->append(t, true, frame);
                 }
-                std::lock_guard lock(ch.mutex);
-                ch.arrivals.push_back({t, true, m, 0});
             }
             {
                 std::lock_guard lock(ch.mutex);
-                ch.caught_up_us = micros_since(t0);
+                ch.receiving = true;
             }
             ch.cv.notify_all();
             proto::Message message;
@@ -137,20 +146,27 @@ void receive_loop(Connection& connection, Channel& ch, Clock::time_point t0,
                 message = connection.receive(50ms, &raw);
             } catch (const NetError& e) {
                 if (e.timed_out()) continue;
+                std::lock_guard lock(ch.mutex);
+                ch.receiving = false;
                 throw;
             }
-            const std::uint64_t t = micros_since(t0);
-            if (recording) recording->append(t, false, raw);
             wire += raw.size();
             const bool is_done = std::holds_alternative<proto::Done>(message);
             const auto* error = std::get_if<proto::Error>(&message);
             std::string failure;
             if (error) failure = "the server ended the stream: " + error->sentence;
+            std::uint64_t t = 0;
             {
+                // Timestamped under the lock: a render thread that saw `receiving` at time T
+                // held it, so this frame's time is after T.
                 std::lock_guard lock(ch.mutex);
+                t = micros_since(t0);
+                ch.receiving = false;
+                ch.caught_up_us = t;
                 ch.arrivals.push_back({t, false, std::move(message), raw.size()});
             }
             ch.cv.notify_all();
+            if (recording) recording->append(t, false, raw);
             if (is_done || error || (until.kind == Until::bytes && double(wire) >= until.value)) {
                 if (!is_done && !error) connection.send(proto::Close{});
                 std::lock_guard lock(ch.mutex);
@@ -334,9 +350,16 @@ int stream(const std::string& server, const Access& access, const std::string& d
     };
     try {
         while (true) {
-            std::this_thread::sleep_until(t0 + std::chrono::microseconds(tick));
+            // Tick T is due once nothing that arrives at or before T can still be on its way:
+            // the receiver has timestamped something later, or waits for bytes now that T has
+            // passed. The end of the stream does not wait for the tick.
             std::unique_lock lock(ch.mutex);
-            ch.cv.wait(lock, [&] { return ch.ended || ch.caught_up_us >= tick; });
+            const auto tick_time = t0 + std::chrono::microseconds(tick);
+            ch.cv.wait_until(lock, tick_time, [&] { return ch.ended; });
+            ch.cv.wait(lock, [&] {
+                return ch.ended || ch.caught_up_us > tick ||
+                       (ch.receiving && micros_since(t0) > tick);
+            });
             const bool after_tick = !ch.arrivals.empty() && ch.arrivals.back().t_us > tick;
             if (ch.ended && !after_tick) {
                 // Nothing after this tick: everything left goes into the final frame.
