@@ -39,6 +39,7 @@ endif()
 # Every third-party dependency is found here, once; modules link what they need.
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(PNG REQUIRED)
 find_package(OpenImageIO REQUIRED CONFIG)
 # Debian's OpenImageIO target names /usr/include/opencv4, which exists only with OpenCV's
 # headers; fovea uses no OpenCV, so the path is dropped rather than pulling OpenCV in.

@@ -16,6 +16,7 @@ add_library(fovea_client
   render/picking.cpp
   net/connection.cpp
   io/image_io.cpp
+  io/png_file.cpp
   io/recording_file.cpp
   map/planar_map.cpp
   map/geometry.cpp
@@ -27,7 +28,7 @@ add_library(fovea_client
 )
 add_library(fovea::client ALIAS fovea_client)
 target_link_libraries(fovea_client PUBLIC fovea::proto
-                      PRIVATE Boost::headers Threads::Threads OpenSSL::SSL
+                      PRIVATE Boost::headers Threads::Threads OpenSSL::SSL PNG::PNG
                               nlohmann_json::nlohmann_json PkgConfig::CAIRO)
 
 # The headless front end: a library the tests link, and a thin main.

@@ -19,7 +19,7 @@ packages=(
   # tests and benchmarks (VolPack: the shear-warp peer of the render benchmark; gnuplot: its plots)
   libgtest-dev libgmock-dev libbenchmark-dev libvolpack1-dev gnuplot-nox
   # later modules: maps (Cairo, GEOS judge), interactive client (ImGui), headless X
-  libcairo2-dev libgeos-dev libimgui-dev libstb-dev xvfb xauth
+  libcairo2-dev libpng-dev libgeos-dev libimgui-dev libstb-dev xvfb xauth
   # OpenGL for the window: Mesa's software renderer runs it without a GPU (and under Xvfb)
   libgl-dev libgl1-mesa-dri libglx-mesa0
 )

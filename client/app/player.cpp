@@ -34,10 +34,11 @@ Player::Player(PlayerOptions options)
     // A bad name or file fails here, before anything streams, not at Opened.
     check_transfer_function_spec(m_options.tf);
     std::filesystem::create_directories(m_options.out_dir);
-    // Loading OpenImageIO's libraries takes a few hundred milliseconds: done while the
-    // connection and the first messages are under way, not when the first picture is due.
-    // A module that cannot load is reported by that first write.
-    if (m_options.write_frames) {
+    // PNG frames are written with libpng; other formats need OpenImageIO, whose libraries
+    // take a few hundred milliseconds to load: done while the connection and the first
+    // messages are under way, not when the first picture is due. A module that cannot load is
+    // reported by that first write.
+    if (m_options.write_frames && m_options.format != "png") {
         m_image_module = std::async(std::launch::async, [] {
             try {
                 common::image_codec();

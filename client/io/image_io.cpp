@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "client/io/png_file.hpp"
 #include "common/image/image_codec.hpp"
 #include "common/util/errors.hpp"
 
@@ -38,9 +39,14 @@ void write_image(const Image& image, const std::filesystem::path& path) {
 
     // EXR keeps the renderer's floats exactly; every other format gets the same 8-bit
     // quantisation as PNG, with no gamma, so the bytes are the linear values.
-    const auto& codec = common::image_codec();
     std::string error;
-    if (lower_extension(path) == ".exr") {
+    const std::string extension = lower_extension(path);
+    if (extension == ".png") {
+        write_png_rgb8(path, image.width, image.height, to_rgb8(image));
+        return;
+    }
+    const auto& codec = common::image_codec();
+    if (extension == ".exr") {
         error = codec.write(path.string(), image.width, image.height, 3, common::PixelType::f32,
                             image.rgb.data());
     } else {
