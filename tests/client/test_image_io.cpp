@@ -160,6 +160,21 @@ TEST(ImageIo, WritingIntoAMissingFolderNamesTheFile) {
     EXPECT_EQ(message.rfind(path.string() + ": ", 0), 0u) << message;
 }
 
+TEST(ImageIo, APngIsWrittenWholeOrNotAtAll) {
+    test::TempDir dir;
+    const auto path = dir / "x.png";
+    write_image(gradient(33, 17), path);
+    EXPECT_EQ(read_image(path).width, 33);
+    EXPECT_FALSE(std::filesystem::exists(path.string() + ".partial"));
+    // Over a folder of the same name the rename fails: the message names the file and the
+    // partial file is gone.
+    std::filesystem::create_directories(dir / "taken.png" / "inside");
+    const auto message = format_error([&] { write_image(gradient(4, 4), dir / "taken.png"); });
+    EXPECT_EQ(message.rfind((dir / "taken.png").string() + ": cannot write the image: ", 0), 0u)
+        << message;
+    EXPECT_FALSE(std::filesystem::exists((dir / "taken.png").string() + ".partial"));
+}
+
 TEST(ImageIo, WritingAnUnknownFormatNamesTheFile) {
     test::TempDir dir;
     const auto path = dir / "x.not-an-image-format";
