@@ -133,7 +133,8 @@ Image Player::render(RenderStats& stats) {
     return m_store.visit([&](auto approximation, const auto& nodes, const auto& octree) {
         using C = std::decay_t<decltype(approximation[0])>;
         return render_view<C>(m_store.header(), approximation, nodes, octree, *m_tf,
-                              m_options.render, m_options.renderer, m_fovea, &stats);
+                              m_options.render, m_options.renderer, m_fovea, &stats,
+                              &m_buffers);
     });
 }
 

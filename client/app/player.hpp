@@ -98,6 +98,7 @@ class Player {
     /// The image module loading in the background while the stream starts (see Player()).
     std::future<void> m_image_module;
     std::optional<BakedTransferFunction> m_tf;
+    FrameBuffers m_buffers;
     void set_fovea(const proto::FoveaSpec& spec);
 
     common::FoveaPoint<3> m_fovea{0.5, 0.5, 0.5};

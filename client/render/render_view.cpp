@@ -79,7 +79,8 @@ template <Coefficient C>
 Image render_view(const WaveletHeader& header, std::span<const C> approximation,
                   const NodeSet<C>& nodes, const SuperVoxelOctree<C>& octree,
                   const BakedTransferFunction& tf, const RenderSettings& settings,
-                  RendererKind kind, const FoveaPoint<3>& fovea, RenderStats* stats) {
+                  RendererKind kind, const FoveaPoint<3>& fovea, RenderStats* stats,
+                  FrameBuffers* buffers) {
     const auto t0 = std::chrono::steady_clock::now();
     if (kind == RendererKind::straightforward && nodes.size() != octree.node_count()) {
         throw UsageError("the straightforward renderer reconstructs from the node set, and " +
@@ -94,13 +95,18 @@ Image render_view(const WaveletHeader& header, std::span<const C> approximation,
     if (const auto axis = camera.index_axis(); axis && kind != RendererKind::exact) {
         RenderSettings s = settings;
         s.index_view = view_axis(*axis);
-        ColumnImage columns = kind == RendererKind::straightforward
-                                  ? trace_straightforward<C>(header, approximation, nodes, octree,
-                                                             tf, s, fovea, &local)
-                              : kind == RendererKind::leaves
-                                  ? trace_leaves(octree, tf, s, fovea, &local)
-                                  : trace_thick_rays(octree, tf, s, fovea, &local);
-        image = place_columns(columns, camera, s.index_view, s);
+        if (kind == RendererKind::thick && buffers != nullptr) {
+            trace_thick_rays(octree, tf, s, fovea, &local, buffers->columns);
+            image = place_columns(buffers->columns, camera, s.index_view, s);
+        } else {
+            const ColumnImage columns =
+                kind == RendererKind::straightforward
+                    ? trace_straightforward<C>(header, approximation, nodes, octree, tf, s, fovea,
+                                               &local)
+                : kind == RendererKind::leaves ? trace_leaves(octree, tf, s, fovea, &local)
+                                               : trace_thick_rays(octree, tf, s, fovea, &local);
+            image = place_columns(columns, camera, s.index_view, s);
+        }
     } else if (kind == RendererKind::straightforward) {
         image = render_straightforward_world<C>(header, approximation, nodes, octree, tf, settings,
                                                 camera, fovea, &local);
@@ -119,9 +125,10 @@ Image render_view(const WaveletHeader& header, std::span<const C> approximation,
 template Image render_view(const WaveletHeader&, std::span<const std::int32_t>,
                            const NodeSet<std::int32_t>&, const SuperVoxelOctree<std::int32_t>&,
                            const BakedTransferFunction&, const RenderSettings&, RendererKind,
-                           const FoveaPoint<3>&, RenderStats*);
+                           const FoveaPoint<3>&, RenderStats*, FrameBuffers*);
 template Image render_view(const WaveletHeader&, std::span<const float>, const NodeSet<float>&,
                            const SuperVoxelOctree<float>&, const BakedTransferFunction&,
-                           const RenderSettings&, RendererKind, const FoveaPoint<3>&, RenderStats*);
+                           const RenderSettings&, RendererKind, const FoveaPoint<3>&, RenderStats*,
+                           FrameBuffers*);
 
 }  // namespace fovea::client

@@ -34,13 +34,21 @@ Camera make_camera(const common::WaveletHeader& header, const RenderSettings& se
 /// The index-axis view of an index axis.
 ViewAxis view_axis(const IndexAxis& axis);
 
-/// Renders the held volume for settings.view. `fovea` in grid coordinates (γ).
+/// What a frame loop keeps from one frame to the next so that only the first frame pays for
+/// fresh memory (page faults cost ~3 µs a page on the VMs fovea runs on; a 512² view's
+/// columns are 16 MiB).
+struct FrameBuffers {
+    ColumnImage columns;
+};
+
+/// Renders the held volume for settings.view. `fovea` in grid coordinates (γ). `buffers`,
+/// when given, are reused (one frame at a time).
 template <common::Coefficient C>
 Image render_view(const common::WaveletHeader& header, std::span<const C> approximation,
                   const common::NodeSet<C>& nodes, const SuperVoxelOctree<C>& octree,
                   const BakedTransferFunction& tf, const RenderSettings& settings,
                   RendererKind kind, const common::FoveaPoint<3>& fovea,
-                  RenderStats* stats = nullptr);
+                  RenderStats* stats = nullptr, FrameBuffers* buffers = nullptr);
 
 /// Places a column image (traced along camera.index_axis()) on the camera's image: each pixel
 /// takes the column its centre ray runs down, or the background where the ray misses the box.

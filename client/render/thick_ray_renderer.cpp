@@ -149,10 +149,19 @@ template <Coefficient C>
 ColumnImage trace_thick_rays(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
                              const RenderSettings& settings, const FoveaPoint<3>& fovea,
                              RenderStats* stats) {
+    ColumnImage out;
+    trace_thick_rays(octree, tf, settings, fovea, stats, out);
+    return out;
+}
+
+template <Coefficient C>
+void trace_thick_rays(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
+                      const RenderSettings& settings, const FoveaPoint<3>& fovea,
+                      RenderStats* stats, ColumnImage& out) {
     const auto t0 = std::chrono::steady_clock::now();
     const ViewFrame frame = view_frame(settings.index_view);
     const Dims3& dims = octree.header().layout.dims();
-    ColumnImage out(dims[frame.right_axis], dims[frame.up_axis]);
+    out.reset(dims[frame.right_axis], dims[frame.up_axis]);
     const std::int64_t w0 = octree.header().layout.block_side(0);
     const std::int64_t starts_right = (dims[frame.right_axis] + w0 - 1) / w0;
     const std::int64_t starts_up = (dims[frame.up_axis] + w0 - 1) / w0;
@@ -179,7 +188,6 @@ ColumnImage trace_thick_rays(const SuperVoxelOctree<C>& octree, const BakedTrans
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
                 .count();
     }
-    return out;
 }
 
 template <Coefficient C>
@@ -199,6 +207,12 @@ Image render_thick_rays(const SuperVoxelOctree<C>& octree, const BakedTransferFu
     return image;
 }
 
+template void trace_thick_rays(const SuperVoxelOctree<std::int32_t>&,
+                               const BakedTransferFunction&, const RenderSettings&,
+                               const FoveaPoint<3>&, RenderStats*, ColumnImage&);
+template void trace_thick_rays(const SuperVoxelOctree<float>&, const BakedTransferFunction&,
+                               const RenderSettings&, const FoveaPoint<3>&, RenderStats*,
+                               ColumnImage&);
 template ColumnImage trace_thick_rays(const SuperVoxelOctree<std::int32_t>&,
                                       const BakedTransferFunction&, const RenderSettings&,
                                       const FoveaPoint<3>&, RenderStats*);

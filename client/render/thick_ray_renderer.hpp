@@ -29,5 +29,10 @@ template <common::Coefficient C>
 ColumnImage trace_thick_rays(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
                              const RenderSettings& settings, const common::FoveaPoint<3>& fovea,
                              RenderStats* stats = nullptr);
+/// The same into `out`, reusing its buffers (a frame loop keeps one ColumnImage).
+template <common::Coefficient C>
+void trace_thick_rays(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
+                      const RenderSettings& settings, const common::FoveaPoint<3>& fovea,
+                      RenderStats* stats, ColumnImage& out);
 
 }  // namespace fovea::client

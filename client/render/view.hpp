@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "client/render/image.hpp"
+#include "common/util/large_buffer.hpp"
 #include "client/render/world_view.hpp"
 #include "common/foveal/foveal_scheduler.hpp"
 #include "common/volume/volume.hpp"
@@ -118,15 +119,23 @@ struct ColumnImage {
     struct Column {
         double r = 0, g = 0, b = 0, t = 1;
     };
-    std::vector<Column> near, far;
+    // Big buffers (16 MiB of columns for a 512² view) come populated from the kernel, which
+    // costs a sixth of touching fresh pages one by one; a ColumnImage kept between frames
+    // (FrameBuffers) costs no page faults after the first.
+    common::LargeVector<Column> near, far;
     /// Side in voxels of the finest super-voxel each column met (for the post filter).
-    std::vector<std::int32_t> finest;
-    ColumnImage(std::int64_t r, std::int64_t u)
-        : right(r),
-          up(u),
-          near(static_cast<std::size_t>(r * u)),
-          far(static_cast<std::size_t>(r * u)),
-          finest(static_cast<std::size_t>(r * u), 1) {}
+    common::LargeVector<std::int32_t> finest;
+    ColumnImage() = default;
+    ColumnImage(std::int64_t r, std::int64_t u) { reset(r, u); }
+    /// r × u clear columns, in the buffers it already has where they are large enough.
+    void reset(std::int64_t r, std::int64_t u) {
+        right = r;
+        up = u;
+        const auto n = static_cast<std::size_t>(r * u);
+        near.assign(n, Column{});
+        far.assign(n, Column{});
+        finest.assign(n, 1);
+    }
     std::size_t index(std::int64_t ir, std::int64_t iu) const {
         return static_cast<std::size_t>(ir + right * iu);
     }

@@ -4,8 +4,9 @@
 //
 // Why: a fresh 512 MiB array costs one page fault per 4 KiB page on first touch. On the virtual
 // machines fovea runs on (a firecracker VM here) that is ~1.2 s for 512 MiB, more than the
-// whole 512³ transform; mmap with MAP_POPULATE maps the same memory in ~0.2 s. Small requests
-// go to operator new as usual.
+// whole 512³ transform, and a first frame's 17 MiB of columns took 74 ms. Mapped in 2 MiB
+// pages (transparent huge pages, where the kernel allows) and faulted in with one madvise
+// call, the same 17 MiB take ~4 ms. Small requests go to operator new as usual.
 //
 // Memory comes back zeroed (mmap's pages are, small blocks are cleared), so the allocator
 // default-initialises instead of value-initialising: `LargeVector<int> v(n)` is n zeros without a

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <new>
 #include <utility>
 
@@ -22,6 +23,7 @@ std::size_t round_up(std::size_t n, std::size_t unit) { return (n + unit - 1) / 
 // little beyond its size).
 constexpr std::size_t first_step = std::size_t{64} << 10;
 constexpr std::size_t largest_step = std::size_t{8} << 20;
+constexpr std::size_t huge_page = std::size_t{2} << 20;
 
 }  // namespace
 
@@ -29,9 +31,17 @@ ReservedBytes::ReservedBytes(std::size_t max_bytes) {
     if (max_bytes == 0) return;
     if (max_bytes > static_cast<std::size_t>(-1) - page_bytes()) throw std::bad_alloc();
     const std::size_t bytes = round_up(max_bytes, page_bytes());
-    void* p = mmap(nullptr, bytes, PROT_NONE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+    // One huge page more, so the start can be 2 MiB-aligned (see grow()).
+    const std::size_t length = bytes + huge_page;
+    void* p = mmap(nullptr, length, PROT_NONE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
     if (p == MAP_FAILED) throw std::bad_alloc();
-    m_base = static_cast<std::byte*>(p);
+    auto* base = static_cast<std::byte*>(p);
+    auto* aligned = reinterpret_cast<std::byte*>(
+        (reinterpret_cast<std::uintptr_t>(base) + huge_page - 1) & ~(huge_page - 1));
+    const auto head = static_cast<std::size_t>(aligned - base);
+    if (head > 0) munmap(base, head);
+    munmap(aligned + bytes, huge_page - head);
+    m_base = aligned;
     m_reserved = bytes;
 }
 
@@ -61,12 +71,19 @@ void ReservedBytes::release() noexcept {
 void ReservedBytes::grow(std::size_t bytes) {
     if (bytes > m_reserved) throw std::bad_alloc();
     const std::size_t step = std::clamp(m_committed, first_step, largest_step);
+    // Past the first huge page, steps end on huge-page boundaries so whole 2 MiB pages fit.
+    const std::size_t unit = m_committed + step >= huge_page ? huge_page : page_bytes();
     const std::size_t target =
-        std::min(m_reserved, round_up(std::max(bytes, m_committed + step), page_bytes()));
+        std::min(m_reserved, round_up(std::max(bytes, m_committed + step), unit));
     std::byte* from = m_base + m_committed;
     const std::size_t length = target - m_committed;
     if (mprotect(from, length, PROT_READ | PROT_WRITE) != 0) throw std::bad_alloc();
-    // One call faults the whole step in; kernels before 5.14 lack it and fault page by page.
+    // In 2 MiB pages where the kernel allows, and one call faults the whole step in (kernels
+    // before 5.14 lack it and fault page by page): on a VM each fresh 4 KiB page is an exit to
+    // the hypervisor (see large_buffer.hpp).
+#ifdef MADV_HUGEPAGE
+    (void)madvise(from, length, MADV_HUGEPAGE);
+#endif
 #ifdef MADV_POPULATE_WRITE
     (void)madvise(from, length, MADV_POPULATE_WRITE);
 #endif
