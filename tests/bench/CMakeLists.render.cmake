@@ -18,3 +18,17 @@ target_compile_definitions(bench_render PRIVATE FOVEA_DATASETS_DIR="${PROJECT_SO
 add_executable(bench_oblique bench_oblique.cpp volpack_renderer.cpp)
 target_include_directories(bench_oblique SYSTEM PRIVATE ${VOLPACK_INCLUDE_DIR})
 target_link_libraries(bench_oblique PRIVATE fovea::client ${VOLPACK_LIBRARY} m)
+
+# Issue 11: the user's number end to end — real fovea-server and fovea-client processes,
+# connect to picture on disk — beside downloading the volume and drawing it with VolPack.
+add_executable(bench_e2e bench_e2e.cpp volpack_renderer.cpp)
+target_include_directories(bench_e2e SYSTEM PRIVATE ${VOLPACK_INCLUDE_DIR})
+target_link_libraries(bench_e2e PRIVATE fovea::client ${VOLPACK_LIBRARY} m zstd::libzstd_shared
+                      nlohmann_json::nlohmann_json)
+target_compile_definitions(bench_e2e PRIVATE
+  FOVEA_DATASETS_DIR="${PROJECT_SOURCE_DIR}/datasets"
+  FOVEA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>"
+  FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>"
+  FOVEA_TOOL_PATH="$<TARGET_FILE:fovea-tool>")
+add_dependencies(bench_e2e fovea-server fovea-client fovea-tool)
