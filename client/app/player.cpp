@@ -121,11 +121,16 @@ Image Player::render_now(RenderStats* stats) {
     if (!m_store.is_open()) return Image();
     RenderStats local;
     const auto t0 = std::chrono::steady_clock::now();
-    m_last = render(local);
+    keep(render(local));
     local.render_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (stats) *stats = local;
     return m_last;
+}
+
+void Player::keep(Image picture) {
+    // The picture it replaces lends its buffer to the next frame (FrameBuffers::spare).
+    m_buffers.spare = std::exchange(m_last, std::move(picture));
 }
 
 Image Player::render(RenderStats& stats) {
@@ -141,7 +146,7 @@ Image Player::render(RenderStats& stats) {
 void Player::write_frame(const std::string& name, std::uint64_t t_us) {
     RenderStats stats;
     const auto t0 = std::chrono::steady_clock::now();
-    m_last = render(stats);
+    keep(render(stats));
     const double render_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     write_image(m_last, m_options.out_dir / (name + "." + m_options.format));

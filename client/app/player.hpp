@@ -89,6 +89,7 @@ class Player {
 
   private:
     Image render(RenderStats& stats);
+    void keep(Image picture);
     void write_frame(const std::string& name, std::uint64_t t_us);
     void write_turntable(std::uint64_t t_us);
     void bake_tf();

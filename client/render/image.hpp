@@ -5,16 +5,26 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/util/large_buffer.hpp"
+
 namespace fovea::client {
 
 /// A linear RGB float image, row 0 at the top; plain data, compared value by value.
 struct Image {
     int width = 0;
     int height = 0;
-    std::vector<float> rgb;  ///< 3 · width · height, linear, composite over the background
+    /// 3 · width · height, linear, composite over the background (a 512² image is 3 MiB:
+    /// populated in huge pages, see large_buffer.hpp).
+    common::LargeVector<float> rgb;
 
     Image() = default;
     Image(int w, int h) : width(w), height(h), rgb(static_cast<std::size_t>(3) * w * h, 0.f) {}
+    /// w × h black, in the buffer it already has where that is large enough.
+    void reset(int w, int h) {
+        width = w;
+        height = h;
+        rgb.assign(static_cast<std::size_t>(3) * w * h, 0.f);
+    }
     float* pixel(int x, int y) {
         return rgb.data() + 3 * (static_cast<std::size_t>(y) * width + x);
     }

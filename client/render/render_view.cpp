@@ -43,9 +43,17 @@ ViewAxis view_axis(const IndexAxis& a) {
 
 Image place_columns(const ColumnImage& columns, const Camera& camera, ViewAxis axis,
                     const RenderSettings& settings) {
+    Image image;
+    LargeVector<float> composite;
+    place_columns(columns, camera, axis, settings, composite, image);
+    return image;
+}
+
+void place_columns(const ColumnImage& columns, const Camera& camera, ViewAxis axis,
+                   const RenderSettings& settings, LargeVector<float>& composite, Image& image) {
     const ViewFrame f = view_frame(axis);
-    const std::vector<float> composite = composite_columns(columns, settings);
-    Image image(camera.width(), camera.height());
+    composite_columns(columns, settings, composite);
+    image.reset(camera.width(), camera.height());
     // The ray origin is affine in the pixel: per row, its start and its step along x.
     const Vec3 start = camera.ray_origin(0.5 + pixel_tie_nudge, 0.5 + pixel_tie_nudge);
     const Vec3 after_x = camera.ray_origin(1.5 + pixel_tie_nudge, 0.5 + pixel_tie_nudge);
@@ -72,7 +80,6 @@ Image place_columns(const ColumnImage& columns, const Camera& camera, ViewAxis a
             }
         }
     }
-    return image;
 }
 
 template <Coefficient C>
@@ -97,7 +104,8 @@ Image render_view(const WaveletHeader& header, std::span<const C> approximation,
         s.index_view = view_axis(*axis);
         if (kind == RendererKind::thick && buffers != nullptr) {
             trace_thick_rays(octree, tf, s, fovea, &local, buffers->columns);
-            image = place_columns(buffers->columns, camera, s.index_view, s);
+            image = std::move(buffers->spare);
+            place_columns(buffers->columns, camera, s.index_view, s, buffers->composite, image);
         } else {
             const ColumnImage columns =
                 kind == RendererKind::straightforward

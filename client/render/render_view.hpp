@@ -39,6 +39,9 @@ ViewAxis view_axis(const IndexAxis& axis);
 /// columns are 16 MiB).
 struct FrameBuffers {
     ColumnImage columns;
+    common::LargeVector<float> composite;
+    /// The picture before last, whose buffer the next frame draws into (hand it back here).
+    Image spare;
 };
 
 /// Renders the held volume for settings.view. `fovea` in grid coordinates (γ). `buffers`,
@@ -54,5 +57,9 @@ Image render_view(const common::WaveletHeader& header, std::span<const C> approx
 /// takes the column its centre ray runs down, or the background where the ray misses the box.
 Image place_columns(const ColumnImage& columns, const Camera& camera, ViewAxis axis,
                     const RenderSettings& settings);
+/// The same into `image`, with `composite` as scratch, reusing both buffers.
+void place_columns(const ColumnImage& columns, const Camera& camera, ViewAxis axis,
+                   const RenderSettings& settings, common::LargeVector<float>& composite,
+                   Image& image);
 
 }  // namespace fovea::client

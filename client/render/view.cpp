@@ -150,11 +150,11 @@ double EmphasisField::weight(const Position3& origin, std::int64_t side) const {
     return weight;
 }
 
-void variable_box_blur(std::vector<float>& rgb, std::int64_t R, std::int64_t U,
+void variable_box_blur(common::LargeVector<float>& rgb, std::int64_t R, std::int64_t U,
                        const std::vector<std::int32_t>& half_width) {
     // A box blur whose half-width follows the finest super-voxel behind each column
     // (thesis §2.2.4), through a summed-area table: O(1) a column whatever the radius.
-    const std::vector<float>& composite = rgb;
+    const common::LargeVector<float>& composite = rgb;
     std::vector<double> sat(static_cast<std::size_t>(3 * (R + 1) * (U + 1)), 0.0);
     auto at = [&](std::int64_t r, std::int64_t u) { return 3 * (r + (R + 1) * u); };
     for (std::int64_t u = 0; u < U; ++u)
@@ -178,10 +178,17 @@ void variable_box_blur(std::vector<float>& rgb, std::int64_t R, std::int64_t U,
     }
 }
 
-std::vector<float> composite_columns(const ColumnImage& columns, const RenderSettings& settings) {
+common::LargeVector<float> composite_columns(const ColumnImage& columns, const RenderSettings& settings) {
+    common::LargeVector<float> composite;
+    composite_columns(columns, settings, composite);
+    return composite;
+}
+
+void composite_columns(const ColumnImage& columns, const RenderSettings& settings,
+                       common::LargeVector<float>& composite) {
     const std::int64_t R = columns.right, U = columns.up;
     // Pixel = C_near + T_near · (C_far + T_far · background).
-    std::vector<float> composite(static_cast<std::size_t>(3 * R * U));
+    composite.resize(static_cast<std::size_t>(3 * R * U));
     for (std::size_t i = 0; i < columns.near.size(); ++i) {
         const auto& n = columns.near[i];
         const auto& f = columns.far[i];
@@ -194,13 +201,12 @@ std::vector<float> composite_columns(const ColumnImage& columns, const RenderSet
         for (std::size_t i = 0; i < half.size(); ++i) half[i] = columns.finest[i] / 2;
         variable_box_blur(composite, R, U, half);
     }
-    return composite;
 }
 
 Image finish_image(const ColumnImage& columns, const ViewGeometry& geometry,
                    const RenderSettings& settings) {
     const std::int64_t R = columns.right;
-    const std::vector<float> composite = composite_columns(columns, settings);
+    const common::LargeVector<float> composite = composite_columns(columns, settings);
     Image image(geometry.width(), geometry.height());
     for (int y = 0; y < image.height; ++y) {
         for (int x = 0; x < image.width; ++x) {

@@ -143,12 +143,15 @@ struct ColumnImage {
 
 /// The low-pass post filter (thesis §2.2.4): a box blur of an interleaved RGB grid (x fastest,
 /// `width` × `height`) whose half-width at each point is `half_width` there (0: untouched).
-void variable_box_blur(std::vector<float>& rgb, std::int64_t width, std::int64_t height,
+void variable_box_blur(common::LargeVector<float>& rgb, std::int64_t width, std::int64_t height,
                        const std::vector<std::int32_t>& half_width);
 
 /// Composites near over far over the background per column and applies the post filter when
 /// asked: 3 floats (r, g, b) per column, index ir + right · iu.
-std::vector<float> composite_columns(const ColumnImage& columns, const RenderSettings& settings);
+common::LargeVector<float> composite_columns(const ColumnImage& columns, const RenderSettings& settings);
+/// The same into `out`, reusing its buffer.
+void composite_columns(const ColumnImage& columns, const RenderSettings& settings,
+                       common::LargeVector<float>& out);
 
 /// Composites near over far over the background per column, applies the post filter when
 /// asked, and samples the columns into the output image.

@@ -20,8 +20,8 @@
 
 namespace fovea::common {
 
-/// Allocations of at least this many bytes are mmap'ed and populated.
-constexpr std::size_t large_buffer_threshold = std::size_t{4} << 20;
+/// Allocations of at least this many bytes (one huge page) are mmap'ed and populated.
+constexpr std::size_t large_buffer_threshold = std::size_t{2} << 20;
 
 /// `bytes` of zeroed memory; throws std::bad_alloc.
 void* allocate_large(std::size_t bytes);

@@ -149,7 +149,7 @@ TEST(ImageIo, AGrayFileIsReadWithTheChannelReplicated) {
     const Image image = read_image(path);
     ASSERT_EQ(image.width, 3);
     ASSERT_EQ(image.height, 1);
-    const std::vector<float> expected = {0, 0, 0, 0.2f, 0.2f, 0.2f, 1, 1, 1};
+    const common::LargeVector<float> expected = {0, 0, 0, 0.2f, 0.2f, 0.2f, 1, 1, 1};
     EXPECT_EQ(image.rgb, expected);
 }
 
