@@ -635,7 +635,7 @@ class TileRefiner {
 template <Coefficient C>
 Image render_adaptive(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
                       const RenderSettings& settings, const Camera& camera,
-                      const FoveaPoint<3>& fovea, RenderStats* stats) {
+                      const FoveaPoint<3>& fovea, RenderStats* stats, Image* reuse) {
     const auto t0 = std::chrono::steady_clock::now();
     const EmphasisField field = emphasis_field(settings, camera, fovea);
     const int W = camera.width(), H = camera.height();
@@ -650,7 +650,9 @@ Image render_adaptive(const SuperVoxelOctree<C>& octree, const BakedTransferFunc
     EdgeRays traced(tiles_x * w0 + 1, tiles_y * w0 + 1, w0);
     const Outline outline(camera, octree.header().layout.dims());
     const ShadedCells<C> shaded(octree, tf, settings.emphasis.any());
-    Image image(W, H);
+    Image image;
+    if (reuse != nullptr) image = std::move(*reuse);
+    image.reset(W, H);
     std::vector<std::int32_t> finest(settings.post_filter ? static_cast<std::size_t>(W) * H : 0);
     std::atomic<std::uint64_t> visits{0}, rays{0}, splits{0}, warp{0};
     // Tiles own disjoint pixels, so they run in parallel without sharing writes; the rays on
@@ -758,7 +760,7 @@ Image render_straightforward_world(const WaveletHeader& header, std::span<const 
                                 RenderStats*);                                                    \
     template Image render_adaptive(const SuperVoxelOctree<C>&, const BakedTransferFunction&,      \
                                    const RenderSettings&, const Camera&, const FoveaPoint<3>&,    \
-                                   RenderStats*);                                                 \
+                                   RenderStats*, Image*);                                         \
     template Image render_straightforward_world(                                                  \
         const WaveletHeader&, std::span<const C>, const NodeSet<C>&, const SuperVoxelOctree<C>&,  \
         const BakedTransferFunction&, const RenderSettings&, const Camera&, const FoveaPoint<3>&, \

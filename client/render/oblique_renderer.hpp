@@ -50,11 +50,13 @@ Image render_exact(const SuperVoxelOctree<C>& octree, const BakedTransferFunctio
                    const RenderSettings& settings, const Camera& camera,
                    const common::FoveaPoint<3>& fovea, RenderStats* stats = nullptr);
 
-/// The adaptive lattice of exact rays (see above), the default for oblique views.
+/// The adaptive lattice of exact rays (see above), the default for oblique views. `reuse`,
+/// when given, lends its buffer to the picture (a frame loop's spare picture).
 template <common::Coefficient C>
 Image render_adaptive(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
                       const RenderSettings& settings, const Camera& camera,
-                      const common::FoveaPoint<3>& fovea, RenderStats* stats = nullptr);
+                      const common::FoveaPoint<3>& fovea, RenderStats* stats = nullptr,
+                      Image* reuse = nullptr);
 
 /// The straightforward method for any world view: reconstruct the full grid from what was
 /// received, then one voxel-by-voxel DDA ray per pixel (emphasis weights per super-voxel,

@@ -119,7 +119,8 @@ Image render_view(const WaveletHeader& header, std::span<const C> approximation,
         image = render_straightforward_world<C>(header, approximation, nodes, octree, tf, settings,
                                                 camera, fovea, &local);
     } else if (kind == RendererKind::thick) {
-        image = render_adaptive(octree, tf, settings, camera, fovea, &local);
+        image = render_adaptive(octree, tf, settings, camera, fovea, &local,
+                                buffers != nullptr ? &buffers->spare : nullptr);
     } else {
         image = render_exact(octree, tf, settings, camera, fovea, &local);
     }

@@ -138,16 +138,19 @@ int main(int argc, char** argv) {
     client::RenderSettings settings;
     settings.size = size;
     if (tolerance >= 0) settings.oblique_tolerance = tolerance;
+    // What the client's frame loop keeps between frames (the Player's), so the warm loops
+    // below time what a client's frames cost.
+    client::FrameBuffers buffers;
     const auto render = [&](client::RendererKind kind, client::RenderStats* stats) {
         return client::render_view<C>(wv.header(), approximation, nodes, octree, tf, settings, kind,
-                                      gamma, stats);
+                                      gamma, stats, &buffers);
     };
     const auto time_frames = [&](client::RendererKind kind, int reps) {
-        render(kind, nullptr);  // warm
+        buffers.spare = render(kind, nullptr);  // warm
         std::vector<double> t;
         for (int i = 0; i < reps; ++i) {
             const auto t0 = Clock::now();
-            render(kind, nullptr);
+            buffers.spare = render(kind, nullptr);
             t.push_back(ms_since(t0));
         }
         return median(t);
