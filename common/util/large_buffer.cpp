@@ -1,5 +1,7 @@
 #include "common/util/large_buffer.hpp"
 
+#include "common/util/huge_pages.hpp"
+
 #include <sys/mman.h>
 
 #include <cerrno>
@@ -11,11 +13,25 @@ namespace fovea::common {
 
 namespace {
 
-constexpr std::size_t huge_page = std::size_t{2} << 20;
+constexpr std::size_t huge_page = huge_page_bytes;
 
 std::size_t mapped_bytes(std::size_t bytes) { return (bytes + huge_page - 1) / huge_page * huge_page; }
 
 }  // namespace
+
+std::byte* map_huge_aligned(std::size_t bytes, int prot) {
+    void* raw = mmap(nullptr, bytes + huge_page, prot, MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE,
+                     -1, 0);
+    if (raw == MAP_FAILED) throw std::bad_alloc();
+    auto* base = static_cast<std::byte*>(raw);
+    auto* aligned = reinterpret_cast<std::byte*>(
+        (reinterpret_cast<std::uintptr_t>(base) + huge_page - 1) & ~(huge_page - 1));
+    // Hand back the slack on both sides, so the mapping is exactly [aligned, aligned + bytes).
+    const auto head = static_cast<std::size_t>(aligned - base);
+    if (head > 0) munmap(base, head);
+    munmap(aligned + bytes, huge_page - head);
+    return aligned;
+}
 
 void* allocate_large(std::size_t bytes) {
     if (bytes < large_buffer_threshold) return std::memset(::operator new(bytes), 0, bytes);
@@ -24,16 +40,7 @@ void* allocate_large(std::size_t bytes) {
     // the hypervisor, and 17 MiB took 74 ms touched page by page, 40 ms with MAP_POPULATE and
     // 4 ms this way.
     const std::size_t length = mapped_bytes(bytes);
-    void* raw = mmap(nullptr, length + huge_page, PROT_READ | PROT_WRITE,
-                     MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
-    if (raw == MAP_FAILED) throw std::bad_alloc();
-    auto* base = static_cast<std::byte*>(raw);
-    auto* aligned = reinterpret_cast<std::byte*>(
-        (reinterpret_cast<std::uintptr_t>(base) + huge_page - 1) & ~(huge_page - 1));
-    // Hand back the slack on both sides, so the mapping is exactly [aligned, aligned + length).
-    const auto head = static_cast<std::size_t>(aligned - base);
-    if (head > 0) munmap(base, head);
-    munmap(aligned + length, huge_page - head);
+    std::byte* aligned = map_huge_aligned(length, PROT_READ | PROT_WRITE);
 #ifdef MADV_HUGEPAGE
     (void)madvise(aligned, length, MADV_HUGEPAGE);
 #endif

@@ -1,5 +1,7 @@
 #include "common/util/reserved_array.hpp"
 
+#include "common/util/huge_pages.hpp"
+
 #include <sys/mman.h>
 #include <unistd.h>
 
@@ -23,7 +25,7 @@ std::size_t round_up(std::size_t n, std::size_t unit) { return (n + unit - 1) / 
 // little beyond its size).
 constexpr std::size_t first_step = std::size_t{64} << 10;
 constexpr std::size_t largest_step = std::size_t{8} << 20;
-constexpr std::size_t huge_page = std::size_t{2} << 20;
+constexpr std::size_t huge_page = huge_page_bytes;
 
 }  // namespace
 
@@ -31,17 +33,8 @@ ReservedBytes::ReservedBytes(std::size_t max_bytes) {
     if (max_bytes == 0) return;
     if (max_bytes > static_cast<std::size_t>(-1) - page_bytes()) throw std::bad_alloc();
     const std::size_t bytes = round_up(max_bytes, page_bytes());
-    // One huge page more, so the start can be 2 MiB-aligned (see grow()).
-    const std::size_t length = bytes + huge_page;
-    void* p = mmap(nullptr, length, PROT_NONE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
-    if (p == MAP_FAILED) throw std::bad_alloc();
-    auto* base = static_cast<std::byte*>(p);
-    auto* aligned = reinterpret_cast<std::byte*>(
-        (reinterpret_cast<std::uintptr_t>(base) + huge_page - 1) & ~(huge_page - 1));
-    const auto head = static_cast<std::size_t>(aligned - base);
-    if (head > 0) munmap(base, head);
-    munmap(aligned + bytes, huge_page - head);
-    m_base = aligned;
+    // 2 MiB-aligned, so whole huge pages fit (see grow()).
+    m_base = map_huge_aligned(bytes, PROT_NONE);
     m_reserved = bytes;
 }
 
