@@ -2,6 +2,7 @@
 add_library(fovea_proto
   wire.cpp
   node_codec.cpp
+  node_stream_codec.cpp
   recording.cpp
   map_codec.cpp
 )

@@ -11,6 +11,7 @@
 
 #include "common/util/errors.hpp"
 #include "proto/byte_io.hpp"
+#include "proto/node_index.hpp"
 
 namespace fovea::proto {
 
@@ -48,22 +49,8 @@ constexpr std::int32_t unzigzag(std::uint32_t z) {
     return static_cast<std::int32_t>((z >> 1) ^ (0u - (z & 1u)));
 }
 
-/// round(x / step), halves away from zero, saturated to int32; NaN travels as 0.
-std::int32_t quantize(double x, double step) {
-    const double q = x / step;
-    if (std::isnan(q)) return 0;
-    if (q >= 2147483647.0) return std::numeric_limits<std::int32_t>::max();
-    if (q <= -2147483648.0) return std::numeric_limits<std::int32_t>::min();
-    return static_cast<std::int32_t>(std::llround(q));
-}
-
-/// q · step as an int32: rounded to nearest (halves away from zero), clamped to the int32 range.
-std::int32_t dequantize_int(std::int32_t q, double step) {
-    const double v = static_cast<double>(q) * step;
-    if (v >= 2147483647.0) return std::numeric_limits<std::int32_t>::max();
-    if (v <= -2147483648.0) return std::numeric_limits<std::int32_t>::min();
-    return static_cast<std::int32_t>(std::llround(v));
-}
+using detail::dequantize_int;
+using detail::quantize;
 
 /// One coefficient as the u32 word that is shuffled (PROTOCOL.md §4.1 and §4.3).
 template <common::Coefficient C, bool Quantized>
@@ -107,10 +94,10 @@ inline std::uint32_t unshuffled_word(const std::uint8_t* planes, std::size_t n, 
            std::uint32_t(planes[2 * n + j]) << 16 | std::uint32_t(planes[3 * n + j]) << 24;
 }
 
-DecodeStatus refuse(std::string* why, DecodeStatus status, std::string text) {
-    if (why) *why = std::move(text);
-    return status;
-}
+using detail::code_mask;
+using detail::coordinate_limit;
+using detail::level_shift;
+using detail::refuse;
 
 std::string position_text(const common::Position3& p) {
     // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "(" + std::string&&.
@@ -149,7 +136,7 @@ ZSTD_DCtx* thread_dctx() {
 /// Per-thread scratch of the node-block encoder and decoder: reused across calls, so a batch
 /// costs no allocation once a thread has seen its largest batch.
 struct Scratch {
-    std::vector<std::pair<std::uint64_t, std::uint32_t>> order;  // (level << 60 | code, index)
+    detail::NodeOrder order;  // (level << 60 | code, index)
     std::vector<std::uint64_t> packed, packed_spare;             // see radix_sort_order
     std::vector<std::uint32_t> words;
     std::vector<std::uint8_t> raw;
@@ -159,29 +146,27 @@ Scratch& scratch() {
     return s;
 }
 
-constexpr int level_shift = 60;
-constexpr std::uint64_t code_mask = (std::uint64_t{1} << level_shift) - 1;
-constexpr std::int64_t coordinate_limit = std::int64_t{1} << 20;
 
 /// Coordinates of at most this many bits (every grid the volume limits allow: 16384 voxels a
 /// side leave 8192 nodes a side) let level, code and index share one u64.
 constexpr int packed_coordinate_bits = 14;
 
-/// Sorts s.order by its first member, for coordinates of at most `bits` <= 14 bits, with an LSD
+/// Sorts `order` by its first member, for coordinates of at most `bits` <= 14 bits, with an LSD
 /// radix sort of 11-bit digits over u64 words (level << 3·bits | code) << 16 | index. Keys are
 /// distinct, so the result is the order std::sort gives (the fallback in encode_node_block).
 /// Why not std::sort: on a 65536-node batch it took 70 % of the encoder's time (about 290 MB/s
 /// of coefficients in all); two to four O(n) passes make the encoder run at zstd's pace.
-void radix_sort_order(Scratch& s, int bits) {
+void radix_sort_order(detail::NodeOrder& order, int bits) {
     static_assert(max_batch_nodes <= (1u << 16));
-    const std::size_t n = s.order.size();
+    Scratch& s = scratch();
+    const std::size_t n = order.size();
     const int code_bits = 3 * bits;
     s.packed.resize(n);
     s.packed_spare.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
-        const std::uint64_t level = s.order[i].first >> level_shift;
-        const std::uint64_t code = s.order[i].first & code_mask;
-        s.packed[i] = (level << code_bits | code) << 16 | s.order[i].second;
+        const std::uint64_t level = order[i].first >> level_shift;
+        const std::uint64_t code = order[i].first & code_mask;
+        s.packed[i] = (level << code_bits | code) << 16 | order[i].second;
     }
     constexpr int digit_bits = 11;
     constexpr std::size_t buckets = std::size_t{1} << digit_bits;
@@ -204,7 +189,7 @@ void radix_sort_order(Scratch& s, int bits) {
     const std::uint64_t low_code = (std::uint64_t{1} << code_bits) - 1;
     for (std::size_t i = 0; i < n; ++i) {
         const std::uint64_t k = from[i];
-        s.order[i] = {(k >> (code_bits + 16)) << level_shift | ((k >> 16) & low_code),
+        order[i] = {(k >> (code_bits + 16)) << level_shift | ((k >> 16) & low_code),
                       static_cast<std::uint32_t>(k & 0xffff)};
     }
 }
@@ -297,6 +282,129 @@ DecodeStatus zstd_decompress(std::span<const std::uint8_t> data, std::size_t max
     return DecodeStatus::ok;
 }
 
+namespace detail {
+
+DecodeStatus refuse(std::string* why, DecodeStatus status, std::string text) {
+    if (why) *why = std::move(text);
+    return status;
+}
+
+void sort_nodes(std::span<const common::NodeKey> keys, NodeOrder& order) {
+    FOVEA_CHECK(keys.size() <= max_batch_nodes);
+    const std::size_t n = keys.size();
+    order.resize(n);
+    std::int64_t widest = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        const common::NodeKey& k = keys[i];
+        FOVEA_CHECK(k.level >= 0 && k.level < 16);
+        for (std::int64_t c : k.position) FOVEA_CHECK(c >= 0 && c < coordinate_limit);
+        widest |= k.position[0] | k.position[1] | k.position[2];
+        order[i] = {std::uint64_t(k.level) << level_shift | morton_code(k.position),
+                    static_cast<std::uint32_t>(i)};
+    }
+    // A batch that is sorted already (the scheduler's order often is) skips the sort.
+    if (std::is_sorted(order.begin(), order.end())) return;
+    const int bits = static_cast<int>(std::bit_width(static_cast<std::uint64_t>(widest)));
+    if (bits <= packed_coordinate_bits) {
+        radix_sort_order(order, bits);
+    } else {
+        std::sort(order.begin(), order.end());
+    }
+}
+
+std::size_t group_end(const NodeOrder& order, std::size_t g) {
+    const std::uint64_t level = order[g].first >> level_shift;
+    std::size_t e = g + 1;
+    while (e < order.size() && (order[e].first >> level_shift) == level) ++e;
+    return e;
+}
+
+std::uint8_t* write_group_index(std::uint8_t* p, const NodeOrder& order, std::size_t g,
+                                std::size_t e) {
+    *p++ = static_cast<std::uint8_t>(order[g].first >> level_shift);
+    p += write_varint(p, e - g);
+    std::uint64_t previous = 0;
+    for (std::size_t i = g; i < e; ++i) {
+        const std::uint64_t code = order[i].first & code_mask;
+        FOVEA_CHECK(i == g || code != previous);  // no node twice in one block
+        p += write_varint(p, code - previous);
+        previous = code;
+    }
+    return p;
+}
+
+DecodeStatus read_group_index(ByteReader& r, const common::WaveletLayout& layout,
+                              std::uint32_t expected_count, int& previous_level,
+                              std::vector<common::NodeKey>& keys, std::size_t& count,
+                              std::string* why) {
+    const std::size_t total = keys.size();
+    std::uint8_t level = 0;
+    r.u8(level);
+    const std::string where = "node block: level " + std::to_string(level);
+    if (level >= layout.levels()) {
+        return refuse(
+            why, DecodeStatus::malformed,
+            where + " is not below the grid's " + std::to_string(layout.levels()) + " levels");
+    }
+    if (level <= previous_level) {
+        return refuse(why, DecodeStatus::malformed,
+                      where + " follows level " + std::to_string(previous_level) +
+                          " (levels must ascend)");
+    }
+    previous_level = level;
+    std::uint64_t claimed = 0;
+    if (!r.varint(claimed)) {
+        return refuse(why, DecodeStatus::malformed, where + ": the node count is cut off");
+    }
+    if (claimed == 0) {
+        return refuse(why, DecodeStatus::malformed, where + ": a group of 0 nodes");
+    }
+    if (claimed > expected_count - total) {
+        return refuse(why, DecodeStatus::malformed,
+                      where + ": the block holds more than the expected " +
+                          std::to_string(expected_count) + " nodes");
+    }
+    // Every node takes at least one byte of delta: a count sizes nothing the bytes do not back.
+    if (claimed > r.remaining()) {
+        return refuse(why, DecodeStatus::malformed,
+                      where + ": " + std::to_string(claimed) + " nodes claimed, " +
+                          std::to_string(r.remaining()) + " bytes left");
+    }
+    count = static_cast<std::size_t>(claimed);
+    keys.resize(total + count);
+    const common::Dims3 grid = layout.nodes(level);
+    std::uint64_t code = 0;
+    for (std::size_t i = 0; i < count; ++i) {
+        std::uint64_t delta = 0;
+        if (!r.varint(delta)) {
+            return refuse(why, DecodeStatus::malformed,
+                          where + ": the position of node " + std::to_string(i) + " is cut off");
+        }
+        if (i > 0 && delta == 0) {
+            return refuse(
+                why, DecodeStatus::malformed,
+                where + ": node " + position_text(morton_position(code)) + " appears twice");
+        }
+        constexpr std::uint64_t code_limit = std::uint64_t{1} << 63;
+        if (delta >= code_limit - code) {
+            return refuse(why, DecodeStatus::malformed,
+                          where + ": node " + std::to_string(i) + " lies outside the grid");
+        }
+        code += delta;
+        const common::Position3 p = morton_position(code);
+        if (p[0] >= grid[0] || p[1] >= grid[1] || p[2] >= grid[2]) {
+            return refuse(why, DecodeStatus::malformed,
+                          where + ": node " + position_text(p) + " is outside the " +
+                              std::to_string(grid[0]) + "x" + std::to_string(grid[1]) + "x" +
+                              std::to_string(grid[2]) + " node grid");
+        }
+        keys[total + i] = common::NodeKey{level, p};
+    }
+    return DecodeStatus::ok;
+}
+
+}  // namespace detail
+
 template <common::Coefficient C>
 std::vector<std::uint8_t> encode_node_block(std::span<const common::NodeKey> keys,
                                             std::span<const C> coefficients,
@@ -308,44 +416,17 @@ std::vector<std::uint8_t> encode_node_block(std::span<const common::NodeKey> key
     Scratch& s = scratch();
 
     // 1. Sort key: level in the top bits, the Morton code below, so one sort groups the levels
-    // and orders each. A batch that is sorted already skips the sort.
-    s.order.resize(n);
-    std::int64_t widest = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-        const common::NodeKey& k = keys[i];
-        FOVEA_CHECK(k.level >= 0 && k.level < 16);
-        for (std::int64_t c : k.position) FOVEA_CHECK(c >= 0 && c < coordinate_limit);
-        widest |= k.position[0] | k.position[1] | k.position[2];
-        s.order[i] = {std::uint64_t(k.level) << level_shift | morton_code(k.position),
-                      static_cast<std::uint32_t>(i)};
-    }
-    if (!std::is_sorted(s.order.begin(), s.order.end())) {
-        const int bits = static_cast<int>(std::bit_width(static_cast<std::uint64_t>(widest)));
-        if (bits <= packed_coordinate_bits) {
-            radix_sort_order(s, bits);
-        } else {
-            std::sort(s.order.begin(), s.order.end());
-        }
-    }
+    // and orders each.
+    detail::sort_nodes(keys, s.order);
 
     // 2. Level groups: header, position deltas, shuffled coefficient words.
     s.raw.resize(max_node_block_bytes(static_cast<std::uint32_t>(n)));
     s.words.resize(7 * n);
     std::uint8_t* p = s.raw.data();
     for (std::size_t g = 0; g < n;) {
-        const std::uint64_t level = s.order[g].first >> level_shift;
-        std::size_t e = g + 1;
-        while (e < n && (s.order[e].first >> level_shift) == level) ++e;
+        const std::size_t e = detail::group_end(s.order, g);
         const std::size_t count = e - g;
-        *p++ = static_cast<std::uint8_t>(level);
-        p += write_varint(p, count);
-        std::uint64_t previous = 0;
-        for (std::size_t i = g; i < e; ++i) {
-            const std::uint64_t code = s.order[i].first & code_mask;
-            FOVEA_CHECK(i == g || code != previous);  // no node twice in one block
-            p += write_varint(p, code - previous);
-            previous = code;
-        }
+        p = detail::write_group_index(p, s.order, g, e);
         if (quantization_step > 0) {
             write_group_coefficients<C, true>(coefficients, &s.order[g], count, quantization_step,
                                               s.words.data(), p);
@@ -387,67 +468,11 @@ DecodeStatus decode_node_block(std::span<const std::uint8_t> payload, std::uint3
     int previous_level = -1;
     std::size_t total = 0;
     while (r.remaining() > 0) {
-        std::uint8_t level = 0;
-        r.u8(level);
-        const std::string where = "node block: level " + std::to_string(level);
-        if (level >= layout.levels()) {
-            return refuse(
-                why, DecodeStatus::malformed,
-                where + " is not below the grid's " + std::to_string(layout.levels()) + " levels");
-        }
-        if (level <= previous_level) {
-            return refuse(why, DecodeStatus::malformed,
-                          where + " follows level " + std::to_string(previous_level) +
-                              " (levels must ascend)");
-        }
-        previous_level = level;
-        std::uint64_t count = 0;
-        if (!r.varint(count)) {
-            return refuse(why, DecodeStatus::malformed, where + ": the node count is cut off");
-        }
-        if (count == 0) {
-            return refuse(why, DecodeStatus::malformed, where + ": a group of 0 nodes");
-        }
-        if (count > expected_count - total) {
-            return refuse(why, DecodeStatus::malformed,
-                          where + ": the block holds more than the expected " +
-                              std::to_string(expected_count) + " nodes");
-        }
-        if (count > r.remaining()) {
-            return refuse(why, DecodeStatus::malformed,
-                          where + ": " + std::to_string(count) + " nodes claimed, " +
-                              std::to_string(r.remaining()) + " bytes left");
-        }
-        out.keys.resize(total + count);
-        const common::Dims3 grid = layout.nodes(level);
-        std::uint64_t code = 0;
-        for (std::size_t i = 0; i < count; ++i) {
-            std::uint64_t delta = 0;
-            if (!r.varint(delta)) {
-                return refuse(
-                    why, DecodeStatus::malformed,
-                    where + ": the position of node " + std::to_string(i) + " is cut off");
-            }
-            if (i > 0 && delta == 0) {
-                return refuse(
-                    why, DecodeStatus::malformed,
-                    where + ": node " + position_text(morton_position(code)) + " appears twice");
-            }
-            constexpr std::uint64_t code_limit = std::uint64_t{1} << 63;
-            if (delta >= code_limit - code) {
-                return refuse(why, DecodeStatus::malformed,
-                              where + ": node " + std::to_string(i) + " lies outside the grid");
-            }
-            code += delta;
-            const common::Position3 p = morton_position(code);
-            if (p[0] >= grid[0] || p[1] >= grid[1] || p[2] >= grid[2]) {
-                return refuse(why, DecodeStatus::malformed,
-                              where + ": node " + position_text(p) + " is outside the " +
-                                  std::to_string(grid[0]) + "x" + std::to_string(grid[1]) + "x" +
-                                  std::to_string(grid[2]) + " node grid");
-            }
-            out.keys[total + i] = common::NodeKey{level, p};
-        }
+        std::size_t count = 0;
+        const DecodeStatus indexed = detail::read_group_index(r, layout, expected_count,
+                                                              previous_level, out.keys, count, why);
+        if (indexed != DecodeStatus::ok) return indexed;
+        const std::string where = "node block: level " + std::to_string(previous_level);
         std::span<const std::uint8_t> planes;
         if (!r.bytes(28 * count, planes)) {
             return refuse(why, DecodeStatus::malformed,

@@ -46,6 +46,7 @@ add_dependencies(test_fovea_tool fovea-tool)
 
 fovea_add_test(test_wire          proto/test_wire.cpp           LABELS unit LIBS fovea::proto)
 fovea_add_test(test_node_codec    proto/test_node_codec.cpp     LABELS unit LIBS fovea::proto)
+fovea_add_test(test_node_stream_codec proto/test_node_stream_codec.cpp LABELS unit LIBS fovea::proto)
 fovea_add_test(test_recording     proto/test_recording.cpp      LABELS unit LIBS fovea::proto)
 
 fovea_add_test(test_catalog       server/test_catalog.cpp       LABELS integration LIBS fovea::server)
