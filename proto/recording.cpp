@@ -112,8 +112,8 @@ std::string RecordingReader::stop_reason() const {
                        " is not supported (this reader knows " + std::to_string(recording_version) +
                        ")";
             }
-            return record + ": the frame's protocol version is not " +
-                   std::to_string(protocol_version) + " (bad_version)";
+            return record + ": the frame's version is not " + std::to_string(frame_version) +
+                   " (bad_version)";
         case DecodeStatus::malformed:
             if (m_offset == 0) return "recording header: the reserved field is not 0 (malformed)";
             break;

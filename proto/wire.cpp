@@ -555,16 +555,16 @@ bool decode_payload(PayloadReader& r, NodeBatch& m) {
     }
     std::uint8_t encoding = 0;
     if (!r.read("encoding", encoding)) return false;
-    if (encoding > static_cast<std::uint8_t>(BatchEncoding::quantized)) {
+    if (encoding > static_cast<std::uint8_t>(BatchEncoding::modelled_quantized)) {
         return r.fail("encoding", std::to_string(encoding) + " is not a known batch encoding");
     }
     m.encoding = static_cast<BatchEncoding>(encoding);
     if (!r.finite("quantization_step", m.quantization_step)) return false;
-    if (m.encoding == BatchEncoding::lossless && m.quantization_step != 0) {
+    if (!is_quantized(m.encoding) && m.quantization_step != 0) {
         return r.fail("quantization_step",
                       number_text(m.quantization_step) + " is not 0 in a lossless batch");
     }
-    if (m.encoding == BatchEncoding::quantized && !(m.quantization_step > 0)) {
+    if (is_quantized(m.encoding) && !(m.quantization_step > 0)) {
         return r.fail("quantization_step",
                       number_text(m.quantization_step) + " is not positive in a quantized batch");
     }
@@ -741,7 +741,7 @@ void append_frame(std::vector<std::uint8_t>& out, MessageType type,
     FOVEA_CHECK(payload.size() <= max_payload_bytes);
     ByteWriter w(out);
     w.bytes(frame_magic);
-    w.u16(protocol_version);
+    w.u16(frame_version);
     w.u16(static_cast<std::uint16_t>(type));
     w.u32(static_cast<std::uint32_t>(payload.size()));
     w.u32(crc32_of(payload));
@@ -757,7 +757,7 @@ DecodeStatus decode_frame(std::span<const std::uint8_t> bytes, std::uint32_t max
         if (bytes[i] != frame_magic[i]) return DecodeStatus::bad_magic;
     }
     if (have < 6) return DecodeStatus::need_more;
-    if (load_u16(&bytes[4]) != protocol_version) return DecodeStatus::bad_version;
+    if (load_u16(&bytes[4]) != frame_version) return DecodeStatus::bad_version;
     if (have < 8) return DecodeStatus::need_more;
     const std::uint16_t type = load_u16(&bytes[6]);
     if (have < 12) return DecodeStatus::need_more;
@@ -806,11 +806,9 @@ DecodeStatus FrameDecoder::next(Frame& frame) {
 }
 
 std::optional<std::uint16_t> negotiate_version(const Hello& hello) {
-    // This build speaks exactly protocol_version; the highest common one is it or none.
-    if (hello.min_version <= protocol_version && protocol_version <= hello.max_version) {
-        return protocol_version;
-    }
-    return std::nullopt;
+    const std::uint16_t highest = std::min(hello.max_version, protocol_version);
+    if (highest < std::max(hello.min_version, min_protocol_version)) return std::nullopt;
+    return highest;
 }
 
 MessageType message_type(const Message& message) {
@@ -831,8 +829,8 @@ void append_message(std::vector<std::uint8_t>& out, const Message& message) {
     FOVEA_CHECK(length <= max_payload_bytes);
     std::uint8_t* h = out.data() + header_at;
     std::copy(frame_magic.begin(), frame_magic.end(), h);
-    h[4] = static_cast<std::uint8_t>(protocol_version);
-    h[5] = static_cast<std::uint8_t>(protocol_version >> 8);
+    h[4] = static_cast<std::uint8_t>(frame_version);
+    h[5] = static_cast<std::uint8_t>(frame_version >> 8);
     const auto type = static_cast<std::uint16_t>(message_type(message));
     h[6] = static_cast<std::uint8_t>(type);
     h[7] = static_cast<std::uint8_t>(type >> 8);

@@ -29,8 +29,13 @@ namespace fovea::proto {
 
 /// The first four bytes of every frame, "FVEA".
 constexpr std::array<std::uint8_t, 4> frame_magic{'F', 'V', 'E', 'A'};
-/// The frame version and the protocol version this build speaks (PROTOCOL.md §7.2).
-constexpr std::uint16_t protocol_version = 1;
+/// The highest protocol version this build speaks (PROTOCOL.md §7.2): 2 adds the modelled
+/// NodeBatch encodings. The frame format's version stays 1 (frame_version).
+constexpr std::uint16_t protocol_version = 2;
+/// The lowest protocol version this build speaks.
+constexpr std::uint16_t min_protocol_version = 1;
+/// The version of the frame header's layout (PROTOCOL.md §2).
+constexpr std::uint16_t frame_version = 1;
 /// Bytes of a frame header (PROTOCOL.md §2).
 constexpr std::size_t frame_header_bytes = 16;
 /// Default and hard upper bound of a frame's payload: 16 MiB.
@@ -151,7 +156,7 @@ class FrameDecoder {
 
 /// Hello: the client's first message (PROTOCOL.md §3.1).
 struct Hello {
-    std::uint16_t min_version = protocol_version;
+    std::uint16_t min_version = min_protocol_version;
     std::uint16_t max_version = protocol_version;
     std::string client_name;
     std::string token;  ///< empty when the server needs none
@@ -237,8 +242,22 @@ struct Opened {
     bool operator==(const Opened&) const = default;
 };
 
-/// How a NodeBatch's coefficients travel: exactly, or quantized with a step (PROTOCOL.md §4.3).
-enum class BatchEncoding : std::uint8_t { lossless = 0, quantized = 1 };
+/// How a NodeBatch's coefficients travel: exactly or quantized with a step (PROTOCOL.md §4.3),
+/// in a zstd block of their own (§4.1) or through the stream's models (§4.5, version 2).
+enum class BatchEncoding : std::uint8_t {
+    lossless = 0,
+    quantized = 1,
+    modelled = 2,
+    modelled_quantized = 3,
+};
+/// True for the encodings whose words are quantized (a step > 0 comes with them).
+constexpr bool is_quantized(BatchEncoding e) {
+    return e == BatchEncoding::quantized || e == BatchEncoding::modelled_quantized;
+}
+/// True for the encodings that need the stream's earlier batches (PROTOCOL.md §4.5).
+constexpr bool is_modelled(BatchEncoding e) {
+    return e == BatchEncoding::modelled || e == BatchEncoding::modelled_quantized;
+}
 
 /// NodeBatch: a block of nodes of one shell (PROTOCOL.md §3.7).
 struct NodeBatch {
@@ -247,7 +266,7 @@ struct NodeBatch {
     std::uint32_t node_count = 0;
     BatchEncoding encoding = BatchEncoding::lossless;
     double quantization_step = 0;
-    std::vector<std::uint8_t> payload;  ///< zstd frame, PROTOCOL.md §4.1
+    std::vector<std::uint8_t> payload;  ///< PROTOCOL.md §4.1 or §4.5
     bool operator==(const NodeBatch&) const = default;
 };
 

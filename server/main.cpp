@@ -39,6 +39,11 @@ int main(int argc, char** argv) {
     app.add_flag("--allow-plaintext-token", allow_plaintext_token,
                  "accept --token-file without TLS, the token travelling in plain text");
     app.add_option("--name", config.name, "server name sent in Welcome");
+    std::string encoding = "modelled";
+    app.add_option("--encoding", encoding,
+                   "NodeBatch encoding for version-2 clients: modelled (fewer bytes, default) or "
+                   "zstd (less server CPU a node)")
+        ->check(CLI::IsMember({"modelled", "zstd"}));
     app.add_option("--max-per-address", config.max_per_address,
                    "most concurrent sessions from one client address (default 16; 0 = no cap)")
         ->check(CLI::Range(0, 100000));
@@ -78,6 +83,7 @@ int main(int argc, char** argv) {
     };
     try {
         auto ms = [](double s) { return std::chrono::milliseconds(std::llround(s * 1000)); };
+        config.modelled = encoding == "modelled";
         config.limits.idle_timeout = ms(idle_s);
         config.limits.stall_timeout = ms(stall_s);
         config.limits.hello_timeout = ms(hello_s);

@@ -292,11 +292,12 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
 
     void on(const proto::Hello& hello) {
         if (m_hello) return fail(proto::ErrorCode::unexpected_message, "Hello sent twice");
-        if (hello.min_version > proto::protocol_version ||
-            hello.max_version < proto::protocol_version) {
+        const std::optional<std::uint16_t> version = proto::negotiate_version(hello);
+        if (!version) {
             return fail(proto::ErrorCode::unsupported_version,
                         "the client speaks versions " + std::to_string(hello.min_version) + "–" +
                             std::to_string(hello.max_version) + ", this server speaks " +
+                            std::to_string(proto::min_protocol_version) + "–" +
                             std::to_string(proto::protocol_version));
         }
         if (!token_matches(hello.token)) {
@@ -304,11 +305,12 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
                         hello.token.empty() ? "this server needs a token" : "wrong token");
         }
         m_hello = true;
+        m_version = *version;
         m_clock.on_hello();
         // The name is the client's to choose: escaped, so it cannot forge or colour log lines.
         m_client = printable_for_log(hello.client_name);
         log("session " + std::to_string(m_id) + ": hello from " + m_client);
-        send(proto::Welcome{proto::protocol_version, m_context->config.name, max_client_payload,
+        send(proto::Welcome{m_version, m_context->config.name, max_client_payload,
                             m_context->config.batch_nodes});
     }
 
@@ -354,8 +356,9 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
     }
 
     BuildOptions build_options() const {
+        // Version 2 sessions get the modelled encoding (PROTOCOL.md §4.5) where it applies.
         return {m_context->config.batch_nodes, m_context->config.batch_tiles,
-                m_context->config.zstd_level};
+                m_context->config.zstd_level, m_version >= 2 && m_context->config.modelled};
     }
 
     void on(const proto::ListDatasets&) {
@@ -657,6 +660,7 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
     std::optional<StreamBuilder> m_stream;
     bool m_ready = false;  // the TLS handshake is done (at once over plain TCP)
     bool m_hello = false;
+    std::uint16_t m_version = proto::min_protocol_version;
     bool m_paused = false;
     bool m_pacing = false;
     bool m_closing = false;

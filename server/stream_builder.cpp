@@ -29,6 +29,13 @@ StreamBuilder::StreamBuilder(std::string dataset, std::shared_ptr<const ServedVo
     set_pace(limits.bandwidth_bps, now);
     m_scheduler.emplace(volume_level_grid(m_volume->header().layout), fovea,
                         stop_rate_of(limits.stop_rate));
+    // An f32 stream's lossless words are IEEE bits, which the models do not take (§4.5).
+    const bool integer_words =
+        m_volume->coefficient_type() == proto::CoefficientType::i32 || quantization_step > 0;
+    const int levels = m_volume->header().layout.levels();
+    if (options.modelled && integer_words && levels > 0) {
+        m_encoder.emplace(levels, options.zstd_level);
+    }
 }
 
 StreamBuilder::StreamBuilder(std::string dataset, std::shared_ptr<const ServedMap> map,
@@ -108,8 +115,13 @@ std::vector<std::uint8_t> StreamBuilder::next_node_frame() {
     proto::NodeBatch batch;
     batch.shell = shell;
     batch.node_count = static_cast<std::uint32_t>(m_batch.size());
-    batch.encoding =
-        m_quantization_step > 0 ? proto::BatchEncoding::quantized : proto::BatchEncoding::lossless;
+    const bool quantized = m_quantization_step > 0;
+    if (m_encoder) {
+        batch.encoding = quantized ? proto::BatchEncoding::modelled_quantized
+                                   : proto::BatchEncoding::modelled;
+    } else {
+        batch.encoding = quantized ? proto::BatchEncoding::quantized : proto::BatchEncoding::lossless;
+    }
     batch.quantization_step = m_quantization_step;
     auto gather = [&]<class C>(std::vector<C>& coefficients) {
         coefficients.resize(7 * m_batch.size());
@@ -121,8 +133,12 @@ std::vector<std::uint8_t> StreamBuilder::next_node_frame() {
                 m_volume->details<C>(n.level).data() + 7 * layout.node_index(n.level, n.position);
             std::copy(src, src + 7, coefficients.begin() + 7 * i);
         }
-        batch.payload = proto::encode_node_block<C>(m_keys, coefficients, m_quantization_step,
-                                                    m_options.zstd_level);
+        if (m_encoder) {
+            batch.payload = m_encoder->encode<C>(m_keys, coefficients, m_quantization_step);
+        } else {
+            batch.payload = proto::encode_node_block<C>(m_keys, coefficients, m_quantization_step,
+                                                        m_options.zstd_level);
+        }
     };
     if (m_volume->coefficient_type() == proto::CoefficientType::f32) {
         gather(m_float_coefficients);

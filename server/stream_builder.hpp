@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "common/foveal/foveal_scheduler.hpp"
+#include "proto/node_stream_codec.hpp"
 #include "server/served_map.hpp"
 #include "server/served_volume.hpp"
 #include "server/server.hpp"
@@ -29,6 +30,9 @@ struct BuildOptions {
     std::uint32_t batch_nodes = 4096;  ///< largest NodeBatch, nodes
     std::uint32_t batch_tiles = 32;    ///< largest TileBatch, tiles
     int zstd_level = 1;
+    /// NodeBatches in the modelled encoding (PROTOCOL.md §4.5) where the words are integers
+    /// (i32 streams, and quantized f32 ones); else per-batch zstd blocks (§4.1).
+    bool modelled = false;
 };
 
 class StreamBuilder {
@@ -80,6 +84,7 @@ class StreamBuilder {
     std::optional<common::FovealScheduler<2>> m_tiles;
     BuildOptions m_options;
     double m_quantization_step = 0;
+    std::optional<proto::NodeStreamEncoder> m_encoder;  // the modelled encoding's stream state
     std::uint32_t m_batch_nodes = 0;
     Pacer m_pacer;
     Coalesced<common::FoveaPoint<3>> m_fovea;

@@ -298,7 +298,7 @@ int stream(const std::string& server, const Access& access, const std::string& d
         return m;
     };
 
-    send(proto::Hello{proto::protocol_version, proto::protocol_version, "fovea-client",
+    send(proto::Hello{proto::min_protocol_version, proto::protocol_version, "fovea-client",
                       access.token});
     receive();
     proto::Open open;

@@ -96,6 +96,7 @@ void CoefficientStore::open(const proto::Opened& opened) {
     m_opened = opened;
     m_opened.approximation.clear();
     m_complete_rate = 0;
+    m_stream.reset();
     m_open = true;
 }
 
@@ -106,9 +107,14 @@ std::size_t CoefficientStore::apply(const proto::NodeBatch& batch) {
             using C = typename std::decay_t<decltype(held.approximation)>::value_type;
             proto::NodeBlock<C> block;
             std::string why;
-            if (proto::decode_node_block<C>(batch.payload, batch.node_count, m_header.layout,
-                                            batch.quantization_step, block,
-                                            &why) != proto::DecodeStatus::ok) {
+            const proto::DecodeStatus status =
+                proto::is_modelled(batch.encoding)
+                    ? m_stream.decode<C>(batch.payload, batch.node_count, m_header.layout,
+                                         batch.quantization_step, block, &why)
+                    : proto::decode_node_block<C>(batch.payload, batch.node_count,
+                                                  m_header.layout, batch.quantization_step,
+                                                  block, &why);
+            if (status != proto::DecodeStatus::ok) {
                 throw FormatError("NodeBatch (shell " + std::to_string(batch.shell) + "): " + why);
             }
             if constexpr (std::is_same_v<C, std::int32_t>) {

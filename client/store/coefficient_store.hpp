@@ -14,6 +14,7 @@
 #include "client/store/super_voxel_octree.hpp"
 #include "common/wavelet/node_set.hpp"
 #include "common/wavelet/wavelet_volume.hpp"
+#include "proto/node_stream_codec.hpp"
 #include "proto/wire.hpp"
 
 namespace fovea::client {
@@ -72,6 +73,7 @@ class CoefficientStore {
     proto::CoefficientType m_coefficients = proto::CoefficientType::i32;
     std::variant<Held<std::int32_t>, Held<float>> m_held;
     std::uint32_t m_complete_rate = 0;
+    proto::NodeStreamDecoder m_stream;  // the modelled encoding's state, one stream per Opened
 };
 
 }  // namespace fovea::client

@@ -8,6 +8,7 @@
 #include "client/net/connection.hpp"
 #include "client/store/coefficient_store.hpp"
 #include "proto/node_codec.hpp"
+#include "proto/node_stream_codec.hpp"
 
 namespace fovea::test {
 
@@ -16,7 +17,7 @@ using namespace std::chrono_literals;
 inline std::unique_ptr<client::Connection> connect_and_hello(std::uint16_t port,
                                                              const std::string& token = "") {
     auto c = client::Connection::connect("127.0.0.1", port, 5s);
-    c->send(proto::Hello{proto::protocol_version, proto::protocol_version, "test", token});
+    c->send(proto::Hello{proto::min_protocol_version, proto::protocol_version, "test", token});
     return c;
 }
 
@@ -27,6 +28,7 @@ struct StreamResult {
     std::vector<common::NodeKey> order;  // arrival order
     proto::Done done;
     std::size_t batches = 0;
+    std::size_t modelled_batches = 0;  // batches in the modelled encoding (PROTOCOL.md §4.5)
 };
 
 /// Opens `dataset` and receives until Done. `on_batch(i, connection)` runs after each batch.
@@ -34,6 +36,7 @@ inline StreamResult stream_dataset(
     client::Connection& c, const proto::Open& open,
     const std::function<void(std::size_t, client::Connection&)>& on_batch = {}) {
     StreamResult r;
+    proto::NodeStreamDecoder stream;  // the second, independent decoding's stream state
     expect_message<proto::Welcome>(c);
     c.send(open);
     r.store.open(expect_message<proto::Opened>(c));
@@ -52,10 +55,17 @@ inline StreamResult stream_dataset(
         r.store.visit([&](auto approximation, const auto&, const auto&) {
             using C = std::decay_t<decltype(approximation[0])>;
             proto::NodeBlock<C> block;
-            EXPECT_EQ(proto::decode_node_block<C>(batch.payload, batch.node_count,
-                                                  r.store.header().layout, batch.quantization_step,
-                                                  block),
-                      proto::DecodeStatus::ok);
+            const auto& layout = r.store.header().layout;
+            if (proto::is_modelled(batch.encoding)) {
+                ++r.modelled_batches;
+                EXPECT_EQ(stream.decode<C>(batch.payload, batch.node_count, layout,
+                                           batch.quantization_step, block),
+                          proto::DecodeStatus::ok);
+            } else {
+                EXPECT_EQ(proto::decode_node_block<C>(batch.payload, batch.node_count, layout,
+                                                      batch.quantization_step, block),
+                          proto::DecodeStatus::ok);
+            }
             r.order.insert(r.order.end(), block.keys.begin(), block.keys.end());
         });
         if (on_batch) on_batch(r.batches, c);

@@ -116,6 +116,22 @@ TEST_F(Streaming, StreamsCh2ToCompletionAndReconstructsItExactly) {
     EXPECT_EQ(r.done.nodes_sent, r.store.opened().total_nodes);
     expect_parents_first(r.order);
     EXPECT_EQ(r.store.foveated_volume(), s_data->load("ch2.nii.gz"));
+    // A version-2 client gets every batch in the modelled encoding (PROTOCOL.md §4.5).
+    EXPECT_EQ(r.modelled_batches, r.batches);
+}
+
+TEST_F(Streaming, AVersionOneClientGetsZstdBlocksAndTheSameVolumeInMoreBytes) {
+    auto v2 = connect_and_hello(s_server->port());
+    auto modelled = stream_dataset(*v2, open_request("ch2", {90, 108, 90}));
+    auto v1 = client::Connection::connect("127.0.0.1", s_server->port(), 5s);
+    v1->send(proto::Hello{1, 1, "version-1 client", ""});
+    auto zstd_blocks = stream_dataset(*v1, open_request("ch2", {90, 108, 90}));
+    EXPECT_EQ(zstd_blocks.modelled_batches, 0u);
+    EXPECT_EQ(zstd_blocks.order, modelled.order);
+    EXPECT_EQ(zstd_blocks.store.foveated_volume(), s_data->load("ch2.nii.gz"));
+    // The whole of ch2: the modelled stream is at least 10 % smaller (bench_bytes has the
+    // figures).
+    EXPECT_LT(double(v2->bytes_received()), 0.9 * double(v1->bytes_received()));
 }
 
 TEST_F(Streaming, EveryScalarTypeStreamsExactly) {
@@ -395,6 +411,7 @@ TEST_F(Streaming, QuantizedModeIsLossyButCloseAndSmaller) {
     auto open = open_request("brainsmall", {64, 64, 40});
     open.quantization_step = 8;
     auto r = stream_dataset(*c, open);
+    EXPECT_EQ(r.modelled_batches, r.batches);  // quantized, through the models
     const Volume original = s_data->load("brainsmall.den");
     const Volume lossy = r.store.foveated_volume();
     double total = 0;

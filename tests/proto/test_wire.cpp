@@ -205,9 +205,13 @@ TEST(Messages, ErrorSentenceIsCutToTheLimitAndMadeValidUtf8) {
 }
 
 TEST(Messages, VersionNegotiationPicksTheCommonVersion) {
+    // This build speaks 1 and 2 (PROTOCOL.md §7.2): the highest version both speak, or none.
     EXPECT_EQ(negotiate_version(Hello{1, 1, "c", ""}), std::optional<std::uint16_t>(1));
-    EXPECT_EQ(negotiate_version(Hello{1, 5, "c", ""}), std::optional<std::uint16_t>(1));
-    EXPECT_EQ(negotiate_version(Hello{2, 5, "c", ""}), std::nullopt);
+    EXPECT_EQ(negotiate_version(Hello{1, 2, "c", ""}), std::optional<std::uint16_t>(2));
+    EXPECT_EQ(negotiate_version(Hello{1, 5, "c", ""}), std::optional<std::uint16_t>(2));
+    EXPECT_EQ(negotiate_version(Hello{2, 5, "c", ""}), std::optional<std::uint16_t>(2));
+    EXPECT_EQ(negotiate_version(Hello{3, 5, "c", ""}), std::nullopt);
+    EXPECT_EQ(negotiate_version(Hello{0, 0, "c", ""}), std::nullopt);
 }
 
 TEST(Messages, DecodeFailuresMapToTheirWireCodes) {
@@ -490,9 +494,21 @@ TEST(Messages, RefusesUnknownKindsTypesAndEncodings) {
               "DatasetList.datasets[0].type: 4 is not a known scalar type");
 
     p = payload_of(NodeBatch{1, 0, 1, BatchEncoding::lossless, 0, {1}});
+    p[12] = 4;
+    EXPECT_EQ(why_of(MessageType::node_batch, p),
+              "NodeBatch.encoding: 4 is not a known batch encoding");
+    // The modelled encodings (version 2) take a step exactly when quantized.
+    p[12] = 2;
+    std::string why;
+    EXPECT_EQ(decode_bytes(MessageType::node_batch, p, why), DecodeStatus::ok) << why;
+    p[12] = 3;
+    EXPECT_EQ(why_of(MessageType::node_batch, p),
+              "NodeBatch.quantization_step: 0 is not positive in a quantized batch");
+    p = payload_of(NodeBatch{1, 0, 1, BatchEncoding::modelled_quantized, 0.5, {1}});
+    EXPECT_EQ(decode_bytes(MessageType::node_batch, p, why), DecodeStatus::ok) << why;
     p[12] = 2;
     EXPECT_EQ(why_of(MessageType::node_batch, p),
-              "NodeBatch.encoding: 2 is not a known batch encoding");
+              "NodeBatch.quantization_step: 0.5 is not 0 in a lossless batch");
 }
 
 TEST(Messages, RefusesOutOfDomainOpenFields) {
