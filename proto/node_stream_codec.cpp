@@ -92,14 +92,11 @@ namespace {
 /// Coder::direct(value, count) return the bit / bits coded.
 template <class Coder>
 std::int64_t code_coefficient(Coder& coder, CoefficientModels& models, const NodeContext& node,
-                              const std::int64_t* own, int s, std::int64_t value) {
+                              std::uint64_t own_sum, int s, std::int64_t value) {
     // Own class: the mean magnitude of the subbands already coded in this node.
-    int own_class = magnitude_classes - 1;
-    if (s > 0) {
-        std::uint64_t sum = 0;
-        for (int t = 0; t < s; ++t) sum += magnitude(own[t]);
-        own_class = magnitude_class((sum + std::uint64_t(s) / 2) / std::uint64_t(s));
-    }
+    const int own_class = s == 0 ? magnitude_classes - 1
+                                 : magnitude_class((own_sum + std::uint64_t(s) / 2) /
+                                                   std::uint64_t(s));
     int neighbour_class = magnitude_classes - 1;
     int sign_sum = 0;
     if (node.neighbour_count > 0) {
@@ -155,6 +152,22 @@ struct DecodingCoder {
     std::uint32_t direct(std::uint32_t, int n) { return rc.direct_bits(n); }
 };
 
+/// Index of `wanted` among codes[0, end) (ascending), or `end`. Searches back from the end
+/// in growing steps first: a lower neighbour is mostly a few nodes behind.
+std::size_t find_before(const std::uint64_t* codes, std::size_t end, std::uint64_t wanted) {
+    std::size_t hi = end, step = 1;
+    while (hi > 0 && codes[hi - 1] > wanted) {
+        const std::size_t lo = hi > step ? hi - step : 0;
+        if (codes[lo] <= wanted) {
+            hi = static_cast<std::size_t>(std::upper_bound(codes + lo, codes + hi, wanted) - codes);
+            break;
+        }
+        hi = lo;
+        step *= 2;
+    }
+    return hi > 0 && codes[hi - 1] == wanted ? hi - 1 : end;
+}
+
 /// Codes one level group's words (node-major, 7 a node, in the group's Morton order) through
 /// the models; the decoder's words are written as they come, so neighbours are ready.
 template <class Coder>
@@ -166,13 +179,15 @@ void code_group(Coder& coder, CoefficientModels& models, const std::uint64_t* co
         for (int axis = 0; axis < 3; ++axis) {
             std::uint64_t wanted = 0;
             if (!lower_neighbour(codes[i], axis, wanted)) continue;
-            const std::uint64_t* found = std::lower_bound(codes, codes + i, wanted);
-            if (found != codes + i && *found == wanted) {
-                node.neighbours[node.neighbour_count++] = words + 7 * (found - codes);
-            }
+            const std::size_t at = find_before(codes, i, wanted);
+            if (at != i) node.neighbours[node.neighbour_count++] = words + 7 * at;
         }
         std::int64_t* own = words + 7 * i;
-        for (int s = 0; s < 7; ++s) own[s] = code_coefficient(coder, models, node, own, s, own[s]);
+        std::uint64_t own_sum = 0;
+        for (int s = 0; s < 7; ++s) {
+            own[s] = code_coefficient(coder, models, node, own_sum, s, own[s]);
+            own_sum += magnitude(own[s]);
+        }
     }
 }
 

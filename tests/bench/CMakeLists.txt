@@ -10,3 +10,7 @@ include(CMakeLists.render.cmake OPTIONAL)
 add_executable(bench_map bench_map.cpp)
 target_link_libraries(bench_map PRIVATE fovea::server fovea::client_app nlohmann_json::nlohmann_json)
 target_compile_definitions(bench_map PRIVATE FOVEA_DATASETS_DIR="${PROJECT_SOURCE_DIR}/datasets")
+
+add_executable(bench_bytes bench_bytes.cpp)
+target_link_libraries(bench_bytes PRIVATE fovea::proto fovea::common zstd::libzstd_shared ZLIB::ZLIB)
+target_compile_definitions(bench_bytes PRIVATE FOVEA_DATASETS_DIR="${PROJECT_SOURCE_DIR}/datasets")

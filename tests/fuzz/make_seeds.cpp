@@ -9,7 +9,11 @@
 
 #include "common/volume/phantom.hpp"
 #include "common/volume/volume_io.hpp"
+#include "common/foveal/fovea.hpp"
+#include "common/foveal/foveal_scheduler.hpp"
+#include "common/wavelet/wavelet_volume.hpp"
 #include "proto/map_codec.hpp"
+#include "proto/node_stream_codec.hpp"
 #include "proto/recording.hpp"
 #include "server/served_map.hpp"
 
@@ -97,6 +101,38 @@ int main(int argc, char** argv) {
         }
         put(out / "fuzz_frame", stem, frames);
         put(out / "fuzz_client_stream", stem, stream);
+    }
+    // Modelled blocks (PROTOCOL.md §4.6) come in streams: a few batches of a phantom's foveal
+    // stream, lossless and quantized, as fuzz_node_batch's stream records.
+    {
+        const auto wv = common::WaveletVolume<std::int32_t>::forward(
+            common::make_phantom(common::parse_phantom_spec("phantom:shepp-logan:40")));
+        for (double step : {0.0, 2.5}) {
+            common::FovealScheduler<3> scheduler(common::volume_level_grid(wv.layout()),
+                                                 common::fovea_from_voxel({20, 20, 20}));
+            proto::NodeStreamEncoder encoder(wv.layout().levels());
+            Bytes seed;
+            for (int k = 0; k < 3; ++k) append(seed, std::uint8_t(40 - 1));
+            append(seed, std::uint8_t(wv.layout().levels()));
+            append(seed, std::uint16_t(0));  // the single-block count, unused in stream mode
+            append(seed, std::uint8_t(step > 0 ? 0x80 | 2 | (2 << 2) : 0x80));
+            std::vector<common::ScheduledNode<3>> nodes;
+            for (int batch = 0; batch < 4 && scheduler.next(nodes, 48 << batch) > 0; ++batch) {
+                std::vector<common::NodeKey> keys;
+                std::vector<std::int32_t> coefficients;
+                for (const auto& n : nodes) {
+                    keys.push_back({n.level, n.position});
+                    const auto d = wv.node(keys.back());
+                    coefficients.insert(coefficients.end(), d.begin(), d.end());
+                }
+                nodes.clear();
+                const Bytes payload = encoder.encode<std::int32_t>(keys, coefficients, step);
+                append(seed, std::uint16_t(keys.size()));
+                append(seed, std::uint16_t(payload.size()));
+                append(seed, std::span<const std::uint8_t>(payload));
+            }
+            put(out / "fuzz_node_batch", step > 0 ? "modelled-quantized" : "modelled", seed);
+        }
     }
     // Every client and server message, once, with ordinary contents.
     const std::vector<proto::Message> messages = {
