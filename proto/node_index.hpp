@@ -40,6 +40,18 @@ inline std::int32_t dequantize_int(std::int32_t q, double step) {
     return static_cast<std::int32_t>(std::llround(v));
 }
 
+/// The step of level ℓ in a modelled quantized block (PROTOCOL.md §4.6): Δ at the finest level
+/// and 2^(3/2) times smaller at each coarser one — a level-ℓ detail reaches 8 times as many
+/// voxels as a level-(ℓ+1) one, so equal squared error a voxel asks for √8 times the precision
+/// — and never below 1 for integer words, where a step of 1 is exact already.
+inline double level_step(double step, int level, int levels, bool integer_words) {
+    const int k = levels - 1 - level;  // levels above the finest
+    double s = k % 2 == 0 ? std::ldexp(step, -(3 * k) / 2)
+                          : std::ldexp(step, -(3 * k + 1) / 2) * 1.4142135623730951;
+    if (integer_words && s < 1) s = 1;
+    return s;
+}
+
 /// (level << 60 | Morton code, index into the caller's keys), one a node.
 using NodeOrder = std::vector<std::pair<std::uint64_t, std::uint32_t>>;
 

@@ -271,12 +271,18 @@ std::vector<std::uint8_t> NodeStreamEncoder::encode(std::span<const common::Node
     // 2. The coefficients, range coded group by group.
     s.codes.resize(n);
     s.words.resize(7 * n);
+    constexpr bool integer_words = std::is_same_v<C, std::int32_t>;
     for (std::size_t i = 0; i < n; ++i) {
         s.codes[i] = s.order[i].first & detail::code_mask;
         const C* c = coefficients.data() + std::size_t{7} * s.order[i].second;
+        const int level = static_cast<int>(s.order[i].first >> detail::level_shift);
+        const double step =
+            quantization_step > 0
+                ? detail::level_step(quantization_step, level, m_levels, integer_words)
+                : 0;
         for (int b = 0; b < 7; ++b) {
             if (quantization_step > 0) {
-                s.words[7 * i + b] = detail::quantize(static_cast<double>(c[b]), quantization_step);
+                s.words[7 * i + b] = detail::quantize(static_cast<double>(c[b]), step);
             } else {
                 s.words[7 * i + b] = static_cast<std::int64_t>(c[b]);
             }
@@ -304,13 +310,22 @@ NodeStreamDecoder::NodeStreamDecoder(NodeStreamDecoder&&) noexcept = default;
 NodeStreamDecoder& NodeStreamDecoder::operator=(NodeStreamDecoder&&) noexcept = default;
 
 void NodeStreamDecoder::reset() {
-    m_models = std::make_unique<CoefficientModels>();
-    m_index = std::make_unique<IndexStream>();
-    m_index->dctx = ZSTD_createDCtx();
-    FOVEA_CHECK(m_index->dctx != nullptr);
-    // A hostile stream cannot make the client hold a larger window than the encoder uses.
-    FOVEA_CHECK(!ZSTD_isError(
-        ZSTD_DCtx_setParameter(m_index->dctx, ZSTD_d_windowLogMax, index_window_log)));
+    // Reuses what it allocated: a client opens many streams, a fuzzer millions.
+    if (!m_models) {
+        m_models = std::make_unique<CoefficientModels>();
+    } else {
+        *m_models = CoefficientModels{};
+    }
+    if (!m_index) {
+        m_index = std::make_unique<IndexStream>();
+        m_index->dctx = ZSTD_createDCtx();
+        FOVEA_CHECK(m_index->dctx != nullptr);
+        // A hostile stream cannot make the client hold a larger window than the encoder uses.
+        FOVEA_CHECK(!ZSTD_isError(
+            ZSTD_DCtx_setParameter(m_index->dctx, ZSTD_d_windowLogMax, index_window_log)));
+    } else {
+        FOVEA_CHECK(!ZSTD_isError(ZSTD_DCtx_reset(m_index->dctx, ZSTD_reset_session_only)));
+    }
 }
 
 template <common::Coefficient C>
@@ -415,7 +430,13 @@ DecodeStatus NodeStreamDecoder::decode(std::span<const std::uint8_t> payload,
                           " bytes after the coefficients");
     }
     out.coefficients.resize(7 * n);
+    constexpr bool integer_words = std::is_same_v<C, std::int32_t>;
+    double step = 0;
     for (std::size_t i = 0; i < 7 * n; ++i) {
+        if (i % 7 == 0 && quantization_step > 0) {
+            step = detail::level_step(quantization_step, out.keys[i / 7].level, layout.levels(),
+                                      integer_words);
+        }
         const std::int64_t w = s.words[i];
         if (w > std::numeric_limits<std::int32_t>::max() ||
             w < std::numeric_limits<std::int32_t>::min()) {
@@ -426,9 +447,9 @@ DecodeStatus NodeStreamDecoder::decode(std::span<const std::uint8_t> payload,
         const auto q = static_cast<std::int32_t>(w);
         if (quantization_step > 0) {
             if constexpr (std::is_same_v<C, float>) {
-                out.coefficients[i] = static_cast<float>(double(q) * quantization_step);
+                out.coefficients[i] = static_cast<float>(double(q) * step);
             } else {
-                out.coefficients[i] = detail::dequantize_int(q, quantization_step);
+                out.coefficients[i] = detail::dequantize_int(q, step);
             }
         } else {
             out.coefficients[i] = static_cast<C>(q);

@@ -44,7 +44,8 @@ class NodeStreamEncoder {
 
     /// Encodes the next batch of the stream. Keys and coefficients as encode_node_block (the
     /// same checks); quantization_step 0 = lossless, which only an int32 stream may ask for
-    /// (an f32 stream's lossless words are IEEE bits: it uses §4.1).
+    /// (an f32 stream's lossless words are IEEE bits: it uses §4.1); > 0 = the finest level's
+    /// step, coarser levels finer (detail::level_step, PROTOCOL.md §4.6).
     template <common::Coefficient C>
     std::vector<std::uint8_t> encode(std::span<const common::NodeKey> keys,
                                      std::span<const C> coefficients,

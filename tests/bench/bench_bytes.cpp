@@ -230,6 +230,46 @@ void psnr_curve(const DataSet& set, const common::Volume& original,
     }
 }
 
+/// The lossy mode (PROTOCOL.md §4.6, encoding 3): for each step Δ, the complete quantized
+/// stream's bytes against the lossless one, and the PSNR of what it reconstructs.
+void quantized_rows(const DataSet& set, const common::Volume& original,
+                    const common::WaveletVolume<std::int32_t>& wv, const common::Position3& fovea,
+                    const std::vector<Batch>& batches, std::size_t approximation,
+                    std::size_t lossless) {
+    const Window w32 = window_round(fovea, 32, original.dims());
+    const Window w64 = window_round(fovea, 64, original.dims());
+    const Window all{{0, 0, 0}, original.dims()};
+    for (double step : {2.0, 4.0, 6.0, 8.0, 12.0, 16.0}) {
+        proto::NodeStreamEncoder encoder(wv.layout().levels());
+        proto::NodeStreamDecoder decoder;
+        common::WaveletVolume<std::int32_t> held = wv;
+        std::size_t bytes = approximation;
+        proto::NodeBlock<std::int32_t> block;
+        for (const Batch& b : batches) {
+            const auto payload = encoder.encode<std::int32_t>(b.keys, b.coefficients, step);
+            bytes += payload.size();
+            if (decoder.decode<std::int32_t>(payload, b.keys.size(), wv.layout(), step, block) !=
+                proto::DecodeStatus::ok) {
+                std::fprintf(stderr, "bench_bytes: a quantized batch does not decode\n");
+                std::exit(1);
+            }
+            for (std::size_t k = 0; k < block.keys.size(); ++k) {
+                const auto& key = block.keys[k];
+                const std::int64_t at = 7 * held.layout().node_index(key.level, key.position);
+                std::copy_n(block.coefficients.begin() + 7 * k, 7,
+                            held.details(key.level).begin() + at);
+            }
+        }
+        const common::Volume v = held.inverse();
+        std::printf("| %s | %.0f | %.3f | %.2f | %s | %s | %s |\n", set.name.c_str(), step,
+                    bytes / 1e6, double(bytes) / double(lossless),
+                    db_text(psnr(v, original, w32)).c_str(),
+                    db_text(psnr(v, original, w64)).c_str(),
+                    db_text(psnr(v, original, all)).c_str());
+        std::fflush(stdout);
+    }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -271,10 +311,13 @@ int main(int argc, char** argv) {
     std::printf("| data set | voxels | gzip −9 | zstd −19 | batch | zstd blocks (§4.1) | modelled "
                 "(§4.5) | modelled / zstd −19 | encode MB/s | decode MB/s |\n");
     std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
-    struct Curve {
+    struct Lossy {
         DataSet set;
         common::Volume volume;
+        std::vector<Batch> batches;
+        std::size_t approximation = 0, lossless = 0;
     };
+    std::vector<Lossy> lossy;
     for (const DataSet& set : sets) {
         if (!fs::exists(set.file)) {
             std::fprintf(stderr, "bench_bytes: %s is missing (scripts/fetch-datasets.sh)\n",
@@ -304,7 +347,22 @@ int main(int argc, char** argv) {
         }
         if (set.mri && v.type() == common::ScalarType::u8) {
             psnr_curve(set, v, wv, fovea, batches4096, approximation, points, plots);
+            std::size_t lossless = approximation;
+            proto::NodeStreamEncoder encoder(wv.layout().levels());
+            for (const Batch& b : batches4096) {
+                lossless += encoder.encode<std::int32_t>(b.keys, b.coefficients).size();
+            }
+            lossy.push_back({set, v, std::move(batches4096), approximation, lossless});
         }
+    }
+    std::printf("\n## The lossy mode: complete quantized streams (modelled, 4096-node batches)\n\n"
+                "| data set | finest step Δ | MB | of lossless | 32³ window dB | 64³ window dB | "
+                "whole dB |\n|---|---|---|---|---|---|---|\n");
+    for (const auto& l : lossy) {
+        const auto wv = common::WaveletVolume<std::int32_t>::forward(l.volume);
+        const common::Dims3 d = l.volume.dims();
+        quantized_rows(l.set, l.volume, wv, {d[0] / 2, d[1] / 2, d[2] / 2}, l.batches,
+                       l.approximation, l.lossless);
     }
     return 0;
 }

@@ -22,7 +22,8 @@ void decode(std::span<const std::uint8_t> payload, std::uint32_t count,
 template <fovea::common::Coefficient C>
 void decode_stream(fovea::fuzz::InputReader& in, const fovea::common::WaveletLayout& layout,
                    double step) {
-    fovea::proto::NodeStreamDecoder decoder;
+    static fovea::proto::NodeStreamDecoder decoder;  // reset, not rebuilt: 1 MiB of window
+    decoder.reset();
     fovea::proto::NodeBlock<C> block;
     std::string why;
     for (int k = 0; k < 8 && !in.done(); ++k) {

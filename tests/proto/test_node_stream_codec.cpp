@@ -17,6 +17,7 @@
 #include "common/volume/phantom.hpp"
 #include "common/wavelet/wavelet_volume.hpp"
 #include "proto/node_codec.hpp"
+#include "proto/node_index.hpp"
 #include "proto/node_stream_codec.hpp"
 
 namespace fovea::proto {
@@ -160,9 +161,13 @@ TEST(NodeStreamCodec, QuantizedBatchesKeepTheirBound) {
             const auto got = by_key<std::int32_t>(out.keys, out.coefficients);
             ASSERT_EQ(got.size(), want.size());
             for (const auto& [key, cs] : want) {
+                // The level's step (PROTOCOL.md §4.6): Δ at the finest level, 2^1.5 smaller a
+                // level up, at least 1 on integers.
+                const int above = wv.layout().levels() - 1 - common::unpack_node_key(key).level;
+                const double level_step = std::max(1.0, step / std::pow(2.0, 1.5 * above));
                 for (int s = 0; s < 7; ++s) {
                     const double error = std::abs(double(got.at(key)[s]) - cs[s]);
-                    ASSERT_LE(error, step / 2 + 0.5) << "step " << step;
+                    ASSERT_LE(error, level_step / 2 + 0.5) << "step " << step;
                     if (step == 1.0) {
                         ASSERT_EQ(error, 0.0);
                     }
@@ -175,7 +180,7 @@ TEST(NodeStreamCodec, QuantizedBatchesKeepTheirBound) {
 TEST(NodeStreamCodec, QuantizedFloatBatchesKeepTheirBound) {
     const common::WaveletLayout layout({32, 32, 32}, 2);
     std::vector<common::NodeKey> keys;
-    for (int i = 0; i < 64; ++i) keys.push_back({1, {i % 8, (i / 8) % 8, 0}});
+    for (int i = 0; i < 64; ++i) keys.push_back({1, {i % 8, (i / 8) % 8, 0}});  // the finest
     std::mt19937 rng(3);
     std::normal_distribution<float> noise(0, 40);
     std::vector<float> coefficients(7 * keys.size());
@@ -198,6 +203,18 @@ TEST(NodeStreamCodec, QuantizedFloatBatchesKeepTheirBound) {
     EXPECT_EQ(decoder.decode<float>(payload, keys.size(), layout, 0, out, &why),
               DecodeStatus::malformed);
     EXPECT_NE(why.find("f32"), std::string::npos) << why;
+}
+
+TEST(NodeStreamCodec, LevelStepsAreTheSpecsExactly) {
+    // PROTOCOL.md §4.6: Δ at the finest level, Δ·2^(−3k/2) k levels up, at least 1 on integers.
+    EXPECT_EQ(detail::level_step(8, 4, 5, true), 8.0);
+    EXPECT_EQ(detail::level_step(8, 3, 5, true), 2 * 1.4142135623730951);
+    EXPECT_EQ(detail::level_step(8, 2, 5, true), 1.0);
+    EXPECT_EQ(detail::level_step(8, 0, 5, true), 1.0);
+    EXPECT_EQ(detail::level_step(8, 2, 5, false), 1.0);
+    EXPECT_EQ(detail::level_step(8, 1, 5, false), 0.25 * 1.4142135623730951);
+    EXPECT_EQ(detail::level_step(8, 0, 5, false), 8.0 / 64);
+    EXPECT_EQ(detail::level_step(0.5, 3, 4, true), 1.0);  // a step below 1 on integers is 1
 }
 
 TEST(NodeStreamCodec, ABatchNeedsItsPredecessorsAndResetStartsAStream) {
