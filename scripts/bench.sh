@@ -7,7 +7,7 @@ bash "$root/scripts/setup-deps.sh"
 bash "$root/scripts/fetch-datasets.sh"
 build="${FOVEA_BUILD_DIR:-$root/build}"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build "$build" -j "$(nproc)" --target bench_transform bench_server bench_render bench_oblique bench_map bench_e2e
+cmake --build "$build" -j "$(nproc)" --target bench_transform bench_server bench_render bench_oblique bench_map bench_e2e bench_bytes
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), $(date -u +%F)"
 "$build/tests/bench/bench_transform" --benchmark_repetitions=5 \
     --benchmark_report_aggregates_only=true --benchmark_filter="${1:-.}" 2>&1 | grep -E "median|^-|Benchmark"
@@ -17,3 +17,5 @@ echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -
 bash "$root/scripts/plot-bench.sh" "$root/out/bench" "$root/docs/figures"
 "$build/tests/bench/bench_map" --out "$root/docs/figures/map"
 "$build/tests/bench/bench_e2e" --repetitions 3
+"$build/tests/bench/bench_bytes" --plots "$root/out/bench-bytes"
+bash "$root/scripts/plot-bytes.sh" "$root/out/bench-bytes" "$root/docs/figures"

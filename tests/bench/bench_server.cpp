@@ -100,8 +100,10 @@ std::uint64_t drain(client::Connection& c) {
     }
 }
 
-void open_stream(client::Connection& c, const std::string& dataset, common::Position3 voxel) {
-    c.send(proto::Hello{1, 1, "bench", ""});
+void open_stream(client::Connection& c, const std::string& dataset, common::Position3 voxel,
+                 std::uint16_t version) {
+    // Version 1 gets zstd blocks (PROTOCOL.md §4.1), version 2 the modelled encoding (§4.6).
+    c.send(proto::Hello{1, version, "bench", ""});
     (void)c.receive(10s);
     proto::Open open;
     open.dataset = dataset;
@@ -113,8 +115,9 @@ void open_stream(client::Connection& c, const std::string& dataset, common::Posi
 void throughput_table(std::uint16_t port, int repetitions) {
     std::printf(
         "\n## Loopback throughput, every client streams ch2 to the end (1,035,837 nodes)\n\n");
-    std::printf(
-        "| clients | coefficient MB/s (4 B each) | nodes/s | wall s |\n|---|---|---|---|\n");
+    std::printf("| encoding | clients | coefficient MB/s (4 B each) | nodes/s | wall s |\n"
+                "|---|---|---|---|---|\n");
+    for (std::uint16_t version : {1, 2})
     for (int clients : {1, 8, 32}) {
         std::vector<double> rates, walls;
         std::uint64_t nodes_total = 0;
@@ -126,7 +129,8 @@ void throughput_table(std::uint16_t port, int repetitions) {
             for (int i = 0; i < clients; ++i) {
                 threads.emplace_back([&, i] {
                     auto c = client::Connection::connect("127.0.0.1", port, 5s);
-                    open_stream(*c, "ch2", {(i * 13) % 181, (i * 29) % 217, (i * 7) % 181});
+                    open_stream(*c, "ch2", {(i * 13) % 181, (i * 29) % 217, (i * 7) % 181},
+                                version);
                     counts[i] = drain(*c);
                 });
             }
@@ -138,8 +142,9 @@ void throughput_table(std::uint16_t port, int repetitions) {
             walls.push_back(wall);
         }
         const double nodes_per_s = median(rates);
-        std::printf("| %d | %.0f | %.2f M | %.2f |\n", clients, nodes_per_s * 28 / 1e6,
-                    nodes_per_s / 1e6, median(walls));
+        std::printf("| %s | %d | %.0f | %.2f M | %.2f |\n",
+                    version == 1 ? "zstd blocks (v1)" : "modelled (v2)", clients,
+                    nodes_per_s * 28 / 1e6, nodes_per_s / 1e6, median(walls));
     }
 }
 
