@@ -9,6 +9,7 @@
 #include "common/foveal/fovea.hpp"
 #include "common/foveal/foveal_scheduler.hpp"
 #include "common/util/errors.hpp"
+#include "common/volume/phantom.hpp"
 #include "common/volume/volume_io.hpp"
 #include "common/wavelet/foveated_octree.hpp"
 #include "common/wavelet/wavelet_volume.hpp"
@@ -135,12 +136,23 @@ Volume foveate(const WaveletVolume<C>& wv, const FoveaPoint<3>& fovea, double ra
     return octree.rasterize();
 }
 
+/// The volume `file` names; `phantom_type` ("" for the default) applies to phantoms only.
+Volume load(const std::string& file, const std::string& phantom_type) {
+    if (phantom_type.empty()) return load_volume(file);
+    const auto type = parse_scalar_type(phantom_type);
+    if (!type) throw UsageError("--type '" + phantom_type + "': expected u8, u16, i16 or f32");
+    if (!is_phantom_spec(file)) {
+        throw UsageError("--type applies to phantoms; " + file + " has its own sample type");
+    }
+    return make_phantom(parse_phantom_spec(file), *type);
+}
+
 }  // namespace
 
 int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
     CLI::App app{"fovea-tool: inspect, transform and foveate a volume"};
     app.require_subcommand(1);
-    std::string file;
+    std::string file, phantom_type;
     int levels = -1;
     int threads = 0;
     auto add_common = [&](CLI::App* cmd) {
@@ -149,6 +161,8 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
         cmd->add_option("--levels", levels,
                         "wavelet levels L (default: smallest L with ceil(max dim / 2^L) <= 16)")
             ->check(CLI::Range(0, max_levels));
+        cmd->add_option("--type", phantom_type,
+                        "sample type of a phantom: u8 (default), u16, i16 or f32");
     };
     CLI::App* info = app.add_subcommand("info", "dims, type, spacing, range and levels");
     add_common(info);
@@ -156,6 +170,11 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
     add_common(transform);
     transform->add_option("--threads", threads, "threads (default: all cores)")
         ->check(CLI::Range(0, 1024));
+    CLI::App* convert = app.add_subcommand(
+        "convert", "write the volume (e.g. a phantom, with --type) to a volume file");
+    add_common(convert);
+    std::string convert_out;
+    convert->add_option("--out", convert_out, "output: .nrrd/.nhdr/.nii/.nii.gz")->required();
     CLI::App* foveate_cmd = app.add_subcommand("foveate", "the rate-r foveated volume or a slice");
     add_common(foveate_cmd);
     std::string fovea_voxel, fovea_mm, slice, out_path;
@@ -184,12 +203,17 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
             throw UsageError("foveate needs --fovea i,j,k or --fovea-mm x,y,z");
         }
         if (foveate_cmd->parsed() && !(rate > 0)) throw UsageError("--rate must be > 0");
-        const Volume volume = load_volume(file);
+        const Volume volume = load(file, phantom_type);
         if (info->parsed()) {
             print_info(volume, levels, out);
             return 0;
         }
         if (transform->parsed()) return run_transform(volume, levels, threads, out, err);
+        if (convert->parsed()) {
+            write_volume(volume, convert_out);
+            out << "wrote: " << convert_out << "\n";
+            return 0;
+        }
 
         const Position3 voxel =
             fovea_voxel.empty()

@@ -4,8 +4,10 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <numbers>
+#include <type_traits>
 #include <vector>
 
 #include "common/util/errors.hpp"
@@ -154,8 +156,8 @@ double marschner_lobb_density(double x, double y, double z) {
     return (1.0 - std::sin(pi * z / 2.0) + alpha * (1.0 + rho_r)) / (2.0 * (1.0 + alpha));
 }
 
-Volume make_phantom(const PhantomSpec& spec) {
-    Volume volume(spec.dims, ScalarType::u8);
+Volume make_phantom(const PhantomSpec& spec, ScalarType type) {
+    Volume volume(spec.dims, type);
     // Plain names, not a structured binding: the lambdas below capture them (clang 14).
     const std::int64_t nx = spec.dims[0], ny = spec.dims[1], nz = spec.dims[2];
     double (*density)(double, double, double) =
@@ -179,25 +181,31 @@ Volume make_phantom(const PhantomSpec& spec) {
         max_v = std::max(max_v, local);
     });
 
-    auto samples = volume.samples<std::uint8_t>();
-    const double scale = max_v > 0 ? 255.0 / max_v : 0.0;
-    parallel_for(0, nz, [&](std::int64_t z0, std::int64_t z1) {
-        for (std::int64_t z = z0; z < z1; ++z) {
-            for (std::int64_t y = 0; y < ny; ++y) {
-                for (std::int64_t x = 0; x < nx; ++x) {
-                    const double v =
-                        density(voxel_centre(x, nx), voxel_centre(y, ny), voxel_centre(z, nz));
-                    const double q = std::clamp(std::round(v * scale), 0.0, 255.0);
-                    samples[static_cast<std::size_t>(volume.index(x, y, z))] =
-                        static_cast<std::uint8_t>(q);
+    visit_samples(volume, [&](auto& samples) {
+        using T = typename std::decay_t<decltype(samples)>::value_type;
+        const double top = std::is_integral_v<T> ? double(std::numeric_limits<T>::max()) : 1.0;
+        const double scale = max_v > 0 ? top / max_v : 0.0;
+        parallel_for(0, nz, [&](std::int64_t z0, std::int64_t z1) {
+            for (std::int64_t z = z0; z < z1; ++z) {
+                for (std::int64_t y = 0; y < ny; ++y) {
+                    for (std::int64_t x = 0; x < nx; ++x) {
+                        const double v =
+                            density(voxel_centre(x, nx), voxel_centre(y, ny), voxel_centre(z, nz)) *
+                            scale;
+                        samples[static_cast<std::size_t>(x + nx * (y + ny * z))] =
+                            std::is_integral_v<T>
+                                ? static_cast<T>(std::clamp(std::round(v), 0.0, top))
+                                : static_cast<T>(std::max(v, 0.0));
+                    }
                 }
             }
-        }
+        });
     });
 
     volume.set_source(std::string(phantom_prefix) +
                       (spec.kind == PhantomKind::shepp_logan ? "shepp-logan:" : "marschner-lobb:") +
-                      std::to_string(nx) + "x" + std::to_string(ny) + "x" + std::to_string(nz));
+                      std::to_string(nx) + "x" + std::to_string(ny) + "x" + std::to_string(nz) +
+                      (type == ScalarType::u8 ? "" : ":" + std::string(to_string(type))));
     return volume;
 }
 

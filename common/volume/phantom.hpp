@@ -26,9 +26,11 @@ bool is_phantom_spec(std::string_view spec);
 /// Parses a phantom spec; throws UsageError naming the spec and what is wrong.
 PhantomSpec parse_phantom_spec(std::string_view spec);
 
-/// Samples the phantom at voxel centres over [-1, 1] on each axis and stores it as u8,
-/// round(255 · v / max v) (v < 0 clamps to 0). Spacing 1. Uses all cores.
-Volume make_phantom(const PhantomSpec& spec);
+/// Samples the phantom at voxel centres over [-1, 1] on each axis and stores it as `type`:
+/// an integer type holds round(M · v / max v) with M its largest value (255 for u8, 65535 for
+/// u16, 32767 for i16; v < 0 clamps to 0), f32 holds v / max v. Spacing 1. Uses all cores.
+/// The source names the type when it is not u8 ("phantom:shepp-logan:8x8x8:u16").
+Volume make_phantom(const PhantomSpec& spec, ScalarType type = ScalarType::u8);
 
 /// The continuous phantom density at a point of [-1, 1]^3 (before the u8 scaling).
 double shepp_logan_density(double x, double y, double z);

@@ -94,6 +94,36 @@ TEST(FoveaTool, FoveateWritesTheExactRateRVolume) {
     EXPECT_NE(written, source);  // rate 2 is not the whole volume
 }
 
+TEST(FoveaTool, ConvertWritesAPhantomOfTheTypeAsked) {
+    test::TempDir tmp;
+    for (const char* type : {"u8", "u16"}) {
+        const auto out = tmp / (std::string(type) + ".nrrd");
+        const ToolRun r = run_tool("convert phantom:shepp-logan:24 --type " + std::string(type) +
+                                   " --out " + out.string());
+        ASSERT_EQ(r.code, 0) << r.err;
+        EXPECT_NE(r.out.find("wrote: " + out.string()), std::string::npos) << r.out;
+    }
+    const Volume u8 = load_volume((tmp / "u8.nrrd").string());
+    const Volume u16 = load_volume((tmp / "u16.nrrd").string());
+    EXPECT_EQ(u8, load_volume("phantom:shepp-logan:24"));
+    ASSERT_EQ(u16.type(), ScalarType::u16);
+    EXPECT_EQ(u16.value_range().second, 65535);
+    // The same densities, quantised 257 times finer: u16 / 257 rounds to the u8 sample.
+    const auto a = u8.samples<std::uint8_t>();
+    const auto b = u16.samples<std::uint16_t>();
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        ASSERT_LE(std::abs(double(b[i]) / 257.0 - double(a[i])), 0.51) << i;
+    }
+    const ToolRun bad =
+        run_tool("convert " + ch2() + " --type u16 --out " + (tmp / "x.nrrd").string());
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_NE(bad.err.find("--type applies to phantoms"), std::string::npos) << bad.err;
+    const ToolRun unknown =
+        run_tool("convert phantom:shepp-logan:8 --type u12 --out " + (tmp / "x.nrrd").string());
+    EXPECT_EQ(unknown.code, 2);
+    EXPECT_NE(unknown.err.find("--type 'u12'"), std::string::npos) << unknown.err;
+}
+
 TEST(FoveaTool, FoveateWritesASliceImage) {
     test::TempDir tmp;
     const auto out = tmp / "slice.png";
