@@ -51,8 +51,14 @@ Image place_columns(const ColumnImage& columns, const Camera& camera, ViewAxis a
 
 void place_columns(const ColumnImage& columns, const Camera& camera, ViewAxis axis,
                    const RenderSettings& settings, LargeVector<float>& composite, Image& image) {
-    const ViewFrame f = view_frame(axis);
     composite_columns(columns, settings, composite);
+    place_composite(composite, columns.right, columns.up, camera, axis, settings, image);
+}
+
+void place_composite(const LargeVector<float>& composite, std::int64_t right, std::int64_t up,
+                     const Camera& camera, ViewAxis axis, const RenderSettings& settings,
+                     Image& image) {
+    const ViewFrame f = view_frame(axis);
     image.reset(camera.width(), camera.height());
     // The ray origin is affine in the pixel: per row, its start and its step along x.
     const Vec3 start = camera.ray_origin(0.5 + pixel_tie_nudge, 0.5 + pixel_tie_nudge);
@@ -67,9 +73,9 @@ void place_columns(const ColumnImage& columns, const Camera& camera, ViewAxis ax
         for (int x = 0; x < image.width; ++x) {
             const double gr = std::floor(r0 + x * rx), gu = std::floor(u0 + x * ux);
             float* dst = image.pixel(x, y);
-            if (gr >= 0 && gr < double(columns.right) && gu >= 0 && gu < double(columns.up)) {
+            if (gr >= 0 && gr < double(right) && gu >= 0 && gu < double(up)) {
                 const float* src =
-                    composite.data() + 3 * columns.index(std::int64_t(gr), std::int64_t(gu));
+                    composite.data() + 3 * (std::int64_t(gr) + right * std::int64_t(gu));
                 dst[0] = src[0];
                 dst[1] = src[1];
                 dst[2] = src[2];
@@ -102,17 +108,22 @@ Image render_view(const WaveletHeader& header, std::span<const C> approximation,
     if (const auto axis = camera.index_axis(); axis && kind != RendererKind::exact) {
         RenderSettings s = settings;
         s.index_view = view_axis(*axis);
-        if (kind == RendererKind::thick && buffers != nullptr) {
+        if (kind == RendererKind::thick && buffers != nullptr && !s.post_filter) {
+            std::int64_t right = 0, up = 0;
+            composite_thick_rays(octree, tf, s, fovea, &local, right, up, buffers->composite);
+            image = std::move(buffers->spare);
+            place_composite(buffers->composite, right, up, camera, s.index_view, s, image);
+        } else if (kind == RendererKind::thick && buffers != nullptr) {
             trace_thick_rays(octree, tf, s, fovea, &local, buffers->columns);
             image = std::move(buffers->spare);
             place_columns(buffers->columns, camera, s.index_view, s, buffers->composite, image);
         } else {
-            const ColumnImage columns =
-                kind == RendererKind::straightforward
-                    ? trace_straightforward<C>(header, approximation, nodes, octree, tf, s, fovea,
-                                               &local)
-                : kind == RendererKind::leaves ? trace_leaves(octree, tf, s, fovea, &local)
-                                               : trace_thick_rays(octree, tf, s, fovea, &local);
+            const ColumnImage columns = kind == RendererKind::straightforward
+                                            ? trace_straightforward<C>(header, approximation, nodes,
+                                                                       octree, tf, s, fovea, &local)
+                                        : kind == RendererKind::leaves
+                                            ? trace_leaves(octree, tf, s, fovea, &local)
+                                            : trace_thick_rays(octree, tf, s, fovea, &local);
             image = place_columns(columns, camera, s.index_view, s);
         }
     } else if (kind == RendererKind::straightforward) {

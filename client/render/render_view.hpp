@@ -36,7 +36,8 @@ ViewAxis view_axis(const IndexAxis& axis);
 
 /// What a frame loop keeps from one frame to the next so that only the first frame pays for
 /// fresh memory (page faults cost ~3 µs a page on the VMs fovea runs on; a 512² view's
-/// columns are 16 MiB).
+/// composite is 3 MiB). Thick rays composite straight into `composite`; `columns` is only
+/// filled for the post filter, which needs every column's finest side.
 struct FrameBuffers {
     ColumnImage columns;
     common::LargeVector<float> composite;
@@ -61,5 +62,11 @@ Image place_columns(const ColumnImage& columns, const Camera& camera, ViewAxis a
 void place_columns(const ColumnImage& columns, const Camera& camera, ViewAxis axis,
                    const RenderSettings& settings, common::LargeVector<float>& composite,
                    Image& image);
+
+/// Places a composite (3 floats a column, index ir + right · iu, for a column image traced
+/// along camera.index_axis()) on the camera's image, as place_columns does.
+void place_composite(const common::LargeVector<float>& composite, std::int64_t right,
+                     std::int64_t up, const Camera& camera, ViewAxis axis,
+                     const RenderSettings& settings, Image& image);
 
 }  // namespace fovea::client

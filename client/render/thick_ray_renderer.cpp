@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "common/util/errors.hpp"
 #include "common/util/parallel.hpp"
 
 namespace fovea::client {
@@ -23,8 +24,11 @@ struct ThickRay {
 template <Coefficient C>
 class Tracer {
   public:
+    /// Writes near and far columns into `out`, or, with `composite`, the composited colour
+    /// only (then `out` gives the column grid's size and is not written).
     Tracer(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
-           const RenderSettings& settings, const FoveaPoint<3>& fovea, ColumnImage& out)
+           const RenderSettings& settings, const FoveaPoint<3>& fovea, ColumnImage& out,
+           float* composite = nullptr)
         : m_octree(octree),
           m_tf(tf),
           m_settings(settings),
@@ -32,10 +36,18 @@ class Tracer {
           m_frame(view_frame(settings.index_view)),
           m_dims(octree.header().layout.dims()),
           m_spacing(octree.header().spacing),
-          m_out(out) {}
+          m_out(out),
+          m_composite(composite) {}
 
     // Traces both halves of the bundle that starts at level-0 cell column (right, up).
     void trace_start(std::int64_t right, std::int64_t up, std::int64_t width) {
+        if (m_composite) {
+            // Near is traced first and waits here for the far half to be laid behind it.
+            m_tile_right = right;
+            m_tile_up = up;
+            m_tile_width = width;
+            m_tile.assign(static_cast<std::size_t>(width * width), ColumnImage::Column{});
+        }
         trace<true>({right, up, width, 0});
         trace<false>({right, up, width, m_dims[m_frame.axis]});
     }
@@ -119,6 +131,10 @@ class Tracer {
         const std::int64_t r1 = std::min(ray.right + ray.width, m_out.right);
         const std::int64_t u1 = std::min(ray.up + ray.width, m_out.up);
         const auto finest = static_cast<std::int32_t>(std::min(ray.finest, ray.width));
+        if (m_composite) {
+            write_composite<Near>(ray, r1, u1);
+            return;
+        }
         for (std::int64_t u = ray.up; u < u1; ++u) {
             for (std::int64_t r = ray.right; r < r1; ++r) {
                 const std::size_t i = m_out.index(r, u);
@@ -132,6 +148,26 @@ class Tracer {
         }
     }
 
+    // The same arithmetic as composite_columns, so both paths give the same floats.
+    template <bool Near>
+    void write_composite(const ThickRay& ray, std::int64_t r1, std::int64_t u1) {
+        const auto& bg = m_settings.background;
+        for (std::int64_t u = ray.up; u < u1; ++u) {
+            for (std::int64_t r = ray.right; r < r1; ++r) {
+                ColumnImage::Column& n = m_tile[static_cast<std::size_t>(
+                    (r - m_tile_right) + m_tile_width * (u - m_tile_up))];
+                if constexpr (Near) {
+                    n = {ray.r, ray.g, ray.b, ray.t};
+                } else {
+                    float* dst = m_composite + 3 * m_out.index(r, u);
+                    dst[0] = float(n.r + n.t * (ray.r + ray.t * bg[0]));
+                    dst[1] = float(n.g + n.t * (ray.g + ray.t * bg[1]));
+                    dst[2] = float(n.b + n.t * (ray.b + ray.t * bg[2]));
+                }
+            }
+        }
+    }
+
     const SuperVoxelOctree<C>& m_octree;
     const BakedTransferFunction& m_tf;
     const RenderSettings& m_settings;
@@ -140,28 +176,21 @@ class Tracer {
     Dims3 m_dims;
     Vec3 m_spacing;
     ColumnImage& m_out;
+    float* m_composite = nullptr;
+    // The near columns of the starting bundle being traced (composite mode).
+    std::vector<ColumnImage::Column> m_tile;
+    std::int64_t m_tile_right = 0, m_tile_up = 0, m_tile_width = 0;
     std::vector<ThickRay> m_stack;
 };
 
-}  // namespace
-
+// Traces every starting bundle into `out` (or, with `composite`, into the composite only).
 template <Coefficient C>
-ColumnImage trace_thick_rays(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
-                             const RenderSettings& settings, const FoveaPoint<3>& fovea,
-                             RenderStats* stats) {
-    ColumnImage out;
-    trace_thick_rays(octree, tf, settings, fovea, stats, out);
-    return out;
-}
-
-template <Coefficient C>
-void trace_thick_rays(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
-                      const RenderSettings& settings, const FoveaPoint<3>& fovea,
-                      RenderStats* stats, ColumnImage& out) {
+void trace_all(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
+               const RenderSettings& settings, const FoveaPoint<3>& fovea, RenderStats* stats,
+               ColumnImage& out, float* composite) {
     const auto t0 = std::chrono::steady_clock::now();
     const ViewFrame frame = view_frame(settings.index_view);
     const Dims3& dims = octree.header().layout.dims();
-    out.reset(dims[frame.right_axis], dims[frame.up_axis]);
     const std::int64_t w0 = octree.header().layout.block_side(0);
     const std::int64_t starts_right = (dims[frame.right_axis] + w0 - 1) / w0;
     const std::int64_t starts_up = (dims[frame.up_axis] + w0 - 1) / w0;
@@ -170,7 +199,7 @@ void trace_thick_rays(const SuperVoxelOctree<C>& octree, const BakedTransferFunc
     parallel_for(
         0, starts_up,
         [&](std::int64_t u0, std::int64_t u1) {
-            Tracer<C> tracer(octree, tf, settings, fovea, out);
+            Tracer<C> tracer(octree, tf, settings, fovea, out, composite);
             for (std::int64_t u = u0; u < u1; ++u) {
                 for (std::int64_t r = 0; r < starts_right; ++r)
                     tracer.trace_start(r * w0, u * w0, w0);
@@ -190,15 +219,62 @@ void trace_thick_rays(const SuperVoxelOctree<C>& octree, const BakedTransferFunc
     }
 }
 
+}  // namespace
+
+template <Coefficient C>
+ColumnImage trace_thick_rays(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
+                             const RenderSettings& settings, const FoveaPoint<3>& fovea,
+                             RenderStats* stats) {
+    ColumnImage out;
+    trace_thick_rays(octree, tf, settings, fovea, stats, out);
+    return out;
+}
+
+template <Coefficient C>
+void trace_thick_rays(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
+                      const RenderSettings& settings, const FoveaPoint<3>& fovea,
+                      RenderStats* stats, ColumnImage& out) {
+    const ViewFrame frame = view_frame(settings.index_view);
+    const Dims3& dims = octree.header().layout.dims();
+    out.reset(dims[frame.right_axis], dims[frame.up_axis]);
+    trace_all(octree, tf, settings, fovea, stats, out, nullptr);
+}
+
+template <Coefficient C>
+void composite_thick_rays(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
+                          const RenderSettings& settings, const FoveaPoint<3>& fovea,
+                          RenderStats* stats, std::int64_t& right, std::int64_t& up,
+                          LargeVector<float>& composite) {
+    FOVEA_CHECK(!settings.post_filter);
+    const ViewFrame frame = view_frame(settings.index_view);
+    const Dims3& dims = octree.header().layout.dims();
+    // A column grid with no columns: the tracer takes only its size and index().
+    ColumnImage grid;
+    grid.right = right = dims[frame.right_axis];
+    grid.up = up = dims[frame.up_axis];
+    // Every column is written (each lies in one starting bundle), so no clearing is needed.
+    composite.resize(static_cast<std::size_t>(3 * right * up));
+    trace_all(octree, tf, settings, fovea, stats, grid, composite.data());
+}
+
 template <Coefficient C>
 Image render_thick_rays(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
                         const RenderSettings& settings, const FoveaPoint<3>& fovea,
                         RenderStats* stats) {
     const auto t0 = std::chrono::steady_clock::now();
-    const ColumnImage columns = trace_thick_rays(octree, tf, settings, fovea, stats);
     const ViewGeometry geometry(octree.header().layout.dims(), octree.header().spacing,
                                 settings.index_view, settings.size);
-    Image image = finish_image(columns, geometry, settings);
+    Image image;
+    if (settings.post_filter) {
+        image =
+            finish_image(trace_thick_rays(octree, tf, settings, fovea, stats), geometry, settings);
+    } else {
+        // Only the post filter needs the column image; without it the rays composite directly.
+        LargeVector<float> composite;
+        std::int64_t right = 0, up = 0;
+        composite_thick_rays(octree, tf, settings, fovea, stats, right, up, composite);
+        image = sample_composite(composite, right, geometry);
+    }
     if (stats) {
         stats->render_ms =
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
@@ -207,9 +283,9 @@ Image render_thick_rays(const SuperVoxelOctree<C>& octree, const BakedTransferFu
     return image;
 }
 
-template void trace_thick_rays(const SuperVoxelOctree<std::int32_t>&,
-                               const BakedTransferFunction&, const RenderSettings&,
-                               const FoveaPoint<3>&, RenderStats*, ColumnImage&);
+template void trace_thick_rays(const SuperVoxelOctree<std::int32_t>&, const BakedTransferFunction&,
+                               const RenderSettings&, const FoveaPoint<3>&, RenderStats*,
+                               ColumnImage&);
 template void trace_thick_rays(const SuperVoxelOctree<float>&, const BakedTransferFunction&,
                                const RenderSettings&, const FoveaPoint<3>&, RenderStats*,
                                ColumnImage&);
@@ -218,6 +294,13 @@ template ColumnImage trace_thick_rays(const SuperVoxelOctree<std::int32_t>&,
                                       const FoveaPoint<3>&, RenderStats*);
 template ColumnImage trace_thick_rays(const SuperVoxelOctree<float>&, const BakedTransferFunction&,
                                       const RenderSettings&, const FoveaPoint<3>&, RenderStats*);
+template void composite_thick_rays(const SuperVoxelOctree<std::int32_t>&,
+                                   const BakedTransferFunction&, const RenderSettings&,
+                                   const FoveaPoint<3>&, RenderStats*, std::int64_t&, std::int64_t&,
+                                   LargeVector<float>&);
+template void composite_thick_rays(const SuperVoxelOctree<float>&, const BakedTransferFunction&,
+                                   const RenderSettings&, const FoveaPoint<3>&, RenderStats*,
+                                   std::int64_t&, std::int64_t&, LargeVector<float>&);
 template Image render_thick_rays(const SuperVoxelOctree<std::int32_t>&,
                                  const BakedTransferFunction&, const RenderSettings&,
                                  const FoveaPoint<3>&, RenderStats*);

@@ -35,4 +35,16 @@ void trace_thick_rays(const SuperVoxelOctree<C>& octree, const BakedTransferFunc
                       const RenderSettings& settings, const common::FoveaPoint<3>& fovea,
                       RenderStats* stats, ColumnImage& out);
 
+/// The same composited straight into `composite` (3 floats a column, index ir + right · iu,
+/// near over far over the background, the same floats composite_columns makes from the
+/// column image), so a frame loop never holds the column image: each thread keeps the near
+/// columns of one starting bundle until its far half is traced (a 1024² view holds 12 MiB
+/// instead of 68 MiB of columns and 12 MiB of composite). `right` and `up` receive the
+/// column grid's size. Not for settings.post_filter, which needs every column's finest side.
+template <common::Coefficient C>
+void composite_thick_rays(const SuperVoxelOctree<C>& octree, const BakedTransferFunction& tf,
+                          const RenderSettings& settings, const common::FoveaPoint<3>& fovea,
+                          RenderStats* stats, std::int64_t& right, std::int64_t& up,
+                          common::LargeVector<float>& composite);
+
 }  // namespace fovea::client

@@ -178,7 +178,8 @@ void variable_box_blur(common::LargeVector<float>& rgb, std::int64_t R, std::int
     }
 }
 
-common::LargeVector<float> composite_columns(const ColumnImage& columns, const RenderSettings& settings) {
+common::LargeVector<float> composite_columns(const ColumnImage& columns,
+                                             const RenderSettings& settings) {
     common::LargeVector<float> composite;
     composite_columns(columns, settings, composite);
     return composite;
@@ -205,8 +206,12 @@ void composite_columns(const ColumnImage& columns, const RenderSettings& setting
 
 Image finish_image(const ColumnImage& columns, const ViewGeometry& geometry,
                    const RenderSettings& settings) {
-    const std::int64_t R = columns.right;
-    const common::LargeVector<float> composite = composite_columns(columns, settings);
+    return sample_composite(composite_columns(columns, settings), columns.right, geometry);
+}
+
+Image sample_composite(const common::LargeVector<float>& composite, std::int64_t right,
+                       const ViewGeometry& geometry) {
+    const std::int64_t R = right;
     Image image(geometry.width(), geometry.height());
     for (int y = 0; y < image.height; ++y) {
         for (int x = 0; x < image.width; ++x) {

@@ -17,9 +17,9 @@
 #include <vector>
 
 #include "client/render/image.hpp"
-#include "common/util/large_buffer.hpp"
 #include "client/render/world_view.hpp"
 #include "common/foveal/foveal_scheduler.hpp"
+#include "common/util/large_buffer.hpp"
 #include "common/volume/volume.hpp"
 #include "common/wavelet/wavelet_layout.hpp"
 
@@ -148,7 +148,8 @@ void variable_box_blur(common::LargeVector<float>& rgb, std::int64_t width, std:
 
 /// Composites near over far over the background per column and applies the post filter when
 /// asked: 3 floats (r, g, b) per column, index ir + right · iu.
-common::LargeVector<float> composite_columns(const ColumnImage& columns, const RenderSettings& settings);
+common::LargeVector<float> composite_columns(const ColumnImage& columns,
+                                             const RenderSettings& settings);
 /// The same into `out`, reusing its buffer.
 void composite_columns(const ColumnImage& columns, const RenderSettings& settings,
                        common::LargeVector<float>& out);
@@ -157,6 +158,9 @@ void composite_columns(const ColumnImage& columns, const RenderSettings& setting
 /// asked, and samples the columns into the output image.
 Image finish_image(const ColumnImage& columns, const ViewGeometry& geometry,
                    const RenderSettings& settings);
+/// Samples a composite (3 floats a column, index ir + right · iu) into the output image.
+Image sample_composite(const common::LargeVector<float>& composite, std::int64_t right,
+                       const ViewGeometry& geometry);
 
 /// The emphasis weight of a super-voxel (see Emphasis) with the given voxel-index origin and
 /// side, about `fovea` (voxel coordinates), for a view.

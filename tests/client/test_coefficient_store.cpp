@@ -56,6 +56,15 @@ TEST(CoefficientStore, TakesItsSpacingFromTheAffineSoOnAndOffAxisViewsAgree) {
         for (std::size_t i = 0; i < thick.rgb.size(); ++i) {
             EXPECT_NEAR(thick.rgb[i], exact.rgb[i], 2.5e-7) << i;
         }
+        // A frame loop's buffers (no column image; the last picture's buffer reused) change
+        // nothing, on the first frame or a later one.
+        FrameBuffers buffers;
+        for (int frame = 0; frame < 2; ++frame) {
+            Image framed = render_view<C>(store.header(), approximation, nodes, octree, tf, s,
+                                          RendererKind::thick, gamma, nullptr, &buffers);
+            EXPECT_EQ(framed, thick) << frame;
+            buffers.spare = std::move(framed);
+        }
     });
 }
 

@@ -188,5 +188,56 @@ TEST(ThickRays, OneThreadEqualsManyThreads) {
               render_thick_rays(held.octree, tf, many, gamma));
 }
 
+// The frame loop composites straight from the rays (no column image); the floats must be the
+// ones compositing the column image gives, so the 1e-12 agreement above carries over.
+TEST(ThickRays, CompositingWithoutTheColumnImageGivesTheSameFloats) {
+    Volume v = common::make_phantom(common::parse_phantom_spec("phantom:marschner-lobb:37x29x21"));
+    v.set_spacing({0.8, 1.3, 2.5});
+    const auto wv = common::WaveletVolume<std::int32_t>::forward(v);
+    const auto tf = baked(v);
+    const Position3 fovea{5, 27, 10};
+    const auto gamma = common::fovea_from_voxel(fovea);
+    Emphasis e;
+    e.enabled = true;
+    e.translucent = true;
+    e.radius_mm = 6;
+    common::LargeVector<float> direct;  // reused across calls, as the frame loop does
+    std::uint64_t compared = 0;
+    for (double rate : {1.0, 3.0, double(INFINITY)}) {
+        const auto held = hold_rate_set(wv, fovea, rate);
+        for (ViewAxis view : all_views) {
+            for (const Emphasis& emphasis : {Emphasis{}, e}) {
+                RenderSettings settings;
+                settings.index_view = view;
+                settings.emphasis = emphasis;
+                settings.background = {0.25f, 0.5f, 0.75f};
+                RenderStats via_columns_stats, direct_stats;
+                const auto columns =
+                    trace_thick_rays(held.octree, tf, settings, gamma, &via_columns_stats);
+                const auto via_columns = composite_columns(columns, settings);
+                std::int64_t right = 0, up = 0;
+                composite_thick_rays(held.octree, tf, settings, gamma, &direct_stats, right, up,
+                                     direct);
+                const std::string where = std::to_string(rate) + " " + to_string(view);
+                EXPECT_EQ(right, columns.right) << where;
+                EXPECT_EQ(up, columns.up) << where;
+                ASSERT_EQ(direct.size(), via_columns.size()) << where;
+                EXPECT_TRUE(std::equal(direct.begin(), direct.end(), via_columns.begin())) << where;
+                EXPECT_EQ(direct_stats.visits, via_columns_stats.visits) << where;
+                EXPECT_EQ(direct_stats.splits, via_columns_stats.splits) << where;
+                // render_thick_rays takes the direct path too.
+                settings.size = 50;
+                const ViewGeometry geometry(held.header.layout.dims(), held.header.spacing, view,
+                                            settings.size);
+                EXPECT_EQ(render_thick_rays(held.octree, tf, settings, gamma),
+                          finish_image(columns, geometry, settings))
+                    << where;
+                compared += direct.size();
+            }
+        }
+    }
+    EXPECT_GT(compared, 0u);
+}
+
 }  // namespace
 }  // namespace fovea::client
