@@ -11,6 +11,10 @@ namespace {
 
 /// Bytes of a record before its frame: the arrival time.
 constexpr std::size_t record_time_bytes = 8;
+/// Bytes of a marker after its time: kind and length.
+constexpr std::size_t marker_head_bytes = 4;
+/// Bytes of a cut marker's body: the frame-record count.
+constexpr std::size_t cut_body_bytes = 8;
 
 }  // namespace
 
@@ -35,6 +39,17 @@ void append_recording_record(std::vector<std::uint8_t>& out, std::uint64_t arriv
     w.bytes(frame);
 }
 
+void append_recording_cut(std::vector<std::uint8_t>& out, std::uint64_t cut_us,
+                          std::uint64_t frame_records) {
+    FOVEA_CHECK(frame_records >= 1);
+    FOVEA_CHECK(cut_us < recording_marker_flag);
+    ByteWriter w(out);
+    w.u64(cut_us | recording_marker_flag);
+    w.u16(recording_marker_cut);
+    w.u16(static_cast<std::uint16_t>(cut_body_bytes));
+    w.u64(frame_records);
+}
+
 RecordingReader::RecordingReader(std::span<const std::uint8_t> bytes, std::uint32_t max_payload)
     : m_bytes(bytes), m_max_payload(std::min(max_payload, max_payload_bytes)) {
     for (std::size_t i = 0; i < std::min<std::size_t>(bytes.size(), 4); ++i) {
@@ -52,10 +67,11 @@ RecordingReader::RecordingReader(std::span<const std::uint8_t> bytes, std::uint3
     r.u16(version);
     r.u16(reserved);
     r.u64(m_start_us);
-    if (version != recording_version) {
+    if (version != 1 && version != recording_version) {
         m_status = DecodeStatus::bad_version;
         return;
     }
+    m_version = version;
     // Reserved for a later version's flags: a version-1 file has 0 there (as zstd's reserved
     // bits), so anything else is damage.
     if (reserved != 0) {
@@ -66,27 +82,76 @@ RecordingReader::RecordingReader(std::span<const std::uint8_t> bytes, std::uint3
 }
 
 bool RecordingReader::next(RecordedFrame& record) {
-    if (m_status != DecodeStatus::ok || m_offset == m_bytes.size()) return false;
-    const auto rest = m_bytes.subspan(m_offset);
-    if (rest.size() < record_time_bytes) {
-        m_status = DecodeStatus::need_more;
-        return false;
+    while (m_status == DecodeStatus::ok && m_offset != m_bytes.size()) {
+        const auto rest = m_bytes.subspan(m_offset);
+        if (rest.size() < record_time_bytes) {
+            m_status = DecodeStatus::need_more;
+            return false;
+        }
+        ByteReader r(rest);
+        std::uint64_t arrival = 0;
+        r.u64(arrival);
+        if (m_version >= 2 && (arrival & recording_marker_flag) != 0) {
+            // m_offset stays at the start of a bad marker, as it does for a bad frame.
+            std::uint16_t kind = 0, length = 0;
+            if (!r.u16(kind) || !r.u16(length) || r.remaining() < length) {
+                m_status = DecodeStatus::need_more;
+                return false;
+            }
+            const std::size_t size = record_time_bytes + marker_head_bytes + length;
+            if (kind != recording_marker_cut) {
+                // A later writer's marker: this reader has no use for it.
+                m_offset += size;
+                ++m_records;
+                continue;
+            }
+            std::uint64_t frames = 0;
+            if (length != cut_body_bytes) {
+                m_why = "a cut record has " + std::to_string(length) + " bytes, not " +
+                        std::to_string(cut_body_bytes);
+            } else {
+                r.u64(frames);
+                if (frames == 0) {
+                    m_why = "a cut record names no frame record (0)";
+                } else if (frames > m_frame_records) {
+                    m_why = "a cut record names frame record " + std::to_string(frames) +
+                            ", but only " + std::to_string(m_frame_records) + " come before it";
+                } else if (frames <= m_last_cut) {
+                    m_why = "a cut record names frame record " + std::to_string(frames) +
+                            ", not after the previous cut's " + std::to_string(m_last_cut);
+                }
+            }
+            if (!m_why.empty()) {
+                m_status = DecodeStatus::malformed;
+                return false;
+            }
+            record.kind = RecordKind::cut;
+            record.arrival_us = arrival & (recording_marker_flag - 1);  // bits 0-61
+            record.frame = {};
+            record.cut_frame_records = frames;
+            m_last_cut = frames;
+            m_offset += size;
+            ++m_records;
+            return true;
+        }
+        std::size_t consumed = 0;
+        const DecodeStatus status =
+            decode_frame(rest.subspan(record_time_bytes), m_max_payload, record.frame, consumed);
+        if (status != DecodeStatus::ok) {
+            // m_offset stays at the start of the damaged record, which is where a repair
+            // would cut.
+            m_status = status;
+            return false;
+        }
+        record.kind = RecordKind::frame;
+        record.arrival_us = arrival;
+        record.cut_frame_records = 0;
+        m_offset += record_time_bytes + consumed;
+        ++m_records;
+        ++m_frame_records;
+        return true;
     }
-    ByteReader r(rest);
-    std::uint64_t arrival = 0;
-    r.u64(arrival);
-    std::size_t consumed = 0;
-    const DecodeStatus status =
-        decode_frame(rest.subspan(record_time_bytes), m_max_payload, record.frame, consumed);
-    if (status != DecodeStatus::ok) {
-        // m_offset stays at the start of the damaged record, which is where a repair would cut.
-        m_status = status;
-        return false;
-    }
-    record.arrival_us = arrival;
-    m_offset += record_time_bytes + consumed;
-    ++m_records;
-    return true;
+    return false;
 }
 
 std::string RecordingReader::stop_reason() const {
@@ -109,13 +174,14 @@ std::string RecordingReader::stop_reason() const {
             if (m_offset == 0) {
                 const unsigned version = unsigned(m_bytes[4]) | unsigned(m_bytes[5]) << 8;
                 return "recording version " + std::to_string(version) +
-                       " is not supported (this reader knows " + std::to_string(recording_version) +
-                       ")";
+                       " is not supported (this reader knows 1 and " +
+                       std::to_string(recording_version) + ")";
             }
             return record + ": the frame's protocol version is not " +
                    std::to_string(protocol_version) + " (bad_version)";
         case DecodeStatus::malformed:
             if (m_offset == 0) return "recording header: the reserved field is not 0 (malformed)";
+            if (!m_why.empty()) return record + ": " + m_why + " (malformed)";
             break;
         default:
             break;

@@ -98,12 +98,17 @@ struct Channel {
     // The receiver is waiting for bytes with nothing received and not yet timestamped: a
     // frame it returns now gets a time after now, so the render thread need not wait for it.
     bool receiving = false;
+    // Batches so far whose complete rate passed the one before them (for --cut rates).
+    std::uint64_t rate_completions = 0;
+    std::uint32_t batch_rate = 0;
     bool ended = false;
     bool stop = false;    // the main thread gave up on the stream (data it cannot apply)
     std::string failure;  // why the stream ended early ("" for a normal end)
 };
 
 // Receives frames until Done, an Error, the byte limit or a broken connection; records them.
+// A frame is recorded before the render thread can see it, under the channel's lock, so a
+// cut marker the render thread writes there comes after every record its frame holds.
 void receive_loop(Connection& connection, Channel& ch, Clock::time_point t0,
                   RecordingFile* recording, const Until& until, std::uint64_t bytes_so_far) {
     std::vector<std::uint8_t> raw;
@@ -123,18 +128,13 @@ void receive_loop(Connection& connection, Channel& ch, Clock::time_point t0,
             }
             for (const auto& m : sends) {
                 connection.send(m);
-                std::uint64_t t = 0;
-                {
-                    std::lock_guard lock(ch.mutex);
-                    t = micros_since(t0);
-                    ch.caught_up_us = t;
-                    ch.arrivals.push_back({t, true, m, 0});
-                }
-                if (recording) {
-                    std::vector<std::uint8_t> frame;
-                    proto::append_message(frame, m);
-                    recording->append(t, true, frame);
-                }
+                std::vector<std::uint8_t> frame;
+                if (recording) proto::append_message(frame, m);
+                std::lock_guard lock(ch.mutex);
+                const std::uint64_t t = micros_since(t0);
+                if (recording) recording->append(t, true, frame);
+                ch.caught_up_us = t;
+                ch.arrivals.push_back({t, true, m, 0});
             }
             {
                 std::lock_guard lock(ch.mutex);
@@ -155,18 +155,22 @@ void receive_loop(Connection& connection, Channel& ch, Clock::time_point t0,
             const auto* error = std::get_if<proto::Error>(&message);
             std::string failure;
             if (error) failure = "the server ended the stream: " + error->sentence;
-            std::uint64_t t = 0;
+            const auto* batch = std::get_if<proto::NodeBatch>(&message);
             {
                 // Timestamped under the lock: a render thread that saw `receiving` at time T
                 // held it, so this frame's time is after T.
                 std::lock_guard lock(ch.mutex);
-                t = micros_since(t0);
+                const std::uint64_t t = micros_since(t0);
+                if (recording) recording->append(t, false, raw);
                 ch.receiving = false;
                 ch.caught_up_us = t;
+                if (batch && batch->complete_rate > ch.batch_rate) {
+                    ch.batch_rate = batch->complete_rate;
+                    ++ch.rate_completions;
+                }
                 ch.arrivals.push_back({t, false, std::move(message), raw.size()});
             }
             ch.cv.notify_all();
-            if (recording) recording->append(t, false, raw);
             if (is_done || error || (until.kind == Until::bytes && double(wire) >= until.value)) {
                 if (!is_done && !error) connection.send(proto::Close{});
                 std::lock_guard lock(ch.mutex);
@@ -190,6 +194,7 @@ struct CommonOptions {
     std::string background = "0,0,0";
     std::string emphasis;
     std::string renderer = "thick";
+    std::string cut = "ticks";
     bool post_filter = false;
     double oblique_levels = 16;  // 8-bit levels
     int threads = 0;
@@ -205,6 +210,10 @@ PlayerOptions resolve(CommonOptions& o) {
     p.render.threads = o.threads;
     p.renderer = parse_renderer(o.renderer);
     p.every = parse_duration(o.every);
+    if (o.cut != "ticks" && o.cut != "rates") {
+        throw UsageError("--cut '" + o.cut + "': expected ticks or rates");
+    }
+    p.cut_rates = o.cut == "rates";
     if (p.format != "png" && p.format != "exr") {
         throw UsageError("--format '" + p.format + "': expected png or exr");
     }
@@ -237,11 +246,24 @@ int replay(const std::string& file, PlayerOptions options, std::ostream& out, st
         throw FormatError(file + ": not a fovea recording (" + proto::to_string(reader.status()) +
                           ")");
     }
+    // Where the live run cut frames besides its ticks: the markers come after the records
+    // they count, so they are gathered first. A damaged record stops this scan and the replay
+    // below at the same place.
+    std::vector<proto::RecordedFrame> cuts;
+    {
+        proto::RecordingReader scan(bytes);
+        proto::RecordedFrame record;
+        while (scan.next(record)) {
+            if (record.kind == proto::RecordKind::cut) cuts.push_back(std::move(record));
+        }
+    }
     const auto every_us = static_cast<std::uint64_t>(options.every.count()) * 1000;
     Player player(std::move(options));
     std::uint64_t tick = every_us, last_t = 0;
+    std::size_t next_cut = 0;
     proto::RecordedFrame record;
     while (reader.next(record)) {
+        if (record.kind != proto::RecordKind::frame) continue;
         const bool sent = record.arrival_us & recording_sent_flag;
         const std::uint64_t t = record.arrival_us & ~recording_sent_flag;
         while (t > tick) {
@@ -257,6 +279,10 @@ int replay(const std::string& file, PlayerOptions options, std::ostream& out, st
         player.feed(
             {t, sent, std::move(message), proto::frame_header_bytes + record.frame.payload.size()});
         last_t = t;
+        if (next_cut < cuts.size() && cuts[next_cut].cut_frame_records == player.fed()) {
+            if (player.changed()) player.frame(cuts[next_cut].arrival_us, FrameCut::rate);
+            ++next_cut;
+        }
     }
     player.finish(last_t);
     out << "replayed " << file << ": " << player.store().node_count() << " nodes, "
@@ -337,6 +363,7 @@ int stream(const std::string& server, const Access& access, const std::string& d
     // Ticks: render tick T once the receiver has caught up with T (see player.hpp).
     const auto every_us = static_cast<std::uint64_t>(options.every.count()) * 1000;
     std::uint64_t tick = every_us;
+    std::uint64_t rates_seen = 0;
     std::string failure;
     // What the player cannot apply (a malformed stream) ends the session: the receiver is
     // stopped and joined before the error leaves, so nothing is left running.
@@ -348,16 +375,31 @@ int stream(const std::string& server, const Access& access, const std::string& d
         receiver.join();
         connection->close();
     };
+    // Feeds arrivals in order, first cutting the frame of each tick one comes after, as a
+    // replay does.
+    const auto feed_in_order = [&](std::deque<Arrival>& due) {
+        for (auto& a : due) {
+            while (a.t_us > tick) {
+                if (player.changed()) player.frame(tick);
+                tick += every_us;
+            }
+            player.feed(a);
+        }
+    };
     try {
         while (true) {
             // Tick T is due once nothing that arrives at or before T can still be on its way:
             // the receiver has timestamped something later, or waits for bytes now that T has
-            // passed. The end of the stream does not wait for the tick.
+            // passed. The end of the stream does not wait for the tick, nor, with --cut rates,
+            // a batch that completes a rate.
             std::unique_lock lock(ch.mutex);
+            const auto rate_due = [&] {
+                return player.options().cut_rates && ch.rate_completions > rates_seen;
+            };
             const auto tick_time = t0 + std::chrono::microseconds(tick);
-            ch.cv.wait_until(lock, tick_time, [&] { return ch.ended; });
+            ch.cv.wait_until(lock, tick_time, [&] { return ch.ended || rate_due(); });
             ch.cv.wait(lock, [&] {
-                return ch.ended || ch.caught_up_us > tick ||
+                return ch.ended || rate_due() || ch.caught_up_us > tick ||
                        (ch.receiving && micros_since(t0) > tick);
             });
             const bool after_tick = !ch.arrivals.empty() && ch.arrivals.back().t_us > tick;
@@ -371,12 +413,29 @@ int stream(const std::string& server, const Access& access, const std::string& d
                 break;
             }
             std::deque<Arrival> due;
+            if (rate_due()) {
+                // Everything received so far, so the frame is as fresh as it can be; how much
+                // that is depends on timing, hence the marker.
+                due.swap(ch.arrivals);
+                rates_seen = ch.rate_completions;
+                lock.unlock();
+                feed_in_order(due);
+                if (player.rate_completed() && player.changed()) {
+                    const std::uint64_t t = micros_since(t0);
+                    player.frame(t, FrameCut::rate);
+                    if (recording) {
+                        std::lock_guard relock(ch.mutex);
+                        recording->append_cut(t, player.fed());
+                    }
+                }
+                continue;
+            }
             while (!ch.arrivals.empty() && ch.arrivals.front().t_us <= tick) {
                 due.push_back(std::move(ch.arrivals.front()));
                 ch.arrivals.pop_front();
             }
             lock.unlock();
-            for (const auto& a : due) player.feed(a);
+            feed_in_order(due);
             if (player.changed()) player.frame(tick);
             tick += every_us;
         }
@@ -441,6 +500,9 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
                    "fovea; 0: only between rays that agree exactly)")
         ->check(CLI::Range(0.0, 255.0));
     app.add_option("--every", o.every, "at most one frame per interval (default 100ms)");
+    app.add_option("--cut", o.cut,
+                   "when frames are cut: ticks (default: every --every) or rates (also as soon "
+                   "as a rate completes; recorded, so a replay cuts there too)");
     app.add_option("--until", until_text, "done (default), rate=R or bytes=B");
     app.add_option("--out", o.player.out_dir, "output folder (default out)");
     app.add_option("--format", o.player.format, "png (default) or exr");

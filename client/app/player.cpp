@@ -49,6 +49,7 @@ Player::Player(PlayerOptions options)
 }
 
 void Player::feed(const Arrival& a) {
+    ++m_fed;
     if (!a.sent) m_wire_bytes += a.wire_bytes;
     std::visit(
         [&](const auto& m) {
@@ -138,12 +139,11 @@ Image Player::render(RenderStats& stats) {
     return m_store.visit([&](auto approximation, const auto& nodes, const auto& octree) {
         using C = std::decay_t<decltype(approximation[0])>;
         return render_view<C>(m_store.header(), approximation, nodes, octree, *m_tf,
-                              m_options.render, m_options.renderer, m_fovea, &stats,
-                              &m_buffers);
+                              m_options.render, m_options.renderer, m_fovea, &stats, &m_buffers);
     });
 }
 
-void Player::write_frame(const std::string& name, std::uint64_t t_us) {
+void Player::write_frame(const std::string& name, std::uint64_t t_us, const char* cut) {
     RenderStats stats;
     const auto t0 = std::chrono::steady_clock::now();
     keep(render(stats));
@@ -153,6 +153,7 @@ void Player::write_frame(const std::string& name, std::uint64_t t_us) {
     const auto cells = voxel_count(m_store.header().layout.approximation_dims());
     m_log.push_back({{"file", name + "." + m_options.format},
                      {"t_ms", double(t_us) / 1000.0},
+                     {"cut", cut},
                      {"bytes_wire", m_wire_bytes},
                      {"bytes_coefficients", 4 * (std::uint64_t(cells) + 7 * m_store.node_count())},
                      {"nodes", m_store.node_count()},
@@ -174,6 +175,7 @@ void Player::write_frame(const std::string& name, std::uint64_t t_us) {
                                   {"anonymous_bytes", memory->anonymous_bytes}};
     }
     m_changed = false;
+    m_shown_rate = m_store.complete_rate();
 }
 
 void Player::write_turntable(std::uint64_t t_us) {
@@ -185,24 +187,25 @@ void Player::write_turntable(std::uint64_t t_us) {
         m_options.render.view = turned(start, 2 * std::numbers::pi * k / n);
         char name[32];
         std::snprintf(name, sizeof name, "turn_%03d", k);
-        write_frame(name, t_us);
+        write_frame(name, t_us, "turntable");
     }
     m_options.render.view = start;
 }
 
-void Player::frame(std::uint64_t tick_us) {
+void Player::frame(std::uint64_t t_us, FrameCut cut) {
     if (!m_store.is_open() || !m_options.write_frames) {
         m_changed = false;
+        m_shown_rate = m_store.is_open() ? m_store.complete_rate() : 0;
         return;
     }
     char name[32];
     std::snprintf(name, sizeof name, "frame_%05zu", ++m_frames);
-    write_frame(name, tick_us);
+    write_frame(name, t_us, cut == FrameCut::rate ? "rate" : "tick");
 }
 
 void Player::finish(std::uint64_t t_us) {
     if (m_store.is_open()) {
-        write_frame("final", t_us);
+        write_frame("final", t_us, "final");
         write_turntable(t_us);
         if (!m_options.save_volume.empty()) {
             write_volume(m_store.foveated_volume(), m_options.save_volume);

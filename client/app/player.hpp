@@ -6,7 +6,10 @@
 // Frames are cut on a fixed clock: a frame for tick T = k · every shows every message that
 // arrived at or before T, and is written only when the picture changed. A live run renders
 // tick T once its receiver has caught up with T; a replay renders it when it meets the first
-// record after T. The final frame holds everything.
+// record after T. The final frame holds everything. With `cut_rates` a live run also cuts a
+// frame as soon as it has fed a batch that completes a rate — how many messages that frame
+// holds depends on how far the receiver got meanwhile, so the recording keeps each such cut
+// (a marker naming the message count) and a replay cuts at the same places.
 
 #include <chrono>
 #include <cstdint>
@@ -38,7 +41,13 @@ struct PlayerOptions {
     /// Keep the node set beside the octree, so the straightforward renderer can be chosen later
     /// (it is kept anyway when `renderer` is straightforward).
     bool keep_node_set = false;
+    /// Live runs: also cut a frame as soon as a rate completes (`--cut rates`), not only on
+    /// the ticks. Replays follow the cuts their recording holds whatever this says.
+    bool cut_rates = false;
 };
+
+/// Why a frame was cut, as frames.json's "cut" names it.
+enum class FrameCut { tick, rate };
 
 /// One timed message: received from the server, or sent by the client (Open, SetFovea).
 struct Arrival {
@@ -58,8 +67,15 @@ class Player {
     /// True once something changed the picture since the last frame.
     bool changed() const { return m_changed; }
     bool is_open() const { return m_store.is_open(); }
-    /// Renders the held volume and writes frame_NNNNN.<format>, with its frames.json entry.
-    void frame(std::uint64_t tick_us);
+    /// Renders the held volume and writes frame_NNNNN.<format>, with its frames.json entry;
+    /// `t_us` is the tick, or the moment a rate cut was made.
+    void frame(std::uint64_t t_us, FrameCut cut = FrameCut::tick);
+    /// Messages fed so far (a recording's frame records, counted from 1, are fed one each).
+    std::uint64_t fed() const { return m_fed; }
+    /// True once the stream's complete rate has grown since the last frame was drawn.
+    bool rate_completed() const {
+        return m_store.is_open() && m_store.complete_rate() > m_shown_rate;
+    }
     /// Writes final.<format> (when the stream opened), frames.json and the saved volume.
     void finish(std::uint64_t t_us);
 
@@ -90,7 +106,7 @@ class Player {
   private:
     Image render(RenderStats& stats);
     void keep(Image picture);
-    void write_frame(const std::string& name, std::uint64_t t_us);
+    void write_frame(const std::string& name, std::uint64_t t_us, const char* cut);
     void write_turntable(std::uint64_t t_us);
     void bake_tf();
 
@@ -108,6 +124,8 @@ class Player {
     bool m_done = false;
     std::optional<proto::Error> m_error;
     std::size_t m_frames = 0;
+    std::uint64_t m_fed = 0;
+    std::uint32_t m_shown_rate = 0;  ///< the complete rate when the last frame was drawn
     std::uint64_t m_wire_bytes = 0;
     nlohmann::json m_log = nlohmann::json::array();
     Image m_last;

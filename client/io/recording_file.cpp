@@ -24,6 +24,15 @@ void RecordingFile::append(std::uint64_t time_us, bool sent, std::span<const std
     if (!m_out) throw common::FormatError(m_path.string() + ": cannot write the recording");
 }
 
+void RecordingFile::append_cut(std::uint64_t time_us, std::uint64_t frame_records) {
+    m_buffer.clear();
+    proto::append_recording_cut(m_buffer, time_us, frame_records);
+    m_out.write(reinterpret_cast<const char*>(m_buffer.data()),
+                static_cast<std::streamsize>(m_buffer.size()));
+    m_out.flush();
+    if (!m_out) throw common::FormatError(m_path.string() + ": cannot write the recording");
+}
+
 std::vector<std::uint8_t> read_recording_file(const std::filesystem::path& path) {
     std::error_code ec;
     const auto size = std::filesystem::file_size(path, ec);

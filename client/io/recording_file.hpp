@@ -14,13 +14,17 @@ namespace fovea::client {
 /// Bit 63 of a record's time: the client sent this frame (the rest is the time in µs).
 constexpr std::uint64_t recording_sent_flag = std::uint64_t{1} << 63;
 
-/// Appends records to a new recording file. Thread safety: one writer.
+/// Appends records to a new recording file. Thread safety: one writer at a time (the
+/// headless client's threads take turns under their channel's lock).
 class RecordingFile {
   public:
     /// Creates (truncates) the file and writes the header; throws common::FormatError naming it.
     RecordingFile(const std::filesystem::path& path, std::uint64_t start_unix_us);
     /// Appends one record and flushes, so a crash loses at most the record being written.
     void append(std::uint64_t time_us, bool sent, std::span<const std::uint8_t> frame);
+    /// Appends a frame-cut marker: at `time_us` a frame was drawn holding the first
+    /// `frame_records` frame records (all already appended). Flushes like append.
+    void append_cut(std::uint64_t time_us, std::uint64_t frame_records);
     const std::filesystem::path& path() const { return m_path; }
 
   private:

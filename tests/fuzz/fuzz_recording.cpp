@@ -8,6 +8,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     proto::RecordingReader reader({data, size});
     proto::RecordedFrame record;
     while (reader.next(record)) {
+        if (record.kind != proto::RecordKind::frame) continue;
         proto::Message message;
         proto::decode_message(record.frame, message);
     }

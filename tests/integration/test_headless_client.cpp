@@ -14,6 +14,7 @@
 #include "client/render/transfer_function.hpp"
 #include "common/foveal/fovea.hpp"
 #include "common/volume/volume_io.hpp"
+#include "proto/recording.hpp"
 #include "tests/client/render_fixtures.hpp"
 #include "tests/support/server_process.hpp"
 #include "tests/support/test_support.hpp"
@@ -177,6 +178,85 @@ TEST_F(HeadlessClient, LiveRunAndItsRecordingGiveTheSameImages) {
         ++n;
     }
     EXPECT_GE(n, 2u);
+}
+
+// The frames.json fields a replay must reproduce (the rest are timings and memory; the final
+// frame's time is when it was drawn).
+std::vector<nlohmann::json> cut_log(const fs::path& dir) {
+    std::vector<nlohmann::json> out;
+    for (const auto& e : nlohmann::json::parse(slurp(dir / "frames.json"))) {
+        out.push_back({{"file", e["file"]},
+                       {"cut", e["cut"]},
+                       {"t_ms", e["cut"] == "final" ? nlohmann::json() : e["t_ms"]},
+                       {"nodes", e["nodes"]},
+                       {"rate", e["rate"]},
+                       {"bytes_wire", e["bytes_wire"]}});
+    }
+    return out;
+}
+
+TEST_F(HeadlessClient, RateCutsAreRecordedAndAReplayCutsTheSameFrames) {
+    TempDir tmp;
+    // Ticks far apart, so every frame but the final one is a rate cut.
+    const std::string opts = " --size 64 --every 20s --view -y";
+    const ClientRun live =
+        client(server_arg(*s_server) +
+               " --dataset brainsmall --fovea 60,40,30 --until rate=10"
+               " --bandwidth 2M --cut rates --record " +
+               (tmp / "r.fvs").string() + opts + " --out " + (tmp / "live").string());
+    ASSERT_EQ(live.code, 0) << live.err;
+    const auto live_log = cut_log(tmp / "live");
+    std::size_t rate_cuts = 0;
+    std::uint32_t previous_rate = 0;
+    for (const auto& e : live_log) {
+        if (e["cut"] != "rate") continue;
+        ++rate_cuts;
+        EXPECT_GT(e["rate"].get<std::uint32_t>(), previous_rate) << e.dump();
+        previous_rate = e["rate"].get<std::uint32_t>();
+    }
+    EXPECT_GE(rate_cuts, 2u) << nlohmann::json(live_log).dump();
+    EXPECT_EQ(live_log.back()["cut"], "final");
+
+    // Without --cut: the recording's markers decide.
+    const ClientRun replay =
+        client("replay " + (tmp / "r.fvs").string() + opts + " --out " + (tmp / "replay").string());
+    ASSERT_EQ(replay.code, 0) << replay.err;
+    EXPECT_EQ(cut_log(tmp / "replay"), live_log);
+    std::size_t n = 0;
+    for (const auto& f : fs::directory_iterator(tmp / "live")) {
+        if (f.path().extension() != ".png") continue;
+        EXPECT_EQ(slurp(f.path()), slurp(tmp / "replay" / f.path().filename()))
+            << f.path().filename();
+        ++n;
+    }
+    EXPECT_EQ(n, live_log.size());
+
+    // A damaged marker: the error names the file, the record and what is wrong with it.
+    std::string bytes = slurp(tmp / "r.fvs");
+    const std::vector<std::uint8_t> raw(bytes.begin(), bytes.end());
+    proto::RecordingReader reader(raw);
+    proto::RecordedFrame record;
+    std::size_t at = 0, index = 0;
+    while (true) {
+        const std::size_t start = reader.offset();
+        ASSERT_TRUE(reader.next(record)) << reader.stop_reason();
+        ++index;
+        if (record.kind == proto::RecordKind::cut) {
+            at = start;
+            break;
+        }
+    }
+    std::fill(bytes.begin() + std::ptrdiff_t(at + 12), bytes.begin() + std::ptrdiff_t(at + 20),
+              '\0');
+    std::ofstream(tmp / "bad.fvs", std::ios::binary) << bytes;
+    const ClientRun bad =
+        client("replay " + (tmp / "bad.fvs").string() + opts + " --out " + (tmp / "bad").string());
+    EXPECT_EQ(bad.code, 1);
+    EXPECT_NE(bad.err.find((tmp / "bad.fvs").string() + ": record " + std::to_string(index) +
+                           " at byte " + std::to_string(at) +
+                           ": a cut record names no frame record (0) (malformed)"),
+              std::string::npos)
+        << bad.err;
 }
 
 TEST_F(HeadlessClient, UntilRateHoldsExactlyTheRateRVolume) {

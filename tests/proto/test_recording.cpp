@@ -5,6 +5,7 @@
 
 #include <vector>
 
+#include "proto/byte_io.hpp"
 #include "proto/recording.hpp"
 #include "proto/wire.hpp"
 
@@ -98,10 +99,11 @@ TEST(Recording, RefusesBadMagicVersionAndShortHeader) {
     EXPECT_FALSE(magic.next(r));
 
     bad = bytes;
-    bad[4] = 2;
+    bad[4] = 3;
     RecordingReader version(bad);
     EXPECT_EQ(version.status(), DecodeStatus::bad_version);
-    EXPECT_EQ(version.stop_reason(), "recording version 2 is not supported (this reader knows 1)");
+    EXPECT_EQ(version.stop_reason(),
+              "recording version 3 is not supported (this reader knows 1 and 2)");
 
     RecordingReader short_header(std::span<const std::uint8_t>(bytes).first(10));
     EXPECT_EQ(short_header.status(), DecodeStatus::need_more);
@@ -137,6 +139,109 @@ TEST(Recording, RefusesAFrameOverTheReadersLimit) {
     EXPECT_FALSE(reader.next(r));
     EXPECT_EQ(reader.status(), DecodeStatus::too_large);
     EXPECT_EQ(reader.offset(), s.record_starts[1]);
+}
+
+// The sample with a cut after its second frame record, written (as the client does) after
+// the third, and a marker kind this reader does not know before the end.
+Sample sample_with_cut(Bytes* cut_bytes = nullptr) {
+    Sample s = sample_recording();
+    s.record_starts.push_back(s.bytes.size());
+    Bytes cut;
+    append_recording_cut(cut, 4200, 2);
+    s.bytes.insert(s.bytes.end(), cut.begin(), cut.end());
+    if (cut_bytes) *cut_bytes = cut;
+    return s;
+}
+
+TEST(Recording, ACutMarkerSaysHowManyFrameRecordsItsFrameHolds) {
+    Sample s = sample_with_cut();
+    ByteWriter w(s.bytes);
+    w.u64(5000 | recording_marker_flag);
+    w.u16(77);  // unknown kind: skipped
+    w.u16(3);
+    w.bytes(std::array<std::uint8_t, 3>{1, 2, 3});
+    RecordingReader reader(s.bytes);
+    EXPECT_EQ(reader.version(), 2);
+    RecordedFrame r;
+    for (int i = 0; i < 3; ++i) {
+        ASSERT_TRUE(reader.next(r)) << reader.stop_reason();
+        EXPECT_EQ(r.kind, RecordKind::frame);
+    }
+    ASSERT_TRUE(reader.next(r)) << reader.stop_reason();
+    EXPECT_EQ(r.kind, RecordKind::cut);
+    EXPECT_EQ(r.arrival_us, 4200u);
+    EXPECT_EQ(r.cut_frame_records, 2u);
+    EXPECT_TRUE(r.frame.payload.empty());
+    EXPECT_FALSE(reader.next(r));
+    EXPECT_EQ(reader.status(), DecodeStatus::ok) << reader.stop_reason();
+    EXPECT_EQ(reader.offset(), s.bytes.size());
+}
+
+TEST(Recording, AVersion1FileHasNoMarkers) {
+    // Version 1 gave bit 62 no meaning: a time with it set is a time (and the frame follows).
+    Bytes bytes;
+    append_recording_header(bytes, 0);
+    bytes[4] = 1;
+    Bytes frame;
+    append_message(frame, Done{3, 1});
+    append_recording_record(bytes, recording_marker_flag | 7, frame);
+    RecordingReader reader(bytes);
+    ASSERT_EQ(reader.status(), DecodeStatus::ok);
+    EXPECT_EQ(reader.version(), 1);
+    RecordedFrame r;
+    ASSERT_TRUE(reader.next(r)) << reader.stop_reason();
+    EXPECT_EQ(r.kind, RecordKind::frame);
+    EXPECT_EQ(r.arrival_us, recording_marker_flag | 7);
+    EXPECT_FALSE(reader.next(r));
+    EXPECT_EQ(reader.status(), DecodeStatus::ok);
+}
+
+TEST(Recording, AMalformedCutStopsTheReaderAndSaysWhichRecordAndWhy) {
+    Bytes cut;
+    const Sample good = sample_with_cut(&cut);
+    const std::size_t at = good.record_starts.back();
+    const std::string record = "record 4 at byte " + std::to_string(at) + ": ";
+    struct Case {
+        std::size_t offset;  // into the marker
+        std::vector<std::uint8_t> bytes;
+        std::string why;
+    };
+    const std::vector<Case> cases = {
+        {12, {0, 0, 0, 0, 0, 0, 0, 0}, "a cut record names no frame record (0)"},
+        {12,
+         {4, 0, 0, 0, 0, 0, 0, 0},
+         "a cut record names frame record 4, but only 3 come before it"},
+        {10, {7, 0}, "a cut record has 7 bytes, not 8"},
+    };
+    for (const Case& c : cases) {
+        Bytes bytes = good.bytes;
+        std::copy(c.bytes.begin(), c.bytes.end(), bytes.begin() + at + c.offset);
+        if (c.why.find("7 bytes") != std::string::npos) bytes.resize(at + 12 + 7);
+        RecordingReader reader(bytes);
+        RecordedFrame r;
+        for (int i = 0; i < 3; ++i) ASSERT_TRUE(reader.next(r));
+        EXPECT_FALSE(reader.next(r));
+        EXPECT_EQ(reader.status(), DecodeStatus::malformed) << c.why;
+        EXPECT_EQ(reader.offset(), at);
+        EXPECT_EQ(reader.stop_reason(), record + c.why + " (malformed)");
+    }
+    // A second cut no later than the first.
+    Bytes bytes = good.bytes;
+    bytes.insert(bytes.end(), cut.begin(), cut.end());
+    RecordingReader reader(bytes);
+    RecordedFrame r;
+    for (int i = 0; i < 4; ++i) ASSERT_TRUE(reader.next(r));
+    EXPECT_FALSE(reader.next(r));
+    EXPECT_EQ(reader.stop_reason(), "record 5 at byte " + std::to_string(good.bytes.size()) +
+                                        ": a cut record names frame record 2, not after the "
+                                        "previous cut's 2 (malformed)");
+    // Cut short: truncated, like a frame.
+    const Bytes short_cut(good.bytes.begin(), good.bytes.end() - 3);
+    RecordingReader truncated(short_cut);
+    for (int i = 0; i < 3; ++i) ASSERT_TRUE(truncated.next(r));
+    EXPECT_FALSE(truncated.next(r));
+    EXPECT_EQ(truncated.status(), DecodeStatus::need_more);
+    EXPECT_EQ(truncated.offset(), at);
 }
 
 }  // namespace
