@@ -137,6 +137,10 @@ if(TARGET fovea-view)
   add_dependencies(test_fovea_view fovea-server fovea-view fovea-client)
 endif()
 
+# The multiscale pyramid bench_e2e compares against (issue 11): a header in tests/bench,
+# tested whether or not the benchmarks are built.
+fovea_add_test(test_multiscale_pyramid bench/test_multiscale_pyramid.cpp LABELS unit)
+
 if(FOVEA_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

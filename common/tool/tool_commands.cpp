@@ -144,7 +144,8 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
     int levels = -1;
     int threads = 0;
     auto add_common = [&](CLI::App* cmd) {
-        cmd->add_option("file", file, "volume file, image-stack folder, or phantom:NAME:SIZE")
+        cmd->add_option("file", file,
+                        "volume file, image-stack folder, or phantom:NAME:SIZE[:TYPE]")
             ->required();
         cmd->add_option("--levels", levels,
                         "wavelet levels L (default: smallest L with ceil(max dim / 2^L) <= 16)")
@@ -156,6 +157,8 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
     add_common(transform);
     transform->add_option("--threads", threads, "threads (default: all cores)")
         ->check(CLI::Range(0, 1024));
+    CLI::App* write_cmd = app.add_subcommand("write", "the volume as loaded, to a volume file");
+    add_common(write_cmd);
     CLI::App* foveate_cmd = app.add_subcommand("foveate", "the rate-r foveated volume or a slice");
     add_common(foveate_cmd);
     std::string fovea_voxel, fovea_mm, slice, out_path;
@@ -165,6 +168,9 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
     fv->excludes(fm);
     foveate_cmd->add_option("--rate", rate, "foveal rate r > 0 (inf: everything)")->required();
     foveate_cmd->add_option("--slice", slice, "write slice AXIS=K as an image instead");
+    // `foveate --rate inf` writes the same voxels, but through a transform and an octree of
+    // every node: tens of GB for a 1024³ phantom, where `write` needs only the volume.
+    write_cmd->add_option("--out", out_path, "output: .nrrd/.nhdr/.nii/.nii.gz")->required();
     foveate_cmd
         ->add_option("--out", out_path,
                      "output: .nrrd/.nhdr/.nii/.nii.gz, or an image "
@@ -190,6 +196,11 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
             return 0;
         }
         if (transform->parsed()) return run_transform(volume, levels, threads, out, err);
+        if (write_cmd->parsed()) {
+            write_volume(volume, out_path);
+            out << "wrote: " << out_path << "\n";
+            return 0;
+        }
 
         const Position3 voxel =
             fovea_voxel.empty()

@@ -3,10 +3,11 @@
 //
 //   fovea-tool info FILE [--levels L]
 //   fovea-tool transform FILE [--levels L] [--threads N]
+//   fovea-tool write FILE --out PATH
 //   fovea-tool foveate FILE (--fovea i,j,k | --fovea-mm x,y,z) --rate R [--levels L]
 //                           [--slice AXIS=K] --out PATH
 //
-// FILE is any path load_volume reads, or a `phantom:NAME:SIZE` spec.
+// FILE is any path load_volume reads, or a `phantom:NAME:SIZE[:TYPE]` spec.
 
 #include <ostream>
 

@@ -4,6 +4,7 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <numbers>
 #include <vector>
@@ -95,9 +96,22 @@ PhantomSpec parse_phantom_spec(std::string_view spec) {
         bad_spec(spec, "expected phantom:NAME:SIZE, e.g. phantom:shepp-logan:128");
     }
     const std::string_view name = rest.substr(0, colon);
-    const std::string_view size = rest.substr(colon + 1);
+    std::string_view size = rest.substr(colon + 1);
 
     PhantomSpec out;
+    if (const auto type_colon = size.find(':'); type_colon != std::string_view::npos) {
+        const std::string_view type = size.substr(type_colon + 1);
+        size = size.substr(0, type_colon);
+        // Only the unsigned integer types: a phantom's density is ≥ 0 and the stream of an
+        // integer type is lossless, which a float phantom would not add to.
+        if (type == "u8") {
+            out.type = ScalarType::u8;
+        } else if (type == "u16") {
+            out.type = ScalarType::u16;
+        } else {
+            bad_spec(spec, "type '" + std::string(type) + "' is neither u8 nor u16 (TYPE)");
+        }
+    }
     if (name == "shepp-logan") {
         out.kind = PhantomKind::shepp_logan;
     } else if (name == "marschner-lobb") {
@@ -154,8 +168,34 @@ double marschner_lobb_density(double x, double y, double z) {
     return (1.0 - std::sin(pi * z / 2.0) + alpha * (1.0 + rho_r)) / (2.0 * (1.0 + alpha));
 }
 
+namespace {
+
+/// Writes round(v · scale) clamped to T's range at every voxel (the second pass of
+/// make_phantom).
+template <class T>
+void sample_phantom(Volume& volume, double (*density)(double, double, double), double max_v) {
+    const std::int64_t nx = volume.dims()[0], ny = volume.dims()[1], nz = volume.dims()[2];
+    constexpr double top = std::numeric_limits<T>::max();
+    const double scale = max_v > 0 ? top / max_v : 0.0;
+    auto samples = volume.samples<T>();
+    parallel_for(0, nz, [&](std::int64_t z0, std::int64_t z1) {
+        for (std::int64_t z = z0; z < z1; ++z) {
+            for (std::int64_t y = 0; y < ny; ++y) {
+                for (std::int64_t x = 0; x < nx; ++x) {
+                    const double v =
+                        density(voxel_centre(x, nx), voxel_centre(y, ny), voxel_centre(z, nz));
+                    const double q = std::clamp(std::round(v * scale), 0.0, top);
+                    samples[static_cast<std::size_t>(volume.index(x, y, z))] = static_cast<T>(q);
+                }
+            }
+        }
+    });
+}
+
+}  // namespace
+
 Volume make_phantom(const PhantomSpec& spec) {
-    Volume volume(spec.dims, ScalarType::u8);
+    Volume volume(spec.dims, spec.type);
     // Plain names, not a structured binding: the lambdas below capture them (clang 14).
     const std::int64_t nx = spec.dims[0], ny = spec.dims[1], nz = spec.dims[2];
     double (*density)(double, double, double) =
@@ -179,25 +219,21 @@ Volume make_phantom(const PhantomSpec& spec) {
         max_v = std::max(max_v, local);
     });
 
-    auto samples = volume.samples<std::uint8_t>();
-    const double scale = max_v > 0 ? 255.0 / max_v : 0.0;
-    parallel_for(0, nz, [&](std::int64_t z0, std::int64_t z1) {
-        for (std::int64_t z = z0; z < z1; ++z) {
-            for (std::int64_t y = 0; y < ny; ++y) {
-                for (std::int64_t x = 0; x < nx; ++x) {
-                    const double v =
-                        density(voxel_centre(x, nx), voxel_centre(y, ny), voxel_centre(z, nz));
-                    const double q = std::clamp(std::round(v * scale), 0.0, 255.0);
-                    samples[static_cast<std::size_t>(volume.index(x, y, z))] =
-                        static_cast<std::uint8_t>(q);
-                }
-            }
-        }
-    });
+    if (spec.type == ScalarType::u16) {
+        sample_phantom<std::uint16_t>(volume, density, max_v);
+    } else {
+        sample_phantom<std::uint8_t>(volume, density, max_v);
+    }
 
-    volume.set_source(std::string(phantom_prefix) +
-                      (spec.kind == PhantomKind::shepp_logan ? "shepp-logan:" : "marschner-lobb:") +
-                      std::to_string(nx) + "x" + std::to_string(ny) + "x" + std::to_string(nz));
+    std::string source =
+        std::string(phantom_prefix) +
+        (spec.kind == PhantomKind::shepp_logan ? "shepp-logan:" : "marschner-lobb:") +
+        std::to_string(nx) + "x" + std::to_string(ny) + "x" + std::to_string(nz);
+    if (spec.type != ScalarType::u8) {
+        source += ':';
+        source += to_string(spec.type);
+    }
+    volume.set_source(std::move(source));
     return volume;
 }
 

@@ -80,6 +80,18 @@ TEST(PhantomSpec, RejectsBadSpecsNamingTheSpecAndThePart) {
               "phantom:shepp-logan:2048: size 2048 has more than 2147483648 voxels (SIZE)");
 }
 
+TEST(PhantomSpec, TakesAnOptionalU8OrU16Type) {
+    EXPECT_EQ(parse_phantom_spec("phantom:shepp-logan:64").type, ScalarType::u8);
+    EXPECT_EQ(parse_phantom_spec("phantom:shepp-logan:64:u8").type, ScalarType::u8);
+    const auto spec = parse_phantom_spec("phantom:marschner-lobb:7x5x3:u16");
+    EXPECT_EQ(spec.type, ScalarType::u16);
+    EXPECT_EQ(spec.dims, (Dims3{7, 5, 3}));
+    EXPECT_EQ(usage_error_of("phantom:shepp-logan:64:f32"),
+              "phantom:shepp-logan:64:f32: type 'f32' is neither u8 nor u16 (TYPE)");
+    EXPECT_EQ(usage_error_of("phantom:shepp-logan:64:"),
+              "phantom:shepp-logan:64:: type '' is neither u8 nor u16 (TYPE)");
+}
+
 TEST(SheppLogan, DensitiesAtKnownPoints) {
     // Brain (a + b), skull (a only), outside, and the centres of ellipsoids c, e and j.
     EXPECT_DOUBLE_EQ(shepp_logan_density(0, 0, 0), 1.02);
@@ -125,6 +137,22 @@ TEST(MakePhantom, ScalesTheLargestSampleTo255) {
     for (const char* spec : {"phantom:shepp-logan:33", "phantom:marschner-lobb:24x20x16"}) {
         const auto v = make_phantom(parse_phantom_spec(spec));
         EXPECT_EQ(v.value_range().second, 255.0) << spec;
+    }
+}
+
+TEST(MakePhantom, U16ScalesTheSameDensitiesTo65535) {
+    const auto narrow = make_phantom(parse_phantom_spec("phantom:marschner-lobb:9x8x10"));
+    const auto wide = make_phantom(parse_phantom_spec("phantom:marschner-lobb:9x8x10:u16"));
+    ASSERT_EQ(wide.type(), ScalarType::u16);
+    EXPECT_EQ(wide.source(), "phantom:marschner-lobb:9x8x10:u16");
+    EXPECT_EQ(wide.value_range().second, 65535.0);
+    // Both round the same v / max v, so the u16 sample over 257 is within half a u8 step.
+    for (std::int64_t z = 0; z < 10; ++z) {
+        for (std::int64_t y = 0; y < 8; ++y) {
+            for (std::int64_t x = 0; x < 9; ++x) {
+                EXPECT_NEAR(wide.value_at(x, y, z) / 257.0, narrow.value_at(x, y, z), 0.5 + 1e-9);
+            }
+        }
     }
 }
 
