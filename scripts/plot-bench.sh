@@ -4,13 +4,17 @@
 #   scripts/plot-bench.sh [DIR] [OUT]
 # DIR defaults to out/bench, OUT to docs/figures; writes OUT/render_vs_rate.png and
 # OUT/render_vs_width.png (log-scale milliseconds, one line per method), and, when
-# bench_oblique --plots DIR wrote DIR/render_vs_angle.dat, OUT/render_vs_angle.png. Needs gnuplot.
+# bench_oblique --plots DIR wrote DIR/render_vs_angle.dat, OUT/render_vs_angle.png; and when
+# bench_e2e wrote E2E/e2e.dat (E2E: the third argument, default out/bench-e2e),
+# OUT/e2e_time_vs_bandwidth.png (issue 11). Needs gnuplot.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 data="${1:-$root/out/bench}"
 out="${2:-$root/docs/figures}"
-if [[ ! -f "$data/render_vs_rate.dat" && ! -f "$data/render_vs_angle.dat" ]]; then
-    echo "plot-bench.sh: no data in $data; run bench_render / bench_oblique --plots $data first" >&2
+e2e="${3:-$root/out/bench-e2e}/e2e.dat"
+if [[ ! -f "$data/render_vs_rate.dat" && ! -f "$data/render_vs_angle.dat" && ! -f "$e2e" ]]; then
+    echo "plot-bench.sh: no data in $data or $e2e; run bench_render / bench_oblique --plots" \
+         "$data or bench_e2e first" >&2
     exit 1
 fi
 if ! command -v gnuplot >/dev/null; then
@@ -89,4 +93,40 @@ plot "$angle" index 0 using 2:3 with linespoints lc rgb "#1f77b4" lw 2 pt 7 titl
      "$angle" index 0 using 2:6 with lines lc rgb "#7f7f7f" lw 1.5 dt 3 title "index-axis view, thick rays"
 EOF
 echo "wrote $out/render_vs_angle.png"
+fi
+
+# Issue 11: time to picture against the link, one panel a data set (bench_e2e's blocks, in the
+# order it wrote them). Colours follow the method, solid the fovea-accurate picture, dashed the
+# first one; (a) has only one picture.
+if [[ -f "$e2e" ]]; then
+mapfile -t sets < <(sed -n 's/^# set //p' "$e2e")
+n=${#sets[@]}
+{
+cat <<EOF
+set terminal pngcairo size $((420 * n + 60)),620 enhanced font "sans,11"
+set output "$out/e2e_time_vs_bandwidth.png"
+set logscale xy 10
+set format y "10^{%L}"
+set xrange [0.7:1500]
+set xtics (1, 10, 100, 1000)
+set xlabel "link (Mbit/s)"
+set grid xtics ytics mytics
+set key below box maxrows 5 font ",9" height 1
+set xlabel offset 0,0.3
+set multiplot layout 1,$n title "Start to picture on disk against the link (bench-e2e, medians)"
+EOF
+for i in "${!sets[@]}"; do
+cat <<EOF
+set title "${sets[$i]}"
+set ylabel "$([[ $i == 0 ]] && echo 'time from start (ms)')"
+plot "$e2e" index $i using 1:3 with linespoints lc rgb "#1f77b4" lw 2 pt 7 title "fovea, rate 8", \\
+     "$e2e" index $i using 1:2 with linespoints lc rgb "#1f77b4" lw 1.5 pt 6 dt 2 title "fovea, first", \\
+     "$e2e" index $i using 1:6 with linespoints lc rgb "#d62728" lw 2 pt 5 title "(a) zstd download", \\
+     "$e2e" index $i using 1:8 with linespoints lc rgb "#2ca02c" lw 2 pt 9 title "(b) pyramid, 32^3 window exact", \\
+     "$e2e" index $i using 1:7 with linespoints lc rgb "#2ca02c" lw 1.5 pt 8 dt 2 title "(b) pyramid, first"
+EOF
+done
+echo "unset multiplot"
+} | gnuplot
+echo "wrote $out/e2e_time_vs_bandwidth.png"
 fi

@@ -210,18 +210,32 @@ class MultiscalePyramid {
             if (raw.size() != std::size_t(nx * ny * (b.hi[2] - b.lo[2])) * sizeof(T)) {
                 throw std::invalid_argument("MultiscalePyramid::paint: wrong chunk size");
             }
+            // A coarse chunk covers up to the whole grid (2 GiB at 1024³ u16): rows and planes
+            // that repeat the one before are copied, and each sample fills its run of 2^k.
+            const std::size_t run = std::size_t(f.hi[0] - f.lo[0]);
             common::parallel_for(f.lo[2], f.hi[2], [&](std::int64_t z0, std::int64_t z1) {
                 for (std::int64_t z = z0; z < z1; ++z) {
                     for (std::int64_t y = f.lo[1]; y < f.hi[1]; ++y) {
+                        T* out = dst.data() + best.index(f.lo[0], y, z);
+                        if (y > f.lo[1] && (y >> k) == ((y - 1) >> k)) {
+                            std::memcpy(out, out - best.dims()[0], run * sizeof(T));
+                            continue;
+                        }
+                        if (z > z0 && (z >> k) == ((z - 1) >> k)) {
+                            std::memcpy(out, out - best.dims()[0] * best.dims()[1],
+                                        run * sizeof(T));
+                            continue;
+                        }
                         const std::int64_t row = ((z >> k) - b.lo[2]) * ny + ((y >> k) - b.lo[1]);
-                        T* out = dst.data() + best.index(0, y, z);
-                        for (std::int64_t x = f.lo[0]; x < f.hi[0]; ++x) {
+                        for (std::int64_t x = f.lo[0]; x < f.hi[0];) {
+                            const std::int64_t end = std::min(((x >> k) + 1) << k, f.hi[0]);
                             T value;
                             std::memcpy(
                                 &value,
                                 raw.data() + std::size_t(row * nx + (x >> k) - b.lo[0]) * sizeof(T),
                                 sizeof(T));
-                            out[x] = value;
+                            std::fill(out + (x - f.lo[0]), out + (end - f.lo[0]), value);
+                            x = end;
                         }
                     }
                 }

@@ -44,10 +44,8 @@ VolpackRenderer::VolpackRenderer(const common::Volume& volume,
         m_hi = hi > lo ? hi : lo + 1;
     }
 
-    // VolPack's raw-voxel size argument is an int, in bytes.
     const std::int64_t count = volume.voxel_count();
-    if (count * std::int64_t(sizeof(Voxel)) > std::int64_t{0x7fffffff})
-        throw std::runtime_error("VolpackRenderer: volume too big");
+    if (!holds(volume.dims())) throw std::runtime_error("VolpackRenderer: volume too big");
     m_densities.resize(static_cast<std::size_t>(count));
     common::visit_samples(volume, [&](const auto& samples) {
         using T = typename std::decay_t<decltype(samples)>::value_type;
@@ -81,6 +79,11 @@ VolpackRenderer::VolpackRenderer(const common::Volume& volume,
         vpDestroyContext(m_context);
         throw;
     }
+}
+
+bool VolpackRenderer::holds(const common::Dims3& dims) {
+    // VolPack's raw-voxel size argument is an int, in bytes.
+    return common::voxel_count(dims) * std::int64_t(sizeof(Voxel)) <= std::int64_t{0x7fffffff};
 }
 
 void VolpackRenderer::configure(const common::Vec3& sp, double max_ray_opacity) {

@@ -40,6 +40,9 @@ class VolpackRenderer {
     /// recommended 0.95 by default; 1 disables it). Throws std::runtime_error on a VolPack error.
     VolpackRenderer(const common::Volume& volume, const client::BakedTransferFunction& tf,
                     int width, int height, double max_ray_opacity = 0.95);
+    /// True when VolPack can hold a volume of `dims`: its raw-voxel size is an int of bytes,
+    /// and each voxel takes 2 (1024³ is one byte too many).
+    static bool holds(const common::Dims3& dims);
     ~VolpackRenderer();
     VolpackRenderer(const VolpackRenderer&) = delete;
     VolpackRenderer& operator=(const VolpackRenderer&) = delete;
