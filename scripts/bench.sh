@@ -14,6 +14,6 @@ echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -
 "$build/tests/bench/bench_server" --repetitions 3
 "$build/tests/bench/bench_render" --repetitions 3 --plots "$root/out/bench"
 "$build/tests/bench/bench_oblique" --repetitions 5 --plots "$root/out/bench"
-bash "$root/scripts/plot-bench.sh" "$root/out/bench" "$root/docs/figures"
 "$build/tests/bench/bench_map" --out "$root/docs/figures/map"
 "$build/tests/bench/bench_e2e" --repetitions 3
+bash "$root/scripts/plot-bench.sh" "$root/out/bench" "$root/docs/figures" "$root/out/bench-e2e"

@@ -319,6 +319,15 @@ struct Dataset {
     bool lossless = true;  ///< time the whole stream too
 };
 
+/// The 1, 5 and 15 minute load averages, as /proc/loadavg gives them.
+std::string load_average() {
+    std::string text = slurp("/proc/loadavg");
+    std::istringstream in(text);
+    std::string one, five, fifteen;
+    in >> one >> five >> fifteen;
+    return one + " " + five + " " + fifteen;
+}
+
 /// Writes `spec` (a phantom) to `file` with fovea-tool unless it is there already.
 bool make_phantom_file(const std::string& spec, const fs::path& file) {
     if (fs::exists(file)) return true;
@@ -394,6 +403,7 @@ int main(int argc, char** argv) {
         sets.push_back({"shepp1024", "512,512,512", data / "shepp1024.nrrd", false});
     }
 
+    const std::string load_at_start = load_average();
     Server server(data, work);
     for (const auto& d : sets) {  // builds the server's cache; not timed
         run_client(server, d.name, d.fovea, "rate=1", "1G", work / "warmup");
@@ -478,5 +488,8 @@ int main(int argc, char** argv) {
     }
     std::printf("\n");
     for (const auto& n : notes) std::printf("%s\n", n.c_str());
+    // Other work on a small machine moves these figures by tens of per cent: say how busy it was.
+    std::printf("load average at the start: %s; at the end: %s\n", load_at_start.c_str(),
+                load_average().c_str());
     return 0;
 }
