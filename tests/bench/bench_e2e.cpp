@@ -340,7 +340,7 @@ bool make_phantom_file(const std::string& spec, const fs::path& file) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
     int repetitions = 3;
     std::vector<double> bandwidths{1, 10, 100, 1000};
     double lossless_from = 100;  // Mbit/s: slower links take minutes for the whole stream
@@ -492,4 +492,14 @@ int main(int argc, char** argv) {
     std::printf("load average at the start: %s; at the end: %s\n", load_at_start.c_str(),
                 load_average().c_str());
     return 0;
+}
+
+int main(int argc, char** argv) {
+    // Caught, so that the stack unwinds and ~Server stops the server process.
+    try {
+        return run(argc, argv);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "bench_e2e: %s\n", e.what());
+        return 1;
+    }
 }
