@@ -429,6 +429,7 @@ int run(int argc, char** argv) {
             measure_pyramid(volume, common::parse_voxel(d.fovea, "fovea"), repetitions);
         // Without VolPack's classify and frame, (a) and (b) are lower bounds: "≥" in the table.
         const bool drawn = a.drawn && b.drawn;
+        std::uint64_t rate8_bytes = 0, rate16_bytes = 0;
         const char* bound = drawn ? "" : "≥";
         dat << "# set " << d.name
             << (drawn ? "" : " ((a), (b): lower bounds, VolPack cannot hold it)") << "\n"
@@ -441,8 +442,11 @@ int run(int argc, char** argv) {
                 first.push_back(r8.first_picture_ms);
                 rate8.push_back(r8.final_ms);
                 private8.push_back(r8.private_mb);
-                rate16.push_back(
-                    run_client(server, d.name, d.fovea, "rate=16", bw, work / "run").final_ms);
+                const auto r16 = run_client(server, d.name, d.fovea, "rate=16", bw, work / "run");
+                rate16.push_back(r16.final_ms);
+                // The same at every bandwidth and repetition (the order is deterministic).
+                rate8_bytes = r8.bytes;
+                rate16_bytes = r16.bytes;
                 if (d.lossless && mbit >= lossless_from) {
                     const auto all = run_client(server, d.name, d.fovea, "done", bw, work / "run");
                     lossless.push_back(all.final_ms);
@@ -474,16 +478,19 @@ int run(int argc, char** argv) {
                 << b_window << "," << median(private8) << "\n";
         }
         dat << "\n\n";
-        char note[512];
+        char note[1024];
         std::snprintf(note, sizeof note,
-                      "%s: (a) %zu bytes zstd −19, %.0f ms to decompress%s; "
+                      "%s: fovea's rate 8 %llu bytes on the wire, rate 16 %llu; (a) %zu bytes zstd "
+                      "−19, %.0f ms to decompress%s; "
                       "(b) %d levels, %zu chunks, %zu bytes in all; first picture %zu chunks, "
                       "%zu bytes, %.0f ms to decode and paint, %.0f ms to classify and draw; "
                       "fovea window exact after %zu chunks, %zu bytes, %.0f + %.0f ms",
-                      d.name.c_str(), a.compressed_bytes, a.after_transfer_ms,
-                      drawn ? ", classify and draw" : " (no VolPack: too big)", b.levels, b.chunks,
-                      b.bytes, b.first.chunks, b.first.bytes, b.first.decode_ms, b.first.draw_ms,
-                      b.window.chunks, b.window.bytes, b.window.decode_ms, b.window.draw_ms);
+                      d.name.c_str(), static_cast<unsigned long long>(rate8_bytes),
+                      static_cast<unsigned long long>(rate16_bytes), a.compressed_bytes,
+                      a.after_transfer_ms, drawn ? ", classify and draw" : " (no VolPack: too big)",
+                      b.levels, b.chunks, b.bytes, b.first.chunks, b.first.bytes, b.first.decode_ms,
+                      b.first.draw_ms, b.window.chunks, b.window.bytes, b.window.decode_ms,
+                      b.window.draw_ms);
         notes.push_back(note);
     }
     std::printf("\n");
