@@ -192,33 +192,6 @@ struct Download {
     bool drawn = true;  ///< false: VolPack cannot hold the volume, decompression only
 };
 
-Download measure_download(const common::Volume& volume, int repetitions) {
-    const auto raw = volume.bytes();
-    std::vector<std::uint8_t> packed(ZSTD_compressBound(raw.size()));
-    packed.resize(ZSTD_compress(packed.data(), packed.size(), raw.data(), raw.size(), 19));
-    const auto [lo, hi] = volume.value_range();
-    const double unit = std::min({volume.spacing()[0], volume.spacing()[1], volume.spacing()[2]});
-    const client::BakedTransferFunction tf(
-        client::TransferFunction::preset("mri-brain", lo, hi, unit), lo, hi,
-        volume.type() != common::ScalarType::f32);
-    std::vector<double> times;
-    for (int k = 0; k < repetitions; ++k) {
-        const auto t0 = Clock::now();
-        // Straight into the volume: a copy more would be 2 GiB at 1024³ u16.
-        common::Volume received(volume.dims(), volume.type(), volume.spacing());
-        ZSTD_decompress(received.bytes().data(), received.bytes().size(), packed.data(),
-                        packed.size());
-        const auto& d = volume.dims();
-        if (bench::VolpackRenderer::holds(d)) {
-            bench::VolpackRenderer vp(received, tf, static_cast<int>(d[1]), static_cast<int>(d[2]));
-            vp.classify();
-            vp.render();
-        }
-        times.push_back(ms_between(t0, Clock::now()));
-    }
-    return {packed.size(), median(times), bench::VolpackRenderer::holds(volume.dims())};
-}
-
 /// One picture of the alternative (b): the chunks (a prefix of the fetch order) and bytes it
 /// needs, the milliseconds to decode and paint them into the level-0 grid (overlapped with
 /// the transfer), and to classify and draw it afterwards.
@@ -242,37 +215,48 @@ struct PyramidRun {
 constexpr std::int64_t pyramid_chunk_side = 64;
 constexpr std::int64_t fovea_window_half = 16;  // the 32³ window rate 8 makes exact
 
-PyramidRun measure_pyramid(const common::Volume& volume, const common::Position3& fovea,
-                           int repetitions) {
+/// Both alternatives, their repetitions interleaved (a, (b)'s first picture, (b)'s window
+/// picture, again …) so that other work on the machine weighs on them alike.
+std::pair<Download, PyramidRun> measure_alternatives(const common::Volume& volume,
+                                                     const common::Position3& fovea,
+                                                     int repetitions) {
+    const auto raw = volume.bytes();
+    std::vector<std::uint8_t> whole(ZSTD_compressBound(raw.size()));
+    whole.resize(ZSTD_compress(whole.data(), whole.size(), raw.data(), raw.size(), 19));
+
     const bench::MultiscalePyramid pyramid(volume, pyramid_chunk_side);
     const auto order = pyramid.fetch_order({fovea[0] + 0.5, fovea[1] + 0.5, fovea[2] + 0.5});
     // Offline, as a server would store them: each chunk zstd −19 on its own.
     std::vector<std::vector<std::uint8_t>> packed(order.size());
     common::parallel_for(0, std::int64_t(order.size()), [&](std::int64_t i0, std::int64_t i1) {
         for (std::int64_t i = i0; i < i1; ++i) {
-            const auto raw = pyramid.chunk_bytes(order[std::size_t(i)]);
+            const auto chunk = pyramid.chunk_bytes(order[std::size_t(i)]);
             auto& out = packed[std::size_t(i)];
-            out.resize(ZSTD_compressBound(raw.size()));
-            out.resize(ZSTD_compress(out.data(), out.size(), raw.data(), raw.size(), 19));
+            out.resize(ZSTD_compressBound(chunk.size()));
+            out.resize(ZSTD_compress(out.data(), out.size(), chunk.data(), chunk.size(), 19));
         }
     });
+    const bool drawn = bench::VolpackRenderer::holds(volume.dims());
+    Download a{whole.size(), 0, drawn};
     PyramidRun run;
-    run.drawn = bench::VolpackRenderer::holds(volume.dims());
+    run.drawn = drawn;
     run.levels = pyramid.levels();
     run.chunks = order.size();
     for (const auto& p : packed) run.bytes += p.size();
 
     const auto coarsest = pyramid.chunk_counts(pyramid.levels() - 1);
-    const std::size_t first_chunks = std::size_t(coarsest[0] * coarsest[1] * coarsest[2]);
+    run.first.chunks = std::size_t(coarsest[0] * coarsest[1] * coarsest[2]);
     bench::VoxelBox window;
-    for (int a = 0; a < 3; ++a) {
-        window.lo[a] = std::max<std::int64_t>(fovea[a] - fovea_window_half, 0);
-        window.hi[a] = std::min<std::int64_t>(fovea[a] + fovea_window_half, volume.dims()[a]);
+    for (int k = 0; k < 3; ++k) {
+        window.lo[k] = std::max<std::int64_t>(fovea[k] - fovea_window_half, 0);
+        window.hi[k] = std::min<std::int64_t>(fovea[k] + fovea_window_half, volume.dims()[k]);
     }
-    std::size_t window_chunks = 0;
     for (const auto& c : pyramid.chunks_meeting(0, window)) {
         const auto at = std::find(order.begin(), order.end(), c);
-        window_chunks = std::max(window_chunks, std::size_t(at - order.begin()) + 1);
+        run.window.chunks = std::max(run.window.chunks, std::size_t(at - order.begin()) + 1);
+    }
+    for (auto* step : {&run.first, &run.window}) {
+        for (std::size_t i = 0; i < step->chunks; ++i) step->bytes += packed[i].size();
     }
 
     const auto [lo, hi] = volume.value_range();
@@ -280,37 +264,46 @@ PyramidRun measure_pyramid(const common::Volume& volume, const common::Position3
     const client::BakedTransferFunction tf(
         client::TransferFunction::preset("mri-brain", lo, hi, unit), lo, hi,
         volume.type() != common::ScalarType::f32);
-    auto measure = [&](std::size_t chunks) {
-        PyramidStep step;
-        step.chunks = chunks;
-        for (std::size_t i = 0; i < chunks; ++i) step.bytes += packed[i].size();
-        std::vector<double> decode, draw;
-        for (int k = 0; k < repetitions; ++k) {
-            const auto t0 = Clock::now();
-            common::Volume best(volume.dims(), volume.type(), volume.spacing());
-            std::vector<std::byte> raw;
-            for (std::size_t i = 0; i < chunks; ++i) {
-                raw.resize(ZSTD_getFrameContentSize(packed[i].data(), packed[i].size()));
-                ZSTD_decompress(raw.data(), raw.size(), packed[i].data(), packed[i].size());
-                pyramid.paint(best, order[i], raw);
-            }
-            const auto t1 = Clock::now();
-            const auto& d = volume.dims();
-            if (run.drawn) {
-                bench::VolpackRenderer vp(best, tf, static_cast<int>(d[1]), static_cast<int>(d[2]));
-                vp.classify();
-                vp.render();
-            }
-            decode.push_back(ms_between(t0, t1));
-            draw.push_back(ms_between(t1, Clock::now()));
-        }
-        step.decode_ms = median(decode);
-        step.draw_ms = median(draw);
-        return step;
+    const auto& d = volume.dims();
+    auto draw = [&](const common::Volume& v) {
+        if (!drawn) return;
+        bench::VolpackRenderer vp(v, tf, static_cast<int>(d[1]), static_cast<int>(d[2]));
+        vp.classify();
+        vp.render();
     };
-    run.first = measure(first_chunks);
-    run.window = measure(window_chunks);
-    return run;
+    std::vector<double> a_ms, first_decode, first_draw, window_decode, window_draw;
+    auto pyramid_once = [&](std::size_t chunks, std::vector<double>& decode_ms,
+                            std::vector<double>& draw_ms) {
+        const auto t0 = Clock::now();
+        common::Volume best(volume.dims(), volume.type(), volume.spacing());
+        std::vector<std::byte> chunk;
+        for (std::size_t i = 0; i < chunks; ++i) {
+            chunk.resize(ZSTD_getFrameContentSize(packed[i].data(), packed[i].size()));
+            ZSTD_decompress(chunk.data(), chunk.size(), packed[i].data(), packed[i].size());
+            pyramid.paint(best, order[i], chunk);
+        }
+        const auto t1 = Clock::now();
+        draw(best);
+        decode_ms.push_back(ms_between(t0, t1));
+        draw_ms.push_back(ms_between(t1, Clock::now()));
+    };
+    for (int k = 0; k < repetitions; ++k) {
+        const auto t0 = Clock::now();
+        // Straight into the volume: a copy more would be 2 GiB at 1024³ u16.
+        common::Volume received(volume.dims(), volume.type(), volume.spacing());
+        ZSTD_decompress(received.bytes().data(), received.bytes().size(), whole.data(),
+                        whole.size());
+        draw(received);
+        a_ms.push_back(ms_between(t0, Clock::now()));
+        pyramid_once(run.first.chunks, first_decode, first_draw);
+        pyramid_once(run.window.chunks, window_decode, window_draw);
+    }
+    a.after_transfer_ms = median(a_ms);
+    run.first.decode_ms = median(first_decode);
+    run.first.draw_ms = median(first_draw);
+    run.window.decode_ms = median(window_decode);
+    run.window.draw_ms = median(window_draw);
+    return {a, run};
 }
 
 struct Dataset {
@@ -424,9 +417,8 @@ int run(int argc, char** argv) {
     std::vector<std::string> notes;
     for (const auto& d : sets) {
         const common::Volume volume = common::load_volume(d.file.string());
-        const Download a = measure_download(volume, repetitions);
-        const PyramidRun b =
-            measure_pyramid(volume, common::parse_voxel(d.fovea, "fovea"), repetitions);
+        const auto [a, b] =
+            measure_alternatives(volume, common::parse_voxel(d.fovea, "fovea"), repetitions);
         // Without VolPack's classify and frame, (a) and (b) are lower bounds: "≥" in the table.
         const bool drawn = a.drawn && b.drawn;
         std::uint64_t rate8_bytes = 0, rate16_bytes = 0;
