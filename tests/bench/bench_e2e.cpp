@@ -424,7 +424,7 @@ int run(int argc, char** argv) {
         std::uint64_t rate8_bytes = 0, rate16_bytes = 0;
         const char* bound = drawn ? "" : "≥";
         dat << "# set " << d.name
-            << (drawn ? "" : " ((a), (b): lower bounds, VolPack cannot hold it)") << "\n"
+            << (drawn ? "" : " ((a), (b): lower bounds)") << "\n"
             << "# mbit first rate8 rate16 lossless a b_first b_window\n";
         for (const double mbit : bandwidths) {
             const std::string bw = std::to_string(static_cast<long long>(mbit * 1e6));
