@@ -4,12 +4,14 @@
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
 
 #include "common/foveal/fovea.hpp"
 #include "common/foveal/foveal_scheduler.hpp"
+#include "common/volume/phantom.hpp"
 #include "common/volume/volume_io.hpp"
 #include "common/wavelet/foveated_octree.hpp"
 #include "common/wavelet/wavelet_volume.hpp"
@@ -92,6 +94,20 @@ TEST(FoveaTool, FoveateWritesTheExactRateRVolume) {
     EXPECT_EQ(written, reconstruct_volume<std::int32_t>(wv.header(), wv.approximation(), set));
     EXPECT_EQ(written.spacing(), source.spacing());
     EXPECT_NE(written, source);  // rate 2 is not the whole volume
+}
+
+TEST(FoveaTool, WriteSavesTheVolumeAsLoadedIncludingU16Phantoms) {
+    test::TempDir tmp;
+    const auto out = tmp / "ml.nrrd";
+    const ToolRun r = run_tool("write phantom:marschner-lobb:12x10x8:u16 --out " + out.string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("wrote: " + out.string()), std::string::npos);
+    const Volume written = load_volume(out.string());
+    const Volume made = make_phantom(parse_phantom_spec("phantom:marschner-lobb:12x10x8:u16"));
+    EXPECT_EQ(written.type(), ScalarType::u16);
+    EXPECT_EQ(written.dims(), made.dims());
+    EXPECT_TRUE(std::equal(written.bytes().begin(), written.bytes().end(), made.bytes().begin(),
+                           made.bytes().end()));
 }
 
 TEST(FoveaTool, FoveateWritesASliceImage) {
