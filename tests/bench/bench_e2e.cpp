@@ -23,7 +23,9 @@
 // is as accurate as fovea's rate-8 picture: rate 8 holds every finest-level node whose
 // 2-voxel block centre is within 16 voxels (Chebyshev) of the fovea, so the 32³ window
 // [v − 16, v + 16) round the fovea voxel v is exact; (b)'s equivalent is the step at which all
-// level-0 chunks meeting that window have arrived.
+// level-0 chunks meeting that window have arrived. VolPack cannot hold a 1024³ volume (its
+// raw-voxel size is an int of bytes), so there (a) and (b) leave the draw out and print lower
+// bounds, marked "≥".
 //
 // Data: ch2 (the MRIcron Colin27 brain, 181×217×181 u8), a 512³ Shepp–Logan phantom (u8) and
 // a 1024³ one (u16), written by fovea-tool into the work folder once. The server's
