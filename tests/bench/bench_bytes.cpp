@@ -29,6 +29,7 @@
 #include "common/wavelet/wavelet_volume.hpp"
 #include "proto/node_codec.hpp"
 #include "proto/node_stream_codec.hpp"
+#include "tests/bench/multiscale_pyramid.hpp"
 
 namespace fs = std::filesystem;
 using namespace fovea;
@@ -230,6 +231,56 @@ void psnr_curve(const DataSet& set, const common::Volume& original,
     }
 }
 
+/// The same curve for alternative (b), the multiscale pyramid (tests/bench/multiscale_pyramid.hpp:
+/// 2× mean levels, 64³ chunks each zstd −19, coarsest level first, then nearest the fovea):
+/// PSNR of the best volume the chunks so far paint, against their bytes.
+void pyramid_curve(const DataSet& set, const common::Volume& original,
+                   const common::Position3& fovea, int points, const fs::path& plots) {
+    const bench::MultiscalePyramid pyramid(original, 64);
+    const auto order = pyramid.fetch_order(
+        {double(fovea[0]) + 0.5, double(fovea[1]) + 0.5, double(fovea[2]) + 0.5});
+    std::vector<std::size_t> sizes;
+    std::size_t total = 0;
+    for (const auto& c : order) {
+        const auto raw = pyramid.chunk_bytes(c);
+        sizes.push_back(zstd19_size(std::span<const std::uint8_t>(
+            reinterpret_cast<const std::uint8_t*>(raw.data()), raw.size())));
+        total += sizes.back();
+    }
+    const Window w32 = window_round(fovea, 32, original.dims());
+    const Window w64 = window_round(fovea, 64, original.dims());
+    const Window all{{0, 0, 0}, original.dims()};
+    std::ofstream dat;
+    if (!plots.empty()) {
+        dat.open(plots / ("pyramid_" + set.name + ".dat"));
+        dat << "# bytes psnr_32 psnr_64 psnr_whole (dB; 99 = exact)\n";
+    }
+    std::printf("\n#### %s: the same for the multiscale pyramid (b) (%zu chunks, %.3f MB in all)\n\n"
+                "| bytes | chunks | 32³ window dB | 64³ window dB | whole dB |\n|---|---|---|---|---|\n",
+                set.name.c_str(), order.size(), total / 1e6);
+    common::Volume best(original.dims(), original.type(), original.spacing());
+    // The coarsest level is one chunk: it paints the whole grid, so the first picture is whole.
+    const double first = double(sizes[0]);
+    const double ratio = std::pow(double(total) / first, 1.0 / std::max(1, points - 1));
+    double next = first;
+    std::size_t bytes = 0;
+    for (std::size_t i = 0; i < order.size(); ++i) {
+        const auto raw = pyramid.chunk_bytes(order[i]);
+        pyramid.paint(best, order[i], raw);
+        bytes += sizes[i];
+        if (double(bytes) + 0.5 < next && i + 1 < order.size()) continue;
+        while (next <= double(bytes)) next *= ratio;
+        const double p32 = psnr(best, original, w32), p64 = psnr(best, original, w64),
+                     pall = psnr(best, original, all);
+        std::printf("| %zu | %zu | %s | %s | %s |\n", bytes, i + 1, db_text(p32).c_str(),
+                    db_text(p64).c_str(), db_text(pall).c_str());
+        auto finite = [](double db) { return std::isinf(db) ? 99.0 : db; };
+        if (dat.is_open()) {
+            dat << bytes << ' ' << finite(p32) << ' ' << finite(p64) << ' ' << finite(pall) << '\n';
+        }
+    }
+}
+
 /// The lossy mode (PROTOCOL.md §4.6, encoding 3): for each step Δ, the complete quantized
 /// stream's bytes against the lossless one, and the PSNR of what it reconstructs.
 void quantized_rows(const DataSet& set, const common::Volume& original,
@@ -347,6 +398,7 @@ int main(int argc, char** argv) {
         }
         if (set.mri && v.type() == common::ScalarType::u8) {
             psnr_curve(set, v, wv, fovea, batches4096, approximation, points, plots);
+            pyramid_curve(set, v, fovea, points, plots);
             std::size_t lossless = approximation;
             proto::NodeStreamEncoder encoder(wv.layout().levels());
             for (const Batch& b : batches4096) {

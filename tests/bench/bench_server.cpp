@@ -185,7 +185,10 @@ int main(int argc, char** argv) {
         context->config.port = 0;
         context->config.threads = 2;
         context->config.max_clients = 1000;
-        context->log = [](const std::string&) {};
+        context->config.max_per_address = 0;  // every bench client comes from 127.0.0.1
+        context->log = [](const std::string& line) {
+            if (std::getenv("FOVEA_BENCH_LOG")) std::fprintf(stderr, "%s\n", line.c_str());
+        };
         server::TransformCache cache({}, context->log);
         const server::CatalogEntry ch2{"ch2", proto::DatasetKind::volume,
                                        std::string(FOVEA_DATASETS_DIR) + "/ch2.nii.gz"};
