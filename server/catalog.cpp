@@ -86,4 +86,34 @@ std::optional<std::string> invalid_name_reason(const std::string& name) {
     return std::nullopt;
 }
 
+std::vector<std::string> closest_names(std::string_view wanted,
+                                       const std::vector<std::string>& names, std::size_t most) {
+    // Levenshtein distance, one row at a time: names are short and few.
+    auto distance = [&](std::string_view name) {
+        std::vector<std::size_t> row(name.size() + 1);
+        for (std::size_t j = 0; j <= name.size(); ++j) row[j] = j;
+        for (std::size_t i = 1; i <= wanted.size(); ++i) {
+            std::size_t diagonal = row[0];
+            row[0] = i;
+            for (std::size_t j = 1; j <= name.size(); ++j) {
+                const std::size_t above = row[j];
+                row[j] = std::min({row[j] + 1, row[j - 1] + 1,
+                                   diagonal + (wanted[i - 1] == name[j - 1] ? 0 : 1)});
+                diagonal = above;
+            }
+        }
+        return row[name.size()];
+    };
+    const std::size_t limit = std::max<std::size_t>(2, wanted.size() / 3);
+    std::vector<std::pair<std::size_t, std::string>> near;
+    for (const std::string& name : names) {
+        const std::size_t d = distance(name);
+        if (d <= limit) near.emplace_back(d, name);
+    }
+    std::sort(near.begin(), near.end());
+    std::vector<std::string> out;
+    for (std::size_t i = 0; i < near.size() && i < most; ++i) out.push_back(near[i].second);
+    return out;
+}
+
 }  // namespace fovea::server

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "proto/wire.hpp"
@@ -42,6 +43,12 @@ class Catalog {
     std::vector<CatalogEntry> m_entries;
     std::vector<std::string> m_warnings;
 };
+
+/// The names nearest `wanted` by edit distance (at most `most`, nearest first, ties by name),
+/// among those within a third of its length (at least 2 edits): what "did you mean" offers.
+std::vector<std::string> closest_names(std::string_view wanted,
+                                       const std::vector<std::string>& names,
+                                       std::size_t most = 3);
 
 /// Why a client-sent name is refused, or nullopt when it is a plausible data set name.
 std::optional<std::string> invalid_name_reason(const std::string& name);

@@ -437,9 +437,15 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         }
         const auto it = m_context->volumes.find(open.dataset);
         if (it == m_context->volumes.end()) {
-            return fail(proto::ErrorCode::unknown_dataset, "no data set named '" +
-                                                               printable_for_log(open.dataset) +
-                                                               "' (ListDatasets lists them)");
+            std::vector<std::string> names;
+            for (const auto& [name, v] : m_context->volumes) names.push_back(name);
+            for (const auto& [name, m] : m_context->maps) names.push_back(name);
+            const auto near = closest_names(open.dataset, names);
+            std::string hint;
+            for (const auto& name : near) hint += (hint.empty() ? "; the closest: " : ", ") + name;
+            return fail(proto::ErrorCode::unknown_dataset,
+                        "no data set named '" + printable_for_log(open.dataset) + "'" + hint +
+                            " (`fovea-client list` names them all)");
         }
         const ServedVolume& volume = *it->second;
         const WaveletHeader& header = volume.header();

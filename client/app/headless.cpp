@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <condition_variable>
 #include <deque>
+#include <filesystem>
 #include <iostream>
 #include <mutex>
 #include <thread>
@@ -303,7 +304,13 @@ int stream(const std::string& server, const Access& access, const std::string& d
     const auto t0 = Clock::now();
     auto connection = Connection::connect(host, port, 5s, access.tls);
     std::optional<RecordingFile> recording;
-    if (!record_path.empty()) recording.emplace(record_path, unix_micros());
+    if (!record_path.empty()) {
+        // `--out out/ --record out/ch2.fvs` on a fresh checkout: the folders come first.
+        const std::filesystem::path parent = std::filesystem::path(record_path).parent_path();
+        std::error_code ignored;
+        if (!parent.empty()) std::filesystem::create_directories(parent, ignored);
+        recording.emplace(record_path, unix_micros());
+    }
     Player player(options);
     std::vector<std::uint8_t> raw;
     auto send = [&](const proto::Message& m) {
@@ -448,7 +455,9 @@ int stream(const std::string& server, const Access& access, const std::string& d
     connection->close();
     out << "received " << player.store().node_count() << " nodes (" << player.wire_bytes()
         << " bytes), complete rate " << player.store().complete_rate() << ", "
-        << player.frames_written() << " frames in " << options.out_dir.string() << "\n";
+        << player.frames_written() << " frames"
+        << (player.store().is_open() ? " and the final picture" : "") << " in "
+        << options.out_dir.string() << "\n";
     if (!failure.empty()) {
         err << "fovea-client: " << failure << " — rendered and wrote what was received\n";
         return 1;

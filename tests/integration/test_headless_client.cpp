@@ -162,13 +162,15 @@ TEST(Replay, ATruncatedRecordingRendersWhatItHoldsAndSaysWhereItEnds) {
 TEST_F(HeadlessClient, LiveRunAndItsRecordingGiveTheSameImages) {
     TempDir tmp;
     const std::string opts = " --size 80 --every 25ms --view +y --tf ct-soft-tissue";
+    // The recording inside the --out folder, which does not exist yet (the README's own line).
     const ClientRun live =
         client(server_arg(*s_server) + " --dataset brainsmall --fovea 20,100,40" +
-               " --bandwidth 5M --record " + (tmp / "r.fvs").string() + opts + " --out " +
-               (tmp / "live").string());
+               " --bandwidth 5M --record " + (tmp / "live" / "r.fvs").string() + opts +
+               " --out " + (tmp / "live").string());
     ASSERT_EQ(live.code, 0) << live.err;
-    const ClientRun replay =
-        client("replay " + (tmp / "r.fvs").string() + opts + " --out " + (tmp / "replay").string());
+    EXPECT_NE(live.out.find("frames and the final picture in"), std::string::npos) << live.out;
+    const ClientRun replay = client("replay " + (tmp / "live" / "r.fvs").string() + opts +
+                                    " --out " + (tmp / "replay").string());
     ASSERT_EQ(replay.code, 0) << replay.err;
     std::size_t n = 0;
     for (const auto& f : fs::directory_iterator(tmp / "live")) {
@@ -320,6 +322,11 @@ TEST_F(HeadlessClient, FailuresAreOneClearLineAndANonZeroExit) {
                tmp.path().string());
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.err.find("no data set named 'nope'"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("`fovea-client list` names them all"), std::string::npos) << r.err;
+    r = client(server_arg(*s_server) + " --dataset ch3 --fovea 1,1,1 --out " +
+               tmp.path().string());
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("no data set named 'ch3'; the closest: ch2"), std::string::npos) << r.err;
     r = client(server_arg(*s_server) + " --dataset ch2 --fovea 1,1 --out " + tmp.path().string());
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("--fovea '1,1'"), std::string::npos) << r.err;

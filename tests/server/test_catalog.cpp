@@ -37,6 +37,16 @@ TEST(Catalog, IgnoresOtherFilesAndWarnsAboutDuplicateNames) {
     EXPECT_NE(c.warnings()[0].find("already taken"), std::string::npos);
 }
 
+TEST(Catalog, ClosestNamesAreWhatDidYouMeanOffers) {
+    const std::vector<std::string> names = {"ch2", "ch2bet", "ch2better", "aal", "brodmann"};
+    EXPECT_EQ(closest_names("ch3", names), (std::vector<std::string>{"ch2"}));
+    EXPECT_EQ(closest_names("ch2bte", names), (std::vector<std::string>{"ch2bet"}));
+    EXPECT_EQ(closest_names("ch2bettr", names), (std::vector<std::string>{"ch2better", "ch2bet"}));
+    EXPECT_EQ(closest_names("brodman", names), (std::vector<std::string>{"brodmann"}));
+    EXPECT_TRUE(closest_names("zzzzzz", names).empty());
+    EXPECT_EQ(closest_names("ch", names, 1), (std::vector<std::string>{"ch2"}));
+}
+
 TEST(Catalog, RefusesAMissingFolder) {
     EXPECT_THROW(Catalog::scan("/nonexistent/folder"), common::FormatError);
 }
