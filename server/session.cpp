@@ -484,10 +484,17 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
 
     std::optional<FoveaPoint<2>> map_fovea(const proto::FoveaSpec& spec, const ServedMap& map) {
         const double lon = spec.value[0], lat = spec.value[1];
-        if (spec.kind != proto::FoveaKind::lon_lat || lon < -180 || lon > 180 || lat < -90 ||
-            lat > 90) {
+        if (spec.kind != proto::FoveaKind::lon_lat) {
+            // Most likely a volume client pointed at a map: say which program opens maps.
             fail(proto::ErrorCode::bad_fovea,
-                 "a map's fovea is a longitude and latitude in degrees");
+                 "this data set is a map: its fovea is a longitude and latitude in degrees "
+                 "(`fovea-client map --dataset NAME --fovea LON,LAT`), not a voxel or mm");
+            return std::nullopt;
+        }
+        if (lon < -180 || lon > 180 || lat < -90 || lat > 90) {
+            fail(proto::ErrorCode::bad_fovea,
+                 "a map's fovea is a longitude and latitude in degrees (longitude in "
+                 "[-180, 180], latitude in [-90, 90])");
             return std::nullopt;
         }
         return map.fovea_point({lon, lat});

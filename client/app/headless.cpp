@@ -493,7 +493,9 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     app.add_option("--size", o.player.render.size,
                    "longer image side in pixels (default: one "
                    "pixel per voxel column)");
-    app.add_option("--tf", o.player.tf, "transfer function preset or ParaView JSON file");
+    app.add_option("--tf", o.player.tf,
+                   "transfer function: a preset (grayscale, mri-brain, ct-bone, ct-soft-tissue, "
+                   "hot) or a ParaView JSON file (default mri-brain)");
     app.add_option("--opacity-unit", o.player.opacity_unit,
                    "length of material a point's opacity refers to (default: smallest spacing)");
     app.add_option("--background", o.background, "background r,g,b in [0, 1] (default 0,0,0)");

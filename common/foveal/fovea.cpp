@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -85,11 +86,14 @@ Position3 voxel_from_world(const Vec3& world_mm, const Affine& affine, const Dim
     for (int i = 0; i < 3; ++i) {
         const double r = std::round((*index)[i]);
         if (!(r >= 0 && r < static_cast<double>(dims[i]))) {
-            throw UsageError(std::string(what) + " " + std::to_string(world_mm[0]) + "," +
-                             std::to_string(world_mm[1]) + "," + std::to_string(world_mm[2]) +
-                             " mm maps to voxel index " + std::to_string((*index)[0]) + "," +
-                             std::to_string((*index)[1]) + "," + std::to_string((*index)[2]) +
-                             ", outside the volume");
+            // %g: "500,1,1 mm", not std::to_string's "500.000000,1.000000,1.000000 mm".
+            char text[160];
+            std::snprintf(text, sizeof text, " %g,%g,%g mm maps to voxel index %.2f,%.2f,%.2f",
+                          world_mm[0], world_mm[1], world_mm[2], (*index)[0], (*index)[1],
+                          (*index)[2]);
+            throw UsageError(std::string(what) + text + ", outside the volume (dims " +
+                             std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" +
+                             std::to_string(dims[2]) + ")");
         }
         v[i] = static_cast<std::int64_t>(r);
     }

@@ -54,6 +54,14 @@ TEST(Fovea, WorldMillimetresMapThroughTheAffineToTheNearestVoxel) {
     EXPECT_EQ(voxel_from_world({0.4, -0.4, 10.6}, a, {181, 217, 181}, "--fovea-mm"),
               (Position3{90, 126, 83}));
     EXPECT_THROW(voxel_from_world({100, 0, 0}, a, {181, 217, 181}, "--fovea-mm"), UsageError);
+    try {
+        voxel_from_world({100, 0.5, 0}, a, {181, 217, 181}, "--fovea-mm");
+    } catch (const UsageError& e) {
+        // Numbers as a user writes them, and the dims beside them.
+        EXPECT_STREQ(e.what(),
+                     "--fovea-mm 100,0.5,0 mm maps to voxel index 190.00,126.50,72.00, outside "
+                     "the volume (dims 181x217x181)");
+    }
     // An oblique affine round-trips through apply / apply_inverse.
     Affine oblique{{0, 2, 0, 5, -1.5, 0, 0, 7, 0, 0.5, 3, -2}};
     const Vec3 w = oblique.apply({3, 4, 5});

@@ -83,6 +83,17 @@ TEST(MapPipeline, FoveaClientMapWritesEveryOutput) {
     const auto lines = nlohmann::json::parse(slurp(out / "after.geojson"));
     EXPECT_EQ(lines["type"], "FeatureCollection");
     EXPECT_EQ(lines["features"].size(), j["lines"].get<std::size_t>()) << "each border once";
+
+    // The same map asked for as a volume: the refusal says which command opens maps.
+    const std::string as_volume = std::string(FOVEA_CLIENT_PATH) + " --server 127.0.0.1:" +
+                                  std::to_string(server.port()) +
+                                  " --dataset counties-10m --fovea 1,1,1 --out " +
+                                  (out / "volume").string() + " > " + (out / "log2").string() +
+                                  " 2>&1";
+    EXPECT_NE(std::system(as_volume.c_str()), 0);
+    EXPECT_NE(slurp(out / "log2").find("this data set is a map"), std::string::npos)
+        << slurp(out / "log2");
+    EXPECT_NE(slurp(out / "log2").find("fovea-client map"), std::string::npos);
 }
 
 TEST(MapPipeline, BadMapFilesGetAnErrorNamingTheFile) {

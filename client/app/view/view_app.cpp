@@ -15,7 +15,9 @@ using namespace fovea::common;
 int run_view(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
     if (argc > 1 && std::string(argv[1]) == "map")
         return detail::run_map_view(argc - 1, argv + 1, out, err);
-    CLI::App app{"fovea-view: stream a volume from fovea-server into a window"};
+    CLI::App app{
+        "fovea-view: stream a volume from fovea-server into a window (`fovea-view map --help`: "
+        "a map through the fisheye)"};
     detail::ViewArgs a;
     app.add_option("--server", a.server, "HOST:PORT of fovea-server")->required();
     add_access_options(app, a.access);
@@ -30,7 +32,9 @@ int run_view(int argc, const char* const* argv, std::ostream& out, std::ostream&
                    "view in the world frame: left, right, anterior, posterior, superior, "
                    "inferior, +x, -x, +y, -y, +z, -z or az=DEG,el=DEG[,roll=DEG] (default +x)");
     app.add_option("--size", a.size, "longer image side in pixels (default: one per column)");
-    app.add_option("--tf", a.tf, "transfer function preset or ParaView JSON file");
+    app.add_option("--tf", a.tf,
+                   "transfer function: a preset (grayscale, mri-brain, ct-bone, ct-soft-tissue, "
+                   "hot) or a ParaView JSON file (default mri-brain)");
     app.add_option("--renderer", a.renderer, "thick (default), straightforward or leaves");
     app.add_option("--bandwidth", a.bandwidth, "ask the server for at most this rate, e.g. 100M");
     app.add_flag("--no-panel", a.no_panel, "no ImGui panel: the window is the picture");
