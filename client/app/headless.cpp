@@ -199,6 +199,8 @@ struct CommonOptions {
     bool post_filter = false;
     double oblique_levels = 16;  // 8-bit levels
     int threads = 0;
+    std::optional<double> window, level;
+    std::string tf_range;
 };
 
 PlayerOptions resolve(CommonOptions& o) {
@@ -221,6 +223,7 @@ PlayerOptions resolve(CommonOptions& o) {
     if (p.render.size < 0 || p.render.size > 16384)
         throw UsageError("--size must be 0..16384 (0: one pixel per smallest voxel spacing)");
     check_transfer_function_spec(p.tf);  // before connecting, like every other option
+    p.tf_range = tf_range_from_options(o.window, o.level, o.tf_range);
     return p;
 }
 
@@ -496,6 +499,13 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     app.add_option("--tf", o.player.tf,
                    "transfer function: a preset (grayscale, mri-brain, ct-bone, ct-soft-tissue, "
                    "hot) or a ParaView JSON file (default mri-brain)");
+    app.add_option("--window", o.window,
+                   "window width W: the transfer function spans [L - W/2, L + W/2] of the data "
+                   "values (with --level L; default: the data's whole range)");
+    app.add_option("--level", o.level, "window centre L (with --window)");
+    app.add_option("--tf-range", o.tf_range,
+                   "LO,HI: the data values the transfer function spans (default: the data's "
+                   "whole range; a ParaView file is rescaled onto it, as ParaView does)");
     app.add_option("--opacity-unit", o.player.opacity_unit,
                    "length of material a point's opacity refers to (default: smallest spacing)");
     app.add_option("--background", o.background, "background r,g,b in [0, 1] (default 0,0,0)");

@@ -99,7 +99,8 @@ void Player::bake_tf() {
     const Vec3& s = m.spacing;
     const double unit =
         m_options.opacity_unit > 0 ? m_options.opacity_unit : std::min({s[0], s[1], s[2]});
-    const auto tf = TransferFunction::from_spec(m_options.tf, m.value_min, m.value_max, unit);
+    const auto tf =
+        TransferFunction::from_spec(m_options.tf, m.value_min, m.value_max, unit, m_options.tf_range);
     m_tf.emplace(tf, m.value_min, m.value_max, m.type != ScalarType::f32);
     m_changed = true;
 }

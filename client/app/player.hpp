@@ -33,6 +33,7 @@ struct PlayerOptions {
     RenderSettings render;
     RendererKind renderer = RendererKind::thick;
     std::string tf = "mri-brain";       ///< preset name or ParaView JSON file
+    std::optional<TfRange> tf_range;    ///< --window/--level or --tf-range; none: the data's
     double opacity_unit = 0;            ///< 0: the smallest voxel spacing
     std::filesystem::path save_volume;  ///< empty: none
     std::chrono::milliseconds every{100};

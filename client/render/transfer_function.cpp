@@ -1,6 +1,8 @@
 #include "client/render/transfer_function.hpp"
 
 #include <algorithm>
+#include <charconv>
+#include <cstdio>
 #include <cmath>
 #include <fstream>
 #include <iterator>
@@ -299,17 +301,81 @@ TransferFunction TransferFunction::from_paraview_file(const std::filesystem::pat
     return TransferFunction(std::move(name), std::move(colors), std::move(opacities), opacity_unit);
 }
 
+namespace {
+std::string format_number(double v) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", v);
+    return text;
+}
+}  // namespace
+
+TfRange window_level_range(double window, double level) {
+    if (!std::isfinite(window) || !(window > 0)) {
+        throw UsageError("--window " + format_number(window) + ": expected a width > 0");
+    }
+    if (!std::isfinite(level)) {
+        throw UsageError("--level " + format_number(level) + ": expected a finite value");
+    }
+    return {level - window / 2, level + window / 2};
+}
+
+TfRange parse_tf_range(std::string_view text, std::string_view option) {
+    const std::string where = std::string(option) + " '" + std::string(text) + "'";
+    const auto comma = text.find(',');
+    double lo = 0, hi = 0;
+    auto number = [&](std::string_view part, double& v) {
+        const auto [end, ec] = std::from_chars(part.data(), part.data() + part.size(), v);
+        return ec == std::errc() && end == part.data() + part.size() && std::isfinite(v);
+    };
+    if (comma == std::string_view::npos || !number(text.substr(0, comma), lo) ||
+        !number(text.substr(comma + 1), hi)) {
+        throw UsageError(where + ": expected LO,HI (two finite numbers)");
+    }
+    if (!(lo < hi)) throw UsageError(where + ": LO must be below HI");
+    return {lo, hi};
+}
+
+std::optional<TfRange> tf_range_from_options(const std::optional<double>& window,
+                                             const std::optional<double>& level,
+                                             const std::string& tf_range) {
+    if (window.has_value() != level.has_value()) {
+        throw UsageError("--window and --level go together (the width and centre of the range "
+                         "the transfer function spans)");
+    }
+    if (window && !tf_range.empty()) {
+        throw UsageError("--tf-range and --window/--level both set the range: give one");
+    }
+    if (window) return window_level_range(*window, *level);
+    if (!tf_range.empty()) return parse_tf_range(tf_range, "--tf-range");
+    return std::nullopt;
+}
+
+TransferFunction TransferFunction::rescaled(double lo, double hi) const {
+    FOVEA_CHECK(std::isfinite(lo) && std::isfinite(hi) && lo <= hi);
+    const double x0 = m_colors.front().x, x1 = m_colors.back().x;
+    const double scale = x1 > x0 ? (hi - lo) / (x1 - x0) : 0;
+    auto map = [&](double x) { return lo + (x - x0) * scale; };
+    std::vector<ColorPoint> colors = m_colors;
+    for (auto& c : colors) c.x = map(c.x);
+    std::vector<OpacityPoint> opacities = m_opacities;
+    for (auto& o : opacities) o.x = map(o.x);
+    return TransferFunction(m_name, std::move(colors), std::move(opacities), m_opacity_unit);
+}
+
 TransferFunction TransferFunction::from_spec(const std::string& spec, double value_min,
-                                             double value_max, double opacity_unit) {
+                                             double value_max, double opacity_unit,
+                                             const std::optional<TfRange>& range) {
+    const double lo = range ? range->lo : value_min;
+    const double hi = range ? range->hi : value_max;
     const auto names = preset_names();
     if (std::find(names.begin(), names.end(), spec) != names.end()) {
-        return preset(spec, value_min, value_max, opacity_unit);
+        return preset(spec, lo, hi, opacity_unit);
     }
     const std::filesystem::path path(spec);
     std::string ext = path.extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(),
                    [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    if (ext == ".json") return from_paraview_file(path, opacity_unit);
+    if (ext == ".json") return from_paraview_file(path, opacity_unit).rescaled(lo, hi);
     throw UsageError("transfer function '" + spec + "' is neither a preset (" + preset_list() +
                      ") nor a ParaView preset file ending in .json");
 }

@@ -5,11 +5,12 @@
 // opacity function (Points: x, α, midpoint, sharpness; midpoint 0.5 and sharpness 0 are
 // linear), and α is the opacity of one opacity unit u of material (ParaView's "scalar opacity
 // unit distance"), so the extinction is σ = −ln(1 − α) / u per unit length (α clamped below
-// 1). Presets are defined over the data set's value range; a ParaView JSON preset file uses
-// data values as they are.
+// 1). A preset, or a ParaView JSON preset file rescaled as ParaView does, is laid over the data
+// set's value range unless a window/level or an explicit range says otherwise.
 
 #include <cstddef>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -38,6 +39,24 @@ struct OpacityPoint {
     double sharpness = 0;  ///< [0, 1]: 0 linear, 1 a step at the midpoint
 };
 
+/// The data values a transfer function is laid over: the preset's ends, or a ParaView file's
+/// colour points rescaled onto it, sit at lo and hi; values outside take the end points.
+struct TfRange {
+    double lo = 0, hi = 1;
+    bool operator==(const TfRange&) const = default;
+};
+/// A radiologist's window W and level L: [L − W/2, L + W/2]. Throws common::UsageError naming
+/// the options unless both are finite and W > 0.
+TfRange window_level_range(double window, double level);
+/// "LO,HI" (finite, LO < HI) for `option`; throws common::UsageError naming it otherwise.
+TfRange parse_tf_range(std::string_view text, std::string_view option);
+/// The range the front ends' `--window W --level L` or `--tf-range LO,HI` ask for (none:
+/// the data's). Throws common::UsageError for one of W, L without the other, both kinds at
+/// once, or a bad value.
+std::optional<TfRange> tf_range_from_options(const std::optional<double>& window,
+                                             const std::optional<double>& level,
+                                             const std::string& tf_range);
+
 /// A colour function and an opacity function over data values; immutable once built, so one
 /// object may be shared by render threads.
 class TransferFunction {
@@ -55,9 +74,17 @@ class TransferFunction {
     /// optional. Throws common::FormatError naming the file and the key that is wrong.
     static TransferFunction from_paraview_file(const std::filesystem::path& path,
                                                double opacity_unit);
-    /// `spec` is a preset name or a path to a .json file.
+    /// `spec` is a preset name or a path to a .json file, laid over `range` when given, else
+    /// over the data's [value_min, value_max]: a preset is stretched over it, a ParaView file
+    /// rescaled onto it (as ParaView applies a preset to a data range).
     static TransferFunction from_spec(const std::string& spec, double value_min, double value_max,
-                                      double opacity_unit);
+                                      double opacity_unit,
+                                      const std::optional<TfRange>& range = std::nullopt);
+
+    /// The same function with the colour points' x range [x_first, x_last] mapped linearly onto
+    /// [lo, hi] and the opacity points moved by the same map — ParaView's "rescale to range".
+    /// A function whose colour points share one x is moved to lo. lo <= hi, both finite.
+    TransferFunction rescaled(double lo, double hi) const;
 
     /// Points sorted by x (non-decreasing), at least one of each; throws common::UsageError
     /// otherwise or for an `opacity_unit` that is not a positive finite length.

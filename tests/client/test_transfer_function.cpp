@@ -296,6 +296,55 @@ TEST(ParaViewPreset, ASingleObjectWithoutPointsGetsAnOpacityRampOverTheColourRan
     EXPECT_EQ(tf.opacity(30), 1);
 }
 
+TEST(ParaViewPreset, FromSpecRescalesOntoTheDataRangeAsParaViewDoes) {
+    // Cool to Warm spans −100..100 in the file; applied to data 0..255 (ParaView's default
+    // when a preset is applied) its middle point lands on 127.5, its ends on 0 and 255.
+    test::TempDir dir;
+    const auto path = write_file(dir, "cool_to_warm.json", cool_to_warm);
+    const auto raw = TransferFunction::from_paraview_file(path, 1);
+    const auto on_data = TransferFunction::from_spec(path.string(), 0, 255, 1);
+    EXPECT_EQ(on_data.colors().front().x, 0);
+    EXPECT_EQ(on_data.colors()[1].x, 127.5);
+    EXPECT_EQ(on_data.colors().back().x, 255);
+    for (double t : {0.0, 0.1, 0.37, 0.5, 0.9, 1.0}) {
+        const TfSample a = raw.evaluate(-100 + 200 * t), b = on_data.evaluate(255 * t);
+        EXPECT_NEAR(a.r, b.r, 1e-6) << t;
+        EXPECT_NEAR(a.g, b.g, 1e-6) << t;
+        EXPECT_NEAR(a.b, b.b, 1e-6) << t;
+        EXPECT_NEAR(raw.opacity(-100 + 200 * t), on_data.opacity(255 * t), 1e-12) << t;
+    }
+    // An explicit range wins over the data's; rescaling to the file's own range is the identity.
+    const auto fixed = TransferFunction::from_spec(path.string(), 0, 255, 1, TfRange{-100, 100});
+    EXPECT_EQ(fixed.colors()[1].x, 0);
+    EXPECT_EQ(fixed.opacities()[1].x, raw.opacities()[1].x);
+}
+
+TEST(WindowLevel, IsTheRangeAPresetSpans) {
+    EXPECT_EQ(window_level_range(400, 40), (TfRange{-160, 240}));
+    const auto tf = TransferFunction::from_spec("grayscale", 0, 255, 1, window_level_range(100, 50));
+    EXPECT_EQ(tf.evaluate(0), tf.evaluate(-5));     // below the window: the first point's
+    EXPECT_EQ(tf.evaluate(100), tf.evaluate(255));  // above: the last's
+    EXPECT_NE(tf.evaluate(25), tf.evaluate(75));
+    const auto same = TransferFunction::from_spec("grayscale", 0, 255, 1, TfRange{0, 100});
+    for (double v : {0.0, 10.0, 50.0, 99.0, 200.0}) EXPECT_EQ(tf.evaluate(v), same.evaluate(v));
+
+    EXPECT_EQ(error_of<common::UsageError>([] { window_level_range(0, 40); }),
+              "--window 0: expected a width > 0");
+    EXPECT_EQ(error_of<common::UsageError>([] { window_level_range(10, INFINITY); }),
+              "--level inf: expected a finite value");
+    EXPECT_EQ(parse_tf_range("-1000,3000.5", "--tf-range"), (TfRange{-1000, 3000.5}));
+    EXPECT_EQ(error_of<common::UsageError>([] { parse_tf_range("5,5", "--tf-range"); }),
+              "--tf-range '5,5': LO must be below HI");
+    EXPECT_EQ(error_of<common::UsageError>([] { parse_tf_range("5", "--tf-range"); }),
+              "--tf-range '5': expected LO,HI (two finite numbers)");
+    EXPECT_EQ(error_of<common::UsageError>([] { tf_range_from_options(100.0, {}, ""); }),
+              "--window and --level go together (the width and centre of the range the "
+              "transfer function spans)");
+    EXPECT_EQ(error_of<common::UsageError>([] { tf_range_from_options(100.0, 50.0, "0,1"); }),
+              "--tf-range and --window/--level both set the range: give one");
+    EXPECT_EQ(tf_range_from_options({}, {}, ""), std::nullopt);
+}
+
 TEST(ParaViewPreset, BadFilesNameTheFileAndTheKey) {
     struct Case {
         const char* text;

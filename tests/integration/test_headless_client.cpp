@@ -311,6 +311,24 @@ TEST_F(HeadlessClient, WritesExrWhenAsked) {
     EXPECT_TRUE(fs::exists(tmp / "final.exr"));
 }
 
+TEST_F(HeadlessClient, WindowLevelIsTheRangeTheTransferFunctionSpans) {
+    TempDir tmp;
+    const std::string common = server_arg(*s_server) +
+                               " --dataset brainsmall --fovea 64,64,40 --until rate=4 --size 64"
+                               " --tf grayscale --out ";
+    const ClientRun wl = client(common + (tmp / "wl").string() + " --window 100 --level 50");
+    ASSERT_EQ(wl.code, 0) << wl.err;
+    const ClientRun range = client(common + (tmp / "range").string() + " --tf-range 0,100");
+    ASSERT_EQ(range.code, 0) << range.err;
+    const ClientRun whole = client(common + (tmp / "whole").string());
+    ASSERT_EQ(whole.code, 0) << whole.err;
+    EXPECT_EQ(slurp(tmp / "wl" / "final.png"), slurp(tmp / "range" / "final.png"));
+    EXPECT_NE(slurp(tmp / "wl" / "final.png"), slurp(tmp / "whole" / "final.png"));
+    const ClientRun half = client(common + (tmp / "half").string() + " --window 100");
+    EXPECT_EQ(half.code, 2);
+    EXPECT_NE(half.err.find("--window and --level go together"), std::string::npos) << half.err;
+}
+
 TEST_F(HeadlessClient, FailuresAreOneClearLineAndANonZeroExit) {
     TempDir tmp;
     ClientRun r =

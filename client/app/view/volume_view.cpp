@@ -90,6 +90,7 @@ struct Settings {
     RendererKind renderer = RendererKind::thick;
     bool reference_kept = false;  ///< the node set is kept: R can reach straightforward
     std::string tf = "mri-brain";
+    std::optional<TfRange> tf_range;  // --window/--level or --tf-range; none: the data's
 };
 
 // One finished picture and what made it.
@@ -222,6 +223,7 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
     options.render = initial.render;
     options.renderer = initial.renderer;
     options.tf = initial.tf;
+    options.tf_range = initial.tf_range;
     Player player(options);
     std::uint64_t applied_generation = 0;
     // Click-to-refined-picture figure: from the click to the first frame showing nodes that
@@ -974,6 +976,7 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
         throw UsageError("--fovea and --fovea-mm: give one of them");
     if (!args.fovea_mm.empty()) parse_vec3(args.fovea_mm, "--fovea-mm");  // fails early too
     check_transfer_function_spec(args.tf);  // a preset name, or a ParaView file that loads
+    settings.tf_range = tf_range_from_options(args.window, args.level, args.tf_range);
     const Access access = args.access.resolve();
 
     // The display first: without one there is nothing to do, whatever the server says.

@@ -4,6 +4,7 @@
 // the panel (see view_app.hpp for the whole picture).
 
 #include <iosfwd>
+#include <optional>
 #include <string>
 
 #include "client/app/access_options.hpp"
@@ -14,6 +15,8 @@ namespace fovea::client::view::detail {
 struct ViewArgs {
     std::string server, dataset, fovea, fovea_mm, view = "+x", tf = "mri-brain", renderer = "thick";
     std::string bandwidth, script;
+    std::optional<double> window, level;  ///< --window/--level, or
+    std::string tf_range;                 ///< --tf-range LO,HI
     int size = 0;
     bool no_panel = false;
     AccessArgs access;  ///< --tls, --ca, --token-file, --allow-plaintext-token
