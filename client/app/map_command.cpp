@@ -1,9 +1,11 @@
 #include "client/app/map_command.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <ostream>
+#include <set>
 
 #include "client/map/map_drawing.hpp"
 #include "client/map/map_store.hpp"
@@ -51,6 +53,21 @@ std::string draw_map(const geo::MapData& data, const MapCommandOptions& o, doubl
     std::filesystem::create_directories(o.out_dir);
     const auto t0 = Clock::now();
     const auto filter = map::FeatureFilter::parse(o.layers, o.where);
+    if (!data.features.empty() &&
+        std::none_of(data.features.begin(), data.features.end(),
+                     [&](const geo::Feature& f) { return filter.keeps(f); })) {
+        // An empty map with exit 0 would hide the typo: name what there is to choose from.
+        std::set<std::string> keys = {"id"};
+        for (const auto& f : data.features) {
+            for (const auto& [key, value] : f.properties) keys.insert(key);
+        }
+        std::string layers, properties;
+        for (const auto& l : data.layers) layers += (layers.empty() ? "" : ", ") + l;
+        for (const auto& k : keys) properties += (properties.empty() ? "" : ", ") + k;
+        throw UsageError("--layers '" + o.layers + "' --where '" + o.where +
+                                 "' keeps no feature of " + o.dataset + " (layers: " + layers +
+                                 "; properties: " + properties + ")");
+    }
     const map::Fisheye fisheye({o.lon, o.lat}, o.distortion, o.extent_km, o.size_px);
     map::ViewFigures figures;
     const map::PlanarMap before = map::fisheye_view(data, filter, fisheye, 1.0, &figures);

@@ -3,6 +3,7 @@
 // judged by GEOS; and `fovea-client map` against a real server, writing every output.
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <cstdlib>
 #include <fstream>
@@ -94,6 +95,20 @@ TEST(MapPipeline, FoveaClientMapWritesEveryOutput) {
     EXPECT_NE(slurp(out / "log2").find("this data set is a map"), std::string::npos)
         << slurp(out / "log2");
     EXPECT_NE(slurp(out / "log2").find("fovea-client map"), std::string::npos);
+
+    // A filter that keeps nothing is a mistake to name, not an empty map with exit 0.
+    const std::string roads = std::string(FOVEA_CLIENT_PATH) + " map --server 127.0.0.1:" +
+                              std::to_string(server.port()) +
+                              " --dataset counties-10m --fovea -72.6851,41.7637 --layers roads"
+                              " --out " + (out / "roads").string() + " > " +
+                              (out / "log3").string() + " 2>&1";
+    const int code = std::system(roads.c_str());
+    EXPECT_TRUE(WIFEXITED(code) && WEXITSTATUS(code) == 2) << slurp(out / "log3");
+    const std::string log3 = slurp(out / "log3");
+    EXPECT_NE(log3.find("keeps no feature of counties-10m (layers: counties, states, nation; "
+                        "properties: id, name)"),
+              std::string::npos)
+        << log3;
 }
 
 TEST(MapPipeline, BadMapFilesGetAnErrorNamingTheFile) {
