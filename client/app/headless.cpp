@@ -1,7 +1,9 @@
 #include "client/app/headless.hpp"
 
 #include <CLI/CLI.hpp>
+#include <unistd.h>
 #include <condition_variable>
+#include <cstdio>
 #include <deque>
 #include <filesystem>
 #include <iostream>
@@ -299,10 +301,44 @@ int replay(const std::string& file, PlayerOptions options, std::ostream& out, st
     return 0;
 }
 
+/// What the stream has brought so far, on one line of stderr that rewrites itself on a
+/// terminal (one line per update elsewhere), at most every 250 ms.
+class ProgressLine {
+  public:
+    ProgressLine(bool on, std::ostream& err) : m_on(on), m_tty(isatty(STDERR_FILENO)), m_err(err) {}
+
+    void update(const Player& player, Clock::time_point t0, bool force = false) {
+        if (!m_on) return;
+        const auto now = Clock::now();
+        if (!force && now - m_last < 250ms) return;
+        m_last = now;
+        const double s = std::chrono::duration<double>(now - t0).count();
+        const double bytes = static_cast<double>(player.wire_bytes());
+        char text[160];
+        std::snprintf(text, sizeof text,
+                      "fovea-client: %.2f MB, %llu nodes, rate %u complete, %.1f Mbit/s", bytes / 1e6,
+                      static_cast<unsigned long long>(player.store().node_count()),
+                      player.store().complete_rate(), s > 0 ? bytes * 8 / s / 1e6 : 0.0);
+        m_err << (m_tty ? "\r" : "") << text << (m_tty ? "\x1b[K" : "\n") << std::flush;
+        m_wrote = true;
+    }
+    /// Ends the line on a terminal, so what follows starts on its own.
+    void end() {
+        if (m_on && m_tty && m_wrote) m_err << "\n";
+    }
+
+  private:
+    bool m_on, m_tty;
+    bool m_wrote = false;
+    std::ostream& m_err;
+    Clock::time_point m_last{};
+};
+
 int stream(const std::string& server, const Access& access, const std::string& dataset,
            const proto::FoveaSpec& fovea, const Until& until, std::uint64_t bandwidth_bps,
-           double quantize, const std::string& record_path, PlayerOptions options, std::istream& in,
-           std::ostream& out, std::ostream& err) {
+           double quantize, const std::string& record_path, PlayerOptions options, bool progress,
+           std::istream& in, std::ostream& out, std::ostream& err) {
+    ProgressLine progress_line(progress, err);
     const auto [host, port] = parse_host_port(server);
     const auto t0 = Clock::now();
     auto connection = Connection::connect(host, port, 5s, access.tls);
@@ -448,14 +484,18 @@ int stream(const std::string& server, const Access& access, const std::string& d
             feed_in_order(due);
             if (player.changed()) player.frame(tick);
             tick += every_us;
+            progress_line.update(player, t0);
         }
     } catch (...) {
+        progress_line.end();
         stop_receiver();
         throw;
     }
     receiver.join();
     player.finish(micros_since(t0));
     connection->close();
+    progress_line.update(player, t0, true);
+    progress_line.end();
     out << "received " << player.store().node_count() << " nodes (" << player.wire_bytes()
         << " bytes), complete rate " << player.store().complete_rate() << ", "
         << player.frames_written() << " frames"
@@ -515,6 +555,10 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     app.add_option("--emphasis", o.emphasis,
                    "fovea emphasis: gain=G,radius=MM,translucent[=F],cutaway[=MM] or on/off");
     app.add_flag("--post-filter", o.post_filter, "low-pass filter following super-voxel size");
+    bool quiet = false, force_progress = false;
+    app.add_flag("--quiet", quiet, "no progress line (shown on a terminal by default)");
+    app.add_flag("--progress", force_progress,
+                 "a progress line even when stderr is not a terminal, one line per update");
     app.add_option("--oblique-tolerance", o.oblique_levels,
                    "oblique views: the error, in 8-bit levels, the adaptive renderer may leave "
                    "in the periphery when it interpolates (default 16; an eighth of it near the "
@@ -599,8 +643,10 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
             fovea_mm.empty()
                 ? voxel_spec(parse_voxel(fovea, "--fovea"))
                 : proto::FoveaSpec{proto::FoveaKind::world_mm, parse_vec3(fovea_mm, "--fovea-mm")};
+        // On a terminal unless --quiet; --progress asks for it anywhere (logs, tests).
+        const bool progress = !quiet && (force_progress || isatty(STDERR_FILENO));
         return stream(server, access_args.resolve(), dataset, spec, until, bps, quantize, record,
-                      options, in, out, err);
+                      options, progress, in, out, err);
     } catch (const UsageError& e) {
         err << "fovea-client: " << e.what() << "\n";
         return 2;

@@ -311,6 +311,22 @@ TEST_F(HeadlessClient, WritesExrWhenAsked) {
     EXPECT_TRUE(fs::exists(tmp / "final.exr"));
 }
 
+TEST_F(HeadlessClient, AProgressLineOnRequestAndNoneWhenQuiet) {
+    TempDir tmp;
+    const std::string common = server_arg(*s_server) +
+                               " --dataset brainsmall --fovea 64,64,40 --until rate=6 --size 32 --out ";
+    const ClientRun shown = client(common + (tmp / "a").string() + " --progress");
+    ASSERT_EQ(shown.code, 0) << shown.err;
+    // The last line is the whole stream's: every node the rate-6 set holds, and its rate.
+    EXPECT_NE(shown.err.find("nodes, rate 6 complete"), std::string::npos) << shown.err;
+    EXPECT_NE(shown.err.find("Mbit/s\n"), std::string::npos) << shown.err;
+    // Not a terminal and not asked: nothing (and --quiet wins over --progress).
+    const ClientRun plain = client(common + (tmp / "b").string());
+    EXPECT_EQ(plain.err.find("Mbit/s"), std::string::npos) << plain.err;
+    const ClientRun quiet = client(common + (tmp / "c").string() + " --progress --quiet");
+    EXPECT_EQ(quiet.err.find("Mbit/s"), std::string::npos) << quiet.err;
+}
+
 TEST_F(HeadlessClient, WindowLevelIsTheRangeTheTransferFunctionSpans) {
     TempDir tmp;
     const std::string common = server_arg(*s_server) +
