@@ -192,9 +192,18 @@ TEST_F(FoveaView, ScriptedSessionPicksInTheBrainAndMatchesTheHeadlessClient) {
                                   << "quit\n";
     const ProcessRun r = run_view("--dataset ch2 --no-panel --size 256", tmp / "script");
     ASSERT_EQ(r.code, 0) << r.out << r.err;
-    // + and B reach the server as the stream's new limits.
-    EXPECT_NE(r.out.find("limits stop_rate=1 bandwidth_bps=0"), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("limits stop_rate=1 bandwidth_bps=100000000"), std::string::npos);
+    // + and B reach the server as the stream's new limits. From "no limit", + stops one rate
+    // above what was complete then (never at rate 1 once the stream is past it).
+    const std::smatch plus = [&] {
+        std::smatch m;
+        std::regex_search(r.out, m, std::regex("limits stop_rate=([0-9]+) bandwidth_bps=0"));
+        return m;
+    }();
+    ASSERT_FALSE(plus.empty()) << r.out;
+    EXPECT_GT(std::stoi(plus[1].str()), 1) << r.out;
+    EXPECT_NE(r.out.find("limits stop_rate=" + plus[1].str() + " bandwidth_bps=100000000"),
+              std::string::npos)
+        << r.out;
 
     // Every action is logged with its time.
     EXPECT_NE(r.out.find(" ms] click "), std::string::npos) << r.out;

@@ -642,10 +642,18 @@ class App {
                                      : RendererKind::thick;
                 });
                 break;
-            case Key::plus:
-                ++m_stop_rate;
+            case Key::plus: {
+                // From "no limit", + stops one rate above what is complete now, not at rate 1,
+                // which would stop a stream that is already past it.
+                std::uint32_t complete = 0;
+                {
+                    std::lock_guard lock(m_sh.mutex);
+                    complete = m_sh.figures.rate;
+                }
+                m_stop_rate = m_stop_rate == 0 ? static_cast<int>(complete) + 1 : m_stop_rate + 1;
                 send_limits();
                 break;
+            }
             case Key::minus:
                 m_stop_rate = std::max(0, m_stop_rate - 1);
                 send_limits();
@@ -837,7 +845,11 @@ class App {
             ImGui::TextColored(ImVec4(1, 0.4f, 0.3f, 1), "server lost");
             if (!failure.empty()) ImGui::TextWrapped("%s", failure.c_str());
         } else {
-            ImGui::Text("%s", fig.done ? "stream complete" : "streaming");
+            if (fig.done && m_stop_rate > 0 && fig.nodes < fig.total_nodes) {
+                ImGui::Text("stopped at rate %d (+ for more)", m_stop_rate);
+            } else {
+                ImGui::Text("%s", fig.done ? "stream complete" : "streaming");
+            }
         }
         ImGui::Separator();
         ImGui::Text("bytes      %.2f MB", double(fig.bytes) / 1e6);
