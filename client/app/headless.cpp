@@ -598,6 +598,15 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
         ->check(CLI::Range(0.001, 20000.0));
     CLI::App* replay_cmd = app.add_subcommand("replay", "render a recording, no server needed");
     replay_cmd->add_option("file", replay_file, "the .fvs recording")->required();
+    // The picture options live on the main command (they mean the same everywhere): say so
+    // where a user looks first.
+    replay_cmd->footer(
+        "It also takes fovea-client's picture options, before or after `replay`: --out, "
+        "--view, --size, --tf, --window/--level, --tf-range, --renderer, --emphasis, "
+        "--post-filter, --background, --every, --format, --turntable (see fovea-client --help).");
+    map_cmd->footer(
+        "It also takes --server, --dataset, --fovea LON,LAT (degrees), --size, --out and the "
+        "access options (--tls, --ca, --token-file) of fovea-client (see fovea-client --help).");
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {

@@ -311,6 +311,18 @@ TEST_F(HeadlessClient, WritesExrWhenAsked) {
     EXPECT_TRUE(fs::exists(tmp / "final.exr"));
 }
 
+TEST_F(HeadlessClient, SubcommandHelpNamesTheOptionsTheyTakeFromTheMainCommand) {
+    const ClientRun replay = client("replay --help");
+    EXPECT_EQ(replay.code, 0);
+    EXPECT_NE(replay.out.find("--window/--level"), std::string::npos) << replay.out;
+    EXPECT_NE(replay.out.find("--view"), std::string::npos) << replay.out;
+    const ClientRun map = client("map --help");
+    EXPECT_EQ(map.code, 0);
+    EXPECT_NE(map.out.find("--fovea LON,LAT"), std::string::npos) << map.out;
+    const ClientRun main = client("--help");
+    EXPECT_NE(main.out.find("default mri-brain"), std::string::npos) << main.out;
+}
+
 TEST_F(HeadlessClient, AProgressLineOnRequestAndNoneWhenQuiet) {
     TempDir tmp;
     const std::string common = server_arg(*s_server) +
