@@ -6,6 +6,7 @@ add_library(fovea_client
   store/coefficient_store.cpp
   store/super_voxel_octree.cpp
   render/image.cpp
+  render/slices.cpp
   render/transfer_function.cpp
   render/view.cpp
   render/thick_ray_renderer.cpp

@@ -203,6 +203,7 @@ struct CommonOptions {
     int threads = 0;
     std::optional<double> window, level;
     std::string tf_range;
+    bool neurological = false;
 };
 
 PlayerOptions resolve(CommonOptions& o) {
@@ -226,6 +227,8 @@ PlayerOptions resolve(CommonOptions& o) {
         throw UsageError("--size must be 0..16384 (0: one pixel per smallest voxel spacing)");
     check_transfer_function_spec(p.tf);  // before connecting, like every other option
     p.tf_range = tf_range_from_options(o.window, o.level, o.tf_range);
+    p.slice_convention =
+        o.neurological ? SliceConvention::neurological : SliceConvention::radiological;
     return p;
 }
 
@@ -555,6 +558,11 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     app.add_option("--emphasis", o.emphasis,
                    "fovea emphasis: gain=G,radius=MM,translucent[=F],cutaway[=MM] or on/off");
     app.add_flag("--post-filter", o.post_filter, "low-pass filter following super-voxel size");
+    app.add_flag("--slices", o.player.slices,
+                 "also write the axial, coronal and sagittal slices through the fovea each frame "
+                 "(slice_axial_00001.png …; patient's right on the left unless --neurological)");
+    app.add_flag("--neurological", o.neurological,
+                 "slices with the patient's right on the right (default: radiological)");
     bool quiet = false, force_progress = false;
     app.add_flag("--quiet", quiet, "no progress line (shown on a terminal by default)");
     app.add_flag("--progress", force_progress,

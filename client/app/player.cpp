@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "client/io/image_io.hpp"
+#include "client/io/png_file.hpp"
 #include "client/render/reference_renderers.hpp"
 #include "client/render/thick_ray_renderer.hpp"
 #include "common/foveal/fovea.hpp"
@@ -151,6 +152,7 @@ void Player::write_frame(const std::string& name, std::uint64_t t_us, const char
     const double render_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     write_image(m_last, m_options.out_dir / (name + "." + m_options.format));
+    if (m_options.slices) write_slices(name);
     const auto cells = voxel_count(m_store.header().layout.approximation_dims());
     m_log.push_back({{"file", name + "." + m_options.format},
                      {"t_ms", double(t_us) / 1000.0},
@@ -202,6 +204,30 @@ void Player::frame(std::uint64_t t_us, FrameCut cut) {
     char name[32];
     std::snprintf(name, sizeof name, "frame_%05zu", ++m_frames);
     write_frame(name, t_us, cut == FrameCut::rate ? "rate" : "tick");
+}
+
+void Player::write_slices(const std::string& name) {
+    // frame_00001 → slice_axial_00001; final → slice_axial_final.
+    const std::string suffix = name.rfind("frame_", 0) == 0 ? name.substr(6) : name;
+    const WaveletHeader& h = m_store.header();
+    const proto::Opened& opened = m_store.opened();
+    const TfRange range = m_options.tf_range.value_or(TfRange{opened.value_min, opened.value_max});
+    const Position3 through{static_cast<std::int64_t>(std::floor(m_fovea[0])),
+                            static_cast<std::int64_t>(std::floor(m_fovea[1])),
+                            static_cast<std::int64_t>(std::floor(m_fovea[2]))};
+    for (const SlicePlane plane : {SlicePlane::axial, SlicePlane::coronal, SlicePlane::sagittal}) {
+        const SliceSampling sampling = slice_sampling(h.layout.dims(), h.spacing, h.affine, plane,
+                                                      m_options.slice_convention, through);
+        const SliceImage slice = m_store.visit([&](auto, const auto&, const auto& octree) {
+            return render_slice(octree, sampling, range);
+        });
+        std::vector<std::uint8_t> rgb(3 * slice.gray.size());
+        for (std::size_t i = 0; i < slice.gray.size(); ++i) {
+            rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = slice.gray[i];
+        }
+        write_png_rgb8(m_options.out_dir / ("slice_" + to_string(plane) + "_" + suffix + ".png"),
+                       slice.width, slice.height, rgb);
+    }
 }
 
 void Player::finish(std::uint64_t t_us) {

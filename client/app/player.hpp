@@ -20,6 +20,7 @@
 #include <string>
 
 #include "client/render/render_view.hpp"
+#include "client/render/slices.hpp"
 #include "client/render/transfer_function.hpp"
 #include "client/render/view.hpp"
 #include "client/store/coefficient_store.hpp"
@@ -39,6 +40,10 @@ struct PlayerOptions {
     std::chrono::milliseconds every{100};
     bool write_frames = true;  ///< false: only final.png (and frames.json)
     int turntable = 0;         ///< > 0: finish() also writes this many turn_NNN pictures
+    /// Each frame also writes the axial, coronal and sagittal slices through the fovea
+    /// (slice_axial_00001.png …, slice_axial_final.png), gray over the TF's range.
+    bool slices = false;
+    SliceConvention slice_convention = SliceConvention::radiological;
     /// Keep the node set beside the octree, so the straightforward renderer can be chosen later
     /// (it is kept anyway when `renderer` is straightforward).
     bool keep_node_set = false;
@@ -109,6 +114,7 @@ class Player {
     void keep(Image picture);
     void write_frame(const std::string& name, std::uint64_t t_us, const char* cut);
     void write_turntable(std::uint64_t t_us);
+    void write_slices(const std::string& name);
     void bake_tf();
 
     PlayerOptions m_options;

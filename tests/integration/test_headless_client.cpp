@@ -311,6 +311,34 @@ TEST_F(HeadlessClient, WritesExrWhenAsked) {
     EXPECT_TRUE(fs::exists(tmp / "final.exr"));
 }
 
+TEST_F(HeadlessClient, SlicesThroughTheFoveaEveryFrame) {
+    TempDir tmp;
+    const ClientRun r = client(server_arg(*s_server) +
+                               " --dataset ch2 --fovea 60,120,90 --until rate=4 --size 64"
+                               " --bandwidth 2M --every 20ms --slices --window 120 --level 60"
+                               " --out " + (tmp / "s").string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    // Beside every frame its three slices, and beside the final picture too.
+    std::vector<std::string> stems = {"final"};
+    for (const auto& f : fs::directory_iterator(tmp / "s")) {
+        const std::string name = f.path().filename().string();
+        if (name.rfind("frame_", 0) == 0) stems.push_back(name.substr(6, name.size() - 10));
+    }
+    EXPECT_GE(stems.size(), 2u) << "at least one frame before the final picture";
+    for (const auto& stem : stems) {
+        for (const char* plane : {"axial", "coronal", "sagittal"}) {
+            EXPECT_TRUE(fs::exists(tmp / "s" / ("slice_" + std::string(plane) + "_" + stem + ".png")))
+                << plane << " " << stem;
+        }
+    }
+    // Neurological is the mirror image: another file.
+    const ClientRun n = client(server_arg(*s_server) +
+                               " --dataset ch2 --fovea 60,120,90 --until rate=4 --size 64"
+                               " --slices --neurological --out " + (tmp / "n").string());
+    ASSERT_EQ(n.code, 0) << n.err;
+    EXPECT_NE(slurp(tmp / "s" / "slice_axial_final.png"), slurp(tmp / "n" / "slice_axial_final.png"));
+}
+
 TEST_F(HeadlessClient, SubcommandHelpNamesTheOptionsTheyTakeFromTheMainCommand) {
     const ClientRun replay = client("replay --help");
     EXPECT_EQ(replay.code, 0);
