@@ -314,8 +314,8 @@ TEST_F(HeadlessClient, WritesExrWhenAsked) {
 TEST_F(HeadlessClient, SlicesThroughTheFoveaEveryFrame) {
     TempDir tmp;
     const ClientRun r = client(server_arg(*s_server) +
-                               " --dataset ch2 --fovea 60,120,90 --until rate=4 --size 64"
-                               " --bandwidth 2M --every 20ms --slices --window 120 --level 60"
+                               " --dataset ch2 --fovea 60,120,90 --until rate=6 --size 64"
+                               " --bandwidth 1M --every 20ms --slices --window 120 --level 60"
                                " --out " + (tmp / "s").string());
     ASSERT_EQ(r.code, 0) << r.err;
     // Beside every frame its three slices, and beside the final picture too.
