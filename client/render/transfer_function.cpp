@@ -353,8 +353,8 @@ std::optional<TfRange> tf_range_from_options(const std::optional<double>& window
 TransferFunction TransferFunction::rescaled(double lo, double hi) const {
     FOVEA_CHECK(std::isfinite(lo) && std::isfinite(hi) && lo <= hi);
     const double x0 = m_colors.front().x, x1 = m_colors.back().x;
-    const double scale = x1 > x0 ? (hi - lo) / (x1 - x0) : 0;
-    auto map = [&](double x) { return lo + (x - x0) * scale; };
+    // Through the fraction t, so the ends land exactly on lo and hi.
+    auto map = [&](double x) { return x1 > x0 ? lo + (x - x0) / (x1 - x0) * (hi - lo) : lo; };
     std::vector<ColorPoint> colors = m_colors;
     for (auto& c : colors) c.x = map(c.x);
     std::vector<OpacityPoint> opacities = m_opacities;
