@@ -238,11 +238,18 @@ int list_datasets(const std::string& server, const Access& access, std::ostream&
     say_hello(*c, "fovea-client", access.token);
     c->send(proto::ListDatasets{});
     for (const auto& d : expect_message<proto::DatasetList>(*c, 10s).datasets) {
-        out << d.name << "  " << (d.kind == proto::DatasetKind::map ? "map" : "volume") << "  "
-            << d.dims[0] << "x" << d.dims[1] << "x" << d.dims[2] << "  " << to_string(d.type)
-            << "  spacing " << d.spacing[0] << "," << d.spacing[1] << "," << d.spacing[2]
-            << " mm  L=" << int(d.levels) << "  range " << d.value_min << ".." << d.value_max
-            << "\n";
+        if (d.kind == proto::DatasetKind::map) {
+            // A map's entry carries its tiles in dims and its features in value_max
+            // (PROTOCOL.md §3.4): say it in a map's terms.
+            out << d.name << "  map  " << static_cast<long long>(d.value_max) << " features, "
+                << int(d.levels) << " zooms, finest tiles " << d.spacing[0]
+                << "°  (fovea-client map --dataset " << d.name << " --fovea LON,LAT)\n";
+            continue;
+        }
+        out << d.name << "  volume  " << d.dims[0] << "x" << d.dims[1] << "x" << d.dims[2]
+            << "  " << to_string(d.type) << "  spacing " << d.spacing[0] << "," << d.spacing[1]
+            << "," << d.spacing[2] << " mm  L=" << int(d.levels) << "  range " << d.value_min
+            << ".." << d.value_max << "\n";
     }
     c->send(proto::Close{});
     return 0;

@@ -85,6 +85,16 @@ TEST(MapPipeline, FoveaClientMapWritesEveryOutput) {
     EXPECT_EQ(lines["type"], "FeatureCollection");
     EXPECT_EQ(lines["features"].size(), j["lines"].get<std::size_t>()) << "each border once";
 
+    // `list` describes a map in a map's terms, not as a 64x64x1 u8 volume.
+    const std::string list = std::string(FOVEA_CLIENT_PATH) + " list --server 127.0.0.1:" +
+                             std::to_string(server.port()) + " > " + (out / "list").string() +
+                             " 2>&1";
+    ASSERT_EQ(std::system(list.c_str()), 0) << slurp(out / "list");
+    const std::string listed = slurp(out / "list");
+    EXPECT_NE(listed.find("counties-10m  map  "), std::string::npos) << listed;
+    EXPECT_NE(listed.find(" features, 7 zooms, finest tiles "), std::string::npos) << listed;
+    EXPECT_EQ(listed.find("x1  u8"), std::string::npos) << listed;
+
     // The same map asked for as a volume: the refusal says which command opens maps.
     const std::string as_volume = std::string(FOVEA_CLIENT_PATH) + " --server 127.0.0.1:" +
                                   std::to_string(server.port()) +
