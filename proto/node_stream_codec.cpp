@@ -16,7 +16,7 @@
 namespace fovea::proto {
 
 // ---------------------------------------------------------------------------------------------
-// Models (PROTOCOL.md §4.5.3)
+// Models (PROTOCOL.md §4.6.3)
 
 namespace {
 
@@ -59,7 +59,7 @@ bool lower_neighbour(std::uint64_t code, int axis, std::uint64_t& out) {
     return true;
 }
 
-/// The context of subband s of a node (PROTOCOL.md §4.5.3): from the node's own earlier
+/// The context of subband s of a node (PROTOCOL.md §4.6.3): from the node's own earlier
 /// subbands and from its lower neighbours present in the same group.
 struct NodeContext {
     std::array<const std::int64_t*, 3> neighbours{};
@@ -87,7 +87,7 @@ struct IndexStream {
 
 namespace {
 
-/// One coefficient through the binarization of §4.5.3. The encoder passes the value and gets
+/// One coefficient through the binarization of §4.6.3. The encoder passes the value and gets
 /// it back; the decoder passes anything and gets what the bits say. Coder::bit(model, bit) and
 /// Coder::direct(value, count) return the bit / bits coded.
 template <class Coder>
@@ -310,6 +310,7 @@ NodeStreamDecoder::NodeStreamDecoder(NodeStreamDecoder&&) noexcept = default;
 NodeStreamDecoder& NodeStreamDecoder::operator=(NodeStreamDecoder&&) noexcept = default;
 
 void NodeStreamDecoder::reset() {
+    m_broken = false;
     // Reuses what it allocated: a client opens many streams, a fuzzer millions.
     if (!m_models) {
         m_models = std::make_unique<CoefficientModels>();
@@ -334,7 +335,26 @@ DecodeStatus NodeStreamDecoder::decode(std::span<const std::uint8_t> payload,
                                        const common::WaveletLayout& layout,
                                        double quantization_step, NodeBlock<C>& out,
                                        std::string* why) {
+    // Every refusal below leaves the state past a block that did not decode: the stream
+    // cannot go on (PROTOCOL.md §4.6), so this one is the last until reset().
+    const DecodeStatus status = decode_block(payload, expected_count, layout, quantization_step,
+                                             out, why);
+    if (status != DecodeStatus::ok) m_broken = true;
+    return status;
+}
+
+template <common::Coefficient C>
+DecodeStatus NodeStreamDecoder::decode_block(std::span<const std::uint8_t> payload,
+                                             std::uint32_t expected_count,
+                                             const common::WaveletLayout& layout,
+                                             double quantization_step, NodeBlock<C>& out,
+                                             std::string* why) {
     using detail::refuse;
+    if (m_broken) {
+        return refuse(why, DecodeStatus::malformed,
+                      "node block: an earlier block of this stream failed to decode, so no later "
+                      "one can (a new Opened starts a new stream)");
+    }
     if (expected_count > max_batch_nodes) {
         return refuse(why, DecodeStatus::too_large,
                       "node block: " + std::to_string(expected_count) + " nodes is over the " +
@@ -471,5 +491,12 @@ template DecodeStatus NodeStreamDecoder::decode<float>(std::span<const std::uint
                                                        std::uint32_t,
                                                        const common::WaveletLayout&, double,
                                                        NodeBlock<float>&, std::string*);
+template DecodeStatus NodeStreamDecoder::decode_block<std::int32_t>(
+    std::span<const std::uint8_t>, std::uint32_t, const common::WaveletLayout&, double,
+    NodeBlock<std::int32_t>&, std::string*);
+template DecodeStatus NodeStreamDecoder::decode_block<float>(std::span<const std::uint8_t>,
+                                                             std::uint32_t,
+                                                             const common::WaveletLayout&, double,
+                                                             NodeBlock<float>&, std::string*);
 
 }  // namespace fovea::proto

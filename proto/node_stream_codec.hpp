@@ -1,5 +1,5 @@
 #pragma once
-// The modelled node encoding (PROTOCOL.md §4.5, protocol version 2): NodeBatch encodings 2
+// The modelled node encoding (PROTOCOL.md §4.6, protocol version 2): NodeBatch encodings 2
 // (lossless) and 3 (quantized) for streams whose words are integers.
 //
 // What it buys: the complete lossless stream of an 8-bit MRI comes out smaller than zstd −19
@@ -79,8 +79,14 @@ class NodeStreamDecoder {
                         NodeBlock<C>& out, std::string* why = nullptr);
 
   private:
+    template <common::Coefficient C>
+    DecodeStatus decode_block(std::span<const std::uint8_t> payload, std::uint32_t expected_count,
+                              const common::WaveletLayout& layout, double quantization_step,
+                              NodeBlock<C>& out, std::string* why);
+
     std::unique_ptr<CoefficientModels> m_models;
     std::unique_ptr<IndexStream> m_index;
+    bool m_broken = false;  // a block failed: nothing more decodes until reset()
 };
 
 }  // namespace fovea::proto

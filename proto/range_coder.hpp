@@ -1,5 +1,5 @@
 #pragma once
-// The binary range coder of the modelled node encoding (PROTOCOL.md §4.5.2): LZMA's carry-less
+// The binary range coder of the modelled node encoding (PROTOCOL.md §4.6.2): LZMA's carry-less
 // range coder with 15-bit adaptive probabilities. Written out in full in PROTOCOL.md, so a peer
 // can be written from the text; these two classes are that text in C++.
 //

@@ -243,7 +243,7 @@ struct Opened {
 };
 
 /// How a NodeBatch's coefficients travel: exactly or quantized with a step (PROTOCOL.md §4.3),
-/// in a zstd block of their own (§4.1) or through the stream's models (§4.5, version 2).
+/// in a zstd block of their own (§4.1) or through the stream's models (§4.6, version 2).
 enum class BatchEncoding : std::uint8_t {
     lossless = 0,
     quantized = 1,
@@ -254,7 +254,7 @@ enum class BatchEncoding : std::uint8_t {
 constexpr bool is_quantized(BatchEncoding e) {
     return e == BatchEncoding::quantized || e == BatchEncoding::modelled_quantized;
 }
-/// True for the encodings that need the stream's earlier batches (PROTOCOL.md §4.5).
+/// True for the encodings that need the stream's earlier batches (PROTOCOL.md §4.6).
 constexpr bool is_modelled(BatchEncoding e) {
     return e == BatchEncoding::modelled || e == BatchEncoding::modelled_quantized;
 }
@@ -266,7 +266,7 @@ struct NodeBatch {
     std::uint32_t node_count = 0;
     BatchEncoding encoding = BatchEncoding::lossless;
     double quantization_step = 0;
-    std::vector<std::uint8_t> payload;  ///< PROTOCOL.md §4.1 or §4.5
+    std::vector<std::uint8_t> payload;  ///< PROTOCOL.md §4.1 or §4.6
     bool operator==(const NodeBatch&) const = default;
 };
 

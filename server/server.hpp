@@ -37,7 +37,7 @@ struct ServerConfig {
     std::uint32_t batch_nodes = 4096;  ///< largest NodeBatch, nodes
     std::uint32_t batch_tiles = 32;    ///< largest TileBatch, tiles
     int zstd_level = 1;
-    /// Send version-2 clients the modelled NodeBatch encoding (PROTOCOL.md §4.5): about a third
+    /// Send version-2 clients the modelled NodeBatch encoding (PROTOCOL.md §4.6): about a third
     /// fewer bytes than per-batch zstd, for more server CPU a node (README, "Bytes").
     bool modelled = true;
     int max_per_address = 16;  ///< most concurrent sessions from one client address; 0 = no cap

@@ -356,7 +356,7 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
     }
 
     BuildOptions build_options() const {
-        // Version 2 sessions get the modelled encoding (PROTOCOL.md §4.5) where it applies.
+        // Version 2 sessions get the modelled encoding (PROTOCOL.md §4.6) where it applies.
         return {m_context->config.batch_nodes, m_context->config.batch_tiles,
                 m_context->config.zstd_level, m_version >= 2 && m_context->config.modelled};
     }

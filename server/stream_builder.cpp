@@ -29,7 +29,7 @@ StreamBuilder::StreamBuilder(std::string dataset, std::shared_ptr<const ServedVo
     set_pace(limits.bandwidth_bps, now);
     m_scheduler.emplace(volume_level_grid(m_volume->header().layout), fovea,
                         stop_rate_of(limits.stop_rate));
-    // An f32 stream's lossless words are IEEE bits, which the models do not take (§4.5).
+    // An f32 stream's lossless words are IEEE bits, which the models do not take (§4.6).
     const bool integer_words =
         m_volume->coefficient_type() == proto::CoefficientType::i32 || quantization_step > 0;
     const int levels = m_volume->header().layout.levels();

@@ -30,7 +30,7 @@ struct BuildOptions {
     std::uint32_t batch_nodes = 4096;  ///< largest NodeBatch, nodes
     std::uint32_t batch_tiles = 32;    ///< largest TileBatch, tiles
     int zstd_level = 1;
-    /// NodeBatches in the modelled encoding (PROTOCOL.md §4.5) where the words are integers
+    /// NodeBatches in the modelled encoding (PROTOCOL.md §4.6) where the words are integers
     /// (i32 streams, and quantized f32 ones); else per-batch zstd blocks (§4.1).
     bool modelled = false;
 };

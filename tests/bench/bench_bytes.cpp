@@ -1,7 +1,7 @@
 // bench_bytes (issue 11, items 4 and 5): bytes on the wire. For each data set, the complete
 // lossless stream in foveal order — the Opened approximation plus every NodeBatch payload —
 // in the two encodings (per-batch zstd blocks, PROTOCOL.md §4.1, and the modelled encoding,
-// §4.5), at a fast link's batch size (4096 nodes) and a slow one's (512), beside what a file
+// §4.6), at a fast link's batch size (4096 nodes) and a slow one's (512), beside what a file
 // would take: gzip −9 and zstd −19 of the raw samples. Then the picture a prefix gives: PSNR of
 // the foveated volume in the 32³ and 64³ windows round the fovea and over the whole volume,
 // against the bytes received, written as a table and as data files for scripts/plot-bytes.sh.
@@ -360,7 +360,7 @@ int main(int argc, char** argv) {
 
     std::printf("## The complete lossless stream against the raw volume compressed (MB = 10^6 B)\n\n");
     std::printf("| data set | voxels | gzip −9 | zstd −19 | batch | zstd blocks (§4.1) | modelled "
-                "(§4.5) | modelled / zstd −19 | encode MB/s | decode MB/s |\n");
+                "(§4.6) | modelled / zstd −19 | encode MB/s | decode MB/s |\n");
     std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
     struct Lossy {
         DataSet set;

@@ -1,4 +1,4 @@
-// The modelled node encoding (proto/node_stream_codec.hpp, PROTOCOL.md §4.5): a whole foveal
+// The modelled node encoding (proto/node_stream_codec.hpp, PROTOCOL.md §4.6): a whole foveal
 // stream round trips exactly through one encoder and one decoder, whatever the batch sizes;
 // the lossy mode keeps its bound; a batch needs its predecessors; and every damaged batch is
 // refused with the reason named, never decoded into something else.
@@ -290,6 +290,26 @@ TEST(NodeStreamCodec, DamagedBatchesAreRefusedWithTheReason) {
     EXPECT_EQ(decode_damaged(batches, payloads, k, good, count - 1, why), DecodeStatus::malformed);
 
     EXPECT_EQ(decode_damaged(batches, payloads, k, good, 65537, why), DecodeStatus::too_large);
+
+    // After a failure the stream is over: even the right block is refused, until reset().
+    {
+        NodeStreamDecoder decoder;
+        NodeBlock<std::int32_t> out;
+        for (std::size_t i = 0; i < k; ++i) {
+            ASSERT_EQ(decoder.decode<std::int32_t>(payloads[i], batches[i].keys.size(),
+                                                   wv.layout(), 0, out),
+                      DecodeStatus::ok);
+        }
+        EXPECT_EQ(decoder.decode<std::int32_t>(longer, count, wv.layout(), 0, out),
+                  DecodeStatus::malformed);
+        EXPECT_EQ(decoder.decode<std::int32_t>(good, count, wv.layout(), 0, out, &why),
+                  DecodeStatus::malformed);
+        EXPECT_NE(why.find("an earlier block of this stream failed"), std::string::npos) << why;
+        decoder.reset();
+        EXPECT_EQ(decoder.decode<std::int32_t>(payloads[0], batches[0].keys.size(), wv.layout(),
+                                               0, out),
+                  DecodeStatus::ok);
+    }
 
     // An index length past the payload.
     Bytes lying = {0xff, 0xff, 0x03};
