@@ -136,8 +136,8 @@ ZSTD_DCtx* thread_dctx() {
 /// Per-thread scratch of the node-block encoder and decoder: reused across calls, so a batch
 /// costs no allocation once a thread has seen its largest batch.
 struct Scratch {
-    detail::NodeOrder order;  // (level << 60 | code, index)
-    std::vector<std::uint64_t> packed, packed_spare;             // see radix_sort_order
+    detail::NodeOrder order;                          // (level << 60 | code, index)
+    std::vector<std::uint64_t> packed, packed_spare;  // see radix_sort_order
     std::vector<std::uint32_t> words;
     std::vector<std::uint8_t> raw;
 };
@@ -145,7 +145,6 @@ Scratch& scratch() {
     thread_local Scratch s;
     return s;
 }
-
 
 /// Coordinates of at most this many bits (every grid the volume limits allow: 16384 voxels a
 /// side leave 8192 nodes a side) let level, code and index share one u64.
@@ -190,7 +189,7 @@ void radix_sort_order(detail::NodeOrder& order, int bits) {
     for (std::size_t i = 0; i < n; ++i) {
         const std::uint64_t k = from[i];
         order[i] = {(k >> (code_bits + 16)) << level_shift | ((k >> 16) & low_code),
-                      static_cast<std::uint32_t>(k & 0xffff)};
+                    static_cast<std::uint32_t>(k & 0xffff)};
     }
 }
 
@@ -289,6 +288,21 @@ DecodeStatus refuse(std::string* why, DecodeStatus status, std::string text) {
     return status;
 }
 
+DecodeStatus check_block_request(std::uint32_t expected_count, double quantization_step,
+                                 std::string* why) {
+    if (expected_count > max_batch_nodes) {
+        return refuse(why, DecodeStatus::too_large,
+                      "node block: " + std::to_string(expected_count) + " nodes is over the " +
+                          std::to_string(max_batch_nodes) + " limit");
+    }
+    if (!std::isfinite(quantization_step) || quantization_step < 0) {
+        return refuse(why, DecodeStatus::malformed,
+                      "node block: quantization step " + std::to_string(quantization_step) +
+                          " is not a finite number >= 0");
+    }
+    return DecodeStatus::ok;
+}
+
 void sort_nodes(std::span<const common::NodeKey> keys, NodeOrder& order) {
     FOVEA_CHECK(keys.size() <= max_batch_nodes);
     const std::size_t n = keys.size();
@@ -347,9 +361,9 @@ DecodeStatus read_group_index(ByteReader& r, const common::WaveletLayout& layout
             where + " is not below the grid's " + std::to_string(layout.levels()) + " levels");
     }
     if (level <= previous_level) {
-        return refuse(why, DecodeStatus::malformed,
-                      where + " follows level " + std::to_string(previous_level) +
-                          " (levels must ascend)");
+        return refuse(
+            why, DecodeStatus::malformed,
+            where + " follows level " + std::to_string(previous_level) + " (levels must ascend)");
     }
     previous_level = level;
     std::uint64_t claimed = 0;
@@ -445,15 +459,10 @@ template <common::Coefficient C>
 DecodeStatus decode_node_block(std::span<const std::uint8_t> payload, std::uint32_t expected_count,
                                const common::WaveletLayout& layout, double quantization_step,
                                NodeBlock<C>& out, std::string* why) {
-    if (expected_count > max_batch_nodes) {
-        return refuse(why, DecodeStatus::too_large,
-                      "node block: " + std::to_string(expected_count) + " nodes is over the " +
-                          std::to_string(max_batch_nodes) + " limit");
-    }
-    if (!std::isfinite(quantization_step) || quantization_step < 0) {
-        return refuse(why, DecodeStatus::malformed,
-                      "node block: quantization step " + std::to_string(quantization_step) +
-                          " is not a finite number >= 0");
+    if (const DecodeStatus asked =
+            detail::check_block_request(expected_count, quantization_step, why);
+        asked != DecodeStatus::ok) {
+        return asked;
     }
     Scratch& s = scratch();
     const DecodeStatus unpacked =

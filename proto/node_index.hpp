@@ -58,6 +58,11 @@ using NodeOrder = std::vector<std::pair<std::uint64_t, std::uint32_t>>;
 /// Sets `why` (when given) and returns `status`.
 DecodeStatus refuse(std::string* why, DecodeStatus status, std::string text);
 
+/// The checks both node-block decoders make of what they are asked before reading a byte: a
+/// count within max_batch_nodes (too_large) and a finite step >= 0 (malformed).
+DecodeStatus check_block_request(std::uint32_t expected_count, double quantization_step,
+                                 std::string* why);
+
 /// `order` = the keys sorted by level, then Morton code. Checks each key's ranges (levels
 /// < 16, coordinates < 2^20) and keys.size() <= max_batch_nodes.
 void sort_nodes(std::span<const common::NodeKey> keys, NodeOrder& order);

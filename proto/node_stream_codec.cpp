@@ -70,8 +70,8 @@ struct NodeContext {
 }  // namespace
 
 struct CoefficientModels {
-    std::array<ContextModel, common::details_per_node * level_classes * magnitude_classes *
-                                 magnitude_classes>
+    std::array<ContextModel,
+               common::details_per_node * level_classes * magnitude_classes * magnitude_classes>
         contexts;
     std::array<BandModel, common::details_per_node * level_classes> bands;
 };
@@ -94,9 +94,9 @@ template <class Coder>
 std::int64_t code_coefficient(Coder& coder, CoefficientModels& models, const NodeContext& node,
                               std::uint64_t own_sum, int s, std::int64_t value) {
     // Own class: the mean magnitude of the subbands already coded in this node.
-    const int own_class = s == 0 ? magnitude_classes - 1
-                                 : magnitude_class((own_sum + std::uint64_t(s) / 2) /
-                                                   std::uint64_t(s));
+    const int own_class =
+        s == 0 ? magnitude_classes - 1
+               : magnitude_class((own_sum + std::uint64_t(s) / 2) / std::uint64_t(s));
     int neighbour_class = magnitude_classes - 1;
     int sign_sum = 0;
     if (node.neighbour_count > 0) {
@@ -111,8 +111,8 @@ std::int64_t code_coefficient(Coder& coder, CoefficientModels& models, const Nod
     }
     const int band = s * level_classes + node.level_class;
     ContextModel& cm =
-        models.contexts[(band * magnitude_classes + own_class) * magnitude_classes +
-                        neighbour_class];
+        models
+            .contexts[(band * magnitude_classes + own_class) * magnitude_classes + neighbour_class];
     BandModel& bm = models.bands[band];
 
     if (!coder.bit(cm.nonzero, value != 0)) return 0;
@@ -191,7 +191,9 @@ void code_group(Coder& coder, CoefficientModels& models, const std::uint64_t* co
     }
 }
 
-int level_class_of(int level, int levels) { return std::min(levels - 1 - level, level_classes - 1); }
+int level_class_of(int level, int levels) {
+    return std::min(levels - 1 - level, level_classes - 1);
+}
 
 /// Per-thread scratch (a batch costs no allocation once a thread has seen its largest).
 struct StreamScratch {
@@ -219,8 +221,8 @@ NodeStreamEncoder::NodeStreamEncoder(int levels, int zstd_level)
     FOVEA_CHECK(zstd_level >= 1 && zstd_level <= 19);
     m_index->cctx = ZSTD_createCCtx();
     FOVEA_CHECK(m_index->cctx != nullptr);
-    FOVEA_CHECK(!ZSTD_isError(
-        ZSTD_CCtx_setParameter(m_index->cctx, ZSTD_c_compressionLevel, zstd_level)));
+    FOVEA_CHECK(
+        !ZSTD_isError(ZSTD_CCtx_setParameter(m_index->cctx, ZSTD_c_compressionLevel, zstd_level)));
     FOVEA_CHECK(
         !ZSTD_isError(ZSTD_CCtx_setParameter(m_index->cctx, ZSTD_c_windowLog, index_window_log)));
 }
@@ -276,10 +278,9 @@ std::vector<std::uint8_t> NodeStreamEncoder::encode(std::span<const common::Node
         s.codes[i] = s.order[i].first & detail::code_mask;
         const C* c = coefficients.data() + std::size_t{7} * s.order[i].second;
         const int level = static_cast<int>(s.order[i].first >> detail::level_shift);
-        const double step =
-            quantization_step > 0
-                ? detail::level_step(quantization_step, level, m_levels, integer_words)
-                : 0;
+        const double step = quantization_step > 0 ? detail::level_step(quantization_step, level,
+                                                                       m_levels, integer_words)
+                                                  : 0;
         for (int b = 0; b < 7; ++b) {
             if (quantization_step > 0) {
                 s.words[7 * i + b] = detail::quantize(static_cast<double>(c[b]), step);
@@ -337,8 +338,8 @@ DecodeStatus NodeStreamDecoder::decode(std::span<const std::uint8_t> payload,
                                        std::string* why) {
     // Every refusal below leaves the state past a block that did not decode: the stream
     // cannot go on (PROTOCOL.md §4.6), so this one is the last until reset().
-    const DecodeStatus status = decode_block(payload, expected_count, layout, quantization_step,
-                                             out, why);
+    const DecodeStatus status =
+        decode_block(payload, expected_count, layout, quantization_step, out, why);
     if (status != DecodeStatus::ok) m_broken = true;
     return status;
 }
@@ -355,15 +356,10 @@ DecodeStatus NodeStreamDecoder::decode_block(std::span<const std::uint8_t> paylo
                       "node block: an earlier block of this stream failed to decode, so no later "
                       "one can (a new Opened starts a new stream)");
     }
-    if (expected_count > max_batch_nodes) {
-        return refuse(why, DecodeStatus::too_large,
-                      "node block: " + std::to_string(expected_count) + " nodes is over the " +
-                          std::to_string(max_batch_nodes) + " limit");
-    }
-    if (!std::isfinite(quantization_step) || quantization_step < 0) {
-        return refuse(why, DecodeStatus::malformed,
-                      "node block: quantization step " + std::to_string(quantization_step) +
-                          " is not a finite number >= 0");
+    if (const DecodeStatus asked =
+            detail::check_block_request(expected_count, quantization_step, why);
+        asked != DecodeStatus::ok) {
+        return asked;
     }
     if (std::is_same_v<C, float> && quantization_step == 0) {
         return refuse(why, DecodeStatus::malformed,
@@ -399,8 +395,8 @@ DecodeStatus NodeStreamDecoder::decode_block(std::span<const std::uint8_t> paylo
         }
         if (unzipped.pos > bound) {
             return refuse(why, DecodeStatus::malformed,
-                          "node block: the index is longer than " +
-                              std::to_string(expected_count) + " nodes can take");
+                          "node block: the index is longer than " + std::to_string(expected_count) +
+                              " nodes can take");
         }
     } while (in.pos < in.size);
     ByteReader index(std::span<const std::uint8_t>(s.index.data(), unzipped.pos));
@@ -410,8 +406,8 @@ DecodeStatus NodeStreamDecoder::decode_block(std::span<const std::uint8_t> paylo
     while (index.remaining() > 0) {
         std::size_t count = 0;
         group_starts.push_back(out.keys.size());
-        const DecodeStatus indexed = detail::read_group_index(
-            index, layout, expected_count, previous_level, out.keys, count, why);
+        const DecodeStatus indexed = detail::read_group_index(index, layout, expected_count,
+                                                              previous_level, out.keys, count, why);
         if (indexed != DecodeStatus::ok) return indexed;
     }
     const std::size_t n = out.keys.size();
@@ -441,8 +437,8 @@ DecodeStatus NodeStreamDecoder::decode_block(std::span<const std::uint8_t> paylo
     }
     if (rc.overrun()) {
         return refuse(why, DecodeStatus::malformed,
-                      "node block: the coefficients are cut off (" +
-                          std::to_string(coded.size()) + " bytes)");
+                      "node block: the coefficients are cut off (" + std::to_string(coded.size()) +
+                          " bytes)");
     }
     if (rc.consumed() != coded.size()) {
         return refuse(why, DecodeStatus::malformed,
@@ -484,11 +480,10 @@ template std::vector<std::uint8_t> NodeStreamEncoder::encode<float>(
     std::span<const common::NodeKey>, std::span<const float>, double);
 template DecodeStatus NodeStreamDecoder::decode<std::int32_t>(std::span<const std::uint8_t>,
                                                               std::uint32_t,
-                                                              const common::WaveletLayout&,
-                                                              double, NodeBlock<std::int32_t>&,
+                                                              const common::WaveletLayout&, double,
+                                                              NodeBlock<std::int32_t>&,
                                                               std::string*);
-template DecodeStatus NodeStreamDecoder::decode<float>(std::span<const std::uint8_t>,
-                                                       std::uint32_t,
+template DecodeStatus NodeStreamDecoder::decode<float>(std::span<const std::uint8_t>, std::uint32_t,
                                                        const common::WaveletLayout&, double,
                                                        NodeBlock<float>&, std::string*);
 template DecodeStatus NodeStreamDecoder::decode_block<std::int32_t>(

@@ -1,7 +1,8 @@
 #include "client/app/headless.hpp"
 
-#include <CLI/CLI.hpp>
 #include <unistd.h>
+
+#include <CLI/CLI.hpp>
 #include <condition_variable>
 #include <cstdio>
 #include <deque>
@@ -13,6 +14,7 @@
 #include "client/app/access_options.hpp"
 #include "client/app/map_command.hpp"
 #include "client/app/player.hpp"
+#include "client/app/tf_range_options.hpp"
 #include "client/io/recording_file.hpp"
 #include "client/net/connection.hpp"
 #include "common/foveal/fovea.hpp"
@@ -201,8 +203,7 @@ struct CommonOptions {
     bool post_filter = false;
     double oblique_levels = 16;  // 8-bit levels
     int threads = 0;
-    std::optional<double> window, level;
-    std::string tf_range;
+    TfRangeArgs tf_range;
     bool neurological = false;
 };
 
@@ -226,7 +227,7 @@ PlayerOptions resolve(CommonOptions& o) {
     if (p.render.size < 0 || p.render.size > 16384)
         throw UsageError("--size must be 0..16384 (0: one pixel per smallest voxel spacing)");
     check_transfer_function_spec(p.tf);  // before connecting, like every other option
-    p.tf_range = tf_range_from_options(o.window, o.level, o.tf_range);
+    p.tf_range = o.tf_range.resolve();
     p.slice_convention =
         o.neurological ? SliceConvention::neurological : SliceConvention::radiological;
     return p;
@@ -246,10 +247,10 @@ int list_datasets(const std::string& server, const Access& access, std::ostream&
                 << "°  (fovea-client map --dataset " << d.name << " --fovea LON,LAT)\n";
             continue;
         }
-        out << d.name << "  volume  " << d.dims[0] << "x" << d.dims[1] << "x" << d.dims[2]
-            << "  " << to_string(d.type) << "  spacing " << d.spacing[0] << "," << d.spacing[1]
-            << "," << d.spacing[2] << " mm  L=" << int(d.levels) << "  range " << d.value_min
-            << ".." << d.value_max << "\n";
+        out << d.name << "  volume  " << d.dims[0] << "x" << d.dims[1] << "x" << d.dims[2] << "  "
+            << to_string(d.type) << "  spacing " << d.spacing[0] << "," << d.spacing[1] << ","
+            << d.spacing[2] << " mm  L=" << int(d.levels) << "  range " << d.value_min << ".."
+            << d.value_max << "\n";
     }
     c->send(proto::Close{});
     return 0;
@@ -326,8 +327,8 @@ class ProgressLine {
         const double bytes = static_cast<double>(player.wire_bytes());
         char text[160];
         std::snprintf(text, sizeof text,
-                      "fovea-client: %.2f MB, %llu nodes, rate %u complete, %.1f Mbit/s", bytes / 1e6,
-                      static_cast<unsigned long long>(player.store().node_count()),
+                      "fovea-client: %.2f MB, %llu nodes, rate %u complete, %.1f Mbit/s",
+                      bytes / 1e6, static_cast<unsigned long long>(player.store().node_count()),
                       player.store().complete_rate(), s > 0 ? bytes * 8 / s / 1e6 : 0.0);
         m_err << (m_tty ? "\r" : "") << text << (m_tty ? "\x1b[K" : "\n") << std::flush;
         m_wrote = true;
@@ -549,13 +550,7 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     app.add_option("--tf", o.player.tf,
                    "transfer function: a preset (grayscale, mri-brain, ct-bone, ct-soft-tissue, "
                    "hot) or a ParaView JSON file (default mri-brain)");
-    app.add_option("--window", o.window,
-                   "window width W: the transfer function spans [L - W/2, L + W/2] of the data "
-                   "values (with --level L; default: the data's whole range)");
-    app.add_option("--level", o.level, "window centre L (with --window)");
-    app.add_option("--tf-range", o.tf_range,
-                   "LO,HI: the data values the transfer function spans (default: the data's "
-                   "whole range; a ParaView file is rescaled onto it, as ParaView does)");
+    add_tf_range_options(app, o.tf_range);
     app.add_option("--opacity-unit", o.player.opacity_unit,
                    "length of material a point's opacity refers to (default: smallest spacing)");
     app.add_option("--background", o.background, "background r,g,b in [0, 1] (default 0,0,0)");

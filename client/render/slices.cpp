@@ -14,9 +14,12 @@ using common::Vec3;
 
 std::string to_string(SlicePlane plane) {
     switch (plane) {
-        case SlicePlane::axial: return "axial";
-        case SlicePlane::coronal: return "coronal";
-        case SlicePlane::sagittal: return "sagittal";
+        case SlicePlane::axial:
+            return "axial";
+        case SlicePlane::coronal:
+            return "coronal";
+        case SlicePlane::sagittal:
+            return "sagittal";
     }
     return "?";
 }
@@ -98,12 +101,14 @@ SliceSampling slice_sampling(const Dims3& dims, const Vec3& spacing, const commo
     SliceSampling s;
     s.axes = slice_axes(affine, plane, convention);
     s.dims = dims;
-    s.through = std::clamp<std::int64_t>(through[s.axes.normal_axis], 0,
-                                         dims[s.axes.normal_axis] - 1);
+    s.through =
+        std::clamp<std::int64_t>(through[s.axes.normal_axis], 0, dims[s.axes.normal_axis] - 1);
     const double sr = spacing[s.axes.right_axis], su = spacing[s.axes.up_axis];
     const double finest = std::min(sr, su) > 0 ? std::min(sr, su) : 1;
-    s.width = std::max(1, static_cast<int>(std::lround(double(dims[s.axes.right_axis]) * sr / finest)));
-    s.height = std::max(1, static_cast<int>(std::lround(double(dims[s.axes.up_axis]) * su / finest)));
+    s.width =
+        std::max(1, static_cast<int>(std::lround(double(dims[s.axes.right_axis]) * sr / finest)));
+    s.height =
+        std::max(1, static_cast<int>(std::lround(double(dims[s.axes.up_axis]) * su / finest)));
     return s;
 }
 
@@ -115,34 +120,36 @@ std::uint8_t slice_gray(double value, const TfRange& range) {
     return static_cast<std::uint8_t>(std::lround(255 * t));
 }
 
-template <common::Coefficient C>
-SliceImage render_slice(const SuperVoxelOctree<C>& octree, const SliceSampling& s,
-                        const TfRange& range) {
+namespace {
+
+/// The slice whose pixel (c, r) shows value_at(voxel) through the gray window.
+template <class ValueAt>
+SliceImage fill_slice(const SliceSampling& s, const TfRange& range, ValueAt&& value_at) {
     SliceImage image{s.width, s.height,
                      std::vector<std::uint8_t>(std::size_t(s.width) * std::size_t(s.height))};
     for (int r = 0; r < s.height; ++r) {
         for (int c = 0; c < s.width; ++c) {
-            const Position3 v = s.voxel(c, r);
-            const auto found = octree.find(v[0], v[1], v[2]);
             image.gray[std::size_t(r) * std::size_t(s.width) + std::size_t(c)] =
-                slice_gray(static_cast<double>(octree.leaf_value(found.cell)), range);
+                slice_gray(value_at(s.voxel(c, r)), range);
         }
     }
     return image;
 }
 
+}  // namespace
+
+template <common::Coefficient C>
+SliceImage render_slice(const SuperVoxelOctree<C>& octree, const SliceSampling& s,
+                        const TfRange& range) {
+    return fill_slice(s, range, [&](const Position3& v) {
+        return static_cast<double>(octree.leaf_value(octree.find(v[0], v[1], v[2]).cell));
+    });
+}
+
 SliceImage slice_of_volume(const common::Volume& volume, const SliceSampling& s,
                            const TfRange& range) {
-    SliceImage image{s.width, s.height,
-                     std::vector<std::uint8_t>(std::size_t(s.width) * std::size_t(s.height))};
-    for (int r = 0; r < s.height; ++r) {
-        for (int c = 0; c < s.width; ++c) {
-            const Position3 v = s.voxel(c, r);
-            image.gray[std::size_t(r) * std::size_t(s.width) + std::size_t(c)] =
-                slice_gray(volume.value_at(v[0], v[1], v[2]), range);
-        }
-    }
-    return image;
+    return fill_slice(s, range,
+                      [&](const Position3& v) { return volume.value_at(v[0], v[1], v[2]); });
 }
 
 template SliceImage render_slice<std::int32_t>(const SuperVoxelOctree<std::int32_t>&,

@@ -35,13 +35,7 @@ int run_view(int argc, const char* const* argv, std::ostream& out, std::ostream&
     app.add_option("--tf", a.tf,
                    "transfer function: a preset (grayscale, mri-brain, ct-bone, ct-soft-tissue, "
                    "hot) or a ParaView JSON file (default mri-brain)");
-    app.add_option("--window", a.window,
-                   "window width W: the transfer function spans [L - W/2, L + W/2] (with "
-                   "--level L; default: the data's whole range)");
-    app.add_option("--level", a.level, "window centre L (with --window)");
-    app.add_option("--tf-range", a.tf_range,
-                   "LO,HI: the data values the transfer function spans (a ParaView file is "
-                   "rescaled onto it)");
+    add_tf_range_options(app, a.tf_range);
     app.add_option("--renderer", a.renderer, "thick (default), straightforward or leaves");
     app.add_option("--bandwidth", a.bandwidth, "ask the server for at most this rate, e.g. 100M");
     app.add_flag("--no-panel", a.no_panel, "no ImGui panel: the window is the picture");

@@ -988,7 +988,7 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
         throw UsageError("--fovea and --fovea-mm: give one of them");
     if (!args.fovea_mm.empty()) parse_vec3(args.fovea_mm, "--fovea-mm");  // fails early too
     check_transfer_function_spec(args.tf);  // a preset name, or a ParaView file that loads
-    settings.tf_range = tf_range_from_options(args.window, args.level, args.tf_range);
+    settings.tf_range = args.tf_range.resolve();
     const Access access = args.access.resolve();
 
     // The display first: without one there is nothing to do, whatever the server says.

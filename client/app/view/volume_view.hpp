@@ -8,6 +8,7 @@
 #include <string>
 
 #include "client/app/access_options.hpp"
+#include "client/app/tf_range_options.hpp"
 
 namespace fovea::client::view::detail {
 
@@ -15,8 +16,7 @@ namespace fovea::client::view::detail {
 struct ViewArgs {
     std::string server, dataset, fovea, fovea_mm, view = "+x", tf = "mri-brain", renderer = "thick";
     std::string bandwidth, script;
-    std::optional<double> window, level;  ///< --window/--level, or
-    std::string tf_range;                 ///< --tf-range LO,HI
+    TfRangeArgs tf_range;  ///< --window/--level or --tf-range
     int size = 0;
     bool no_panel = false;
     AccessArgs access;  ///< --tls, --ca, --token-file, --allow-plaintext-token
