@@ -206,21 +206,28 @@ void Player::frame(std::uint64_t t_us, FrameCut cut) {
     write_frame(name, t_us, cut == FrameCut::rate ? "rate" : "tick");
 }
 
-void Player::write_slices(const std::string& name) {
-    // frame_00001 → slice_axial_00001; final → slice_axial_final.
-    const std::string suffix = name.rfind("frame_", 0) == 0 ? name.substr(6) : name;
+HeldSlice Player::slice_now(SlicePlane plane) const {
+    FOVEA_CHECK(m_store.is_open());
     const WaveletHeader& h = m_store.header();
     const proto::Opened& opened = m_store.opened();
     const TfRange range = m_options.tf_range.value_or(TfRange{opened.value_min, opened.value_max});
     const Position3 through{static_cast<std::int64_t>(std::floor(m_fovea[0])),
                             static_cast<std::int64_t>(std::floor(m_fovea[1])),
                             static_cast<std::int64_t>(std::floor(m_fovea[2]))};
+    HeldSlice held;
+    held.sampling = slice_sampling(h.layout.dims(), h.spacing, h.affine, plane,
+                                   m_options.slice_convention, through);
+    held.image = m_store.visit([&](auto, const auto&, const auto& octree) {
+        return render_slice(octree, held.sampling, range);
+    });
+    return held;
+}
+
+void Player::write_slices(const std::string& name) {
+    // frame_00001 → slice_axial_00001; final → slice_axial_final.
+    const std::string suffix = name.rfind("frame_", 0) == 0 ? name.substr(6) : name;
     for (const SlicePlane plane : {SlicePlane::axial, SlicePlane::coronal, SlicePlane::sagittal}) {
-        const SliceSampling sampling = slice_sampling(h.layout.dims(), h.spacing, h.affine, plane,
-                                                      m_options.slice_convention, through);
-        const SliceImage slice = m_store.visit([&](auto, const auto&, const auto& octree) {
-            return render_slice(octree, sampling, range);
-        });
+        const SliceImage slice = slice_now(plane).image;
         std::vector<std::uint8_t> rgb(3 * slice.gray.size());
         for (std::size_t i = 0; i < slice.gray.size(); ++i) {
             rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = slice.gray[i];

@@ -52,6 +52,12 @@ struct PlayerOptions {
     bool cut_rates = false;
 };
 
+/// A slice through the fovea as the held coefficients show it, and where its pixels sample.
+struct HeldSlice {
+    SliceSampling sampling;
+    SliceImage image;
+};
+
 /// Why a frame was cut, as frames.json's "cut" names it.
 enum class FrameCut { tick, rate };
 
@@ -106,6 +112,10 @@ class Player {
     void set_tf(const std::string& spec);
     /// The baked transfer function; null before Opened.
     const BakedTransferFunction* baked_tf() const { return m_tf ? &*m_tf : nullptr; }
+    /// The slice of `plane` through the fovea (the convention in options()), from the octree,
+    /// gray over the TF's range (--window/--level or --tf-range, else the data's). Only once
+    /// open.
+    HeldSlice slice_now(SlicePlane plane) const;
     /// The fovea the client last sent, in voxel coordinates (γ).
     const common::FoveaPoint<3>& fovea() const { return m_fovea; }
 

@@ -95,6 +95,14 @@ Position3 SliceSampling::voxel(int c, int r) const {
     return v;
 }
 
+std::array<double, 2> SliceSampling::pixel_of(const Position3& v) const {
+    const std::int64_t nr = dims[axes.right_axis], nu = dims[axes.up_axis];
+    const std::int64_t i = axes.right_reversed ? nr - 1 - v[axes.right_axis] : v[axes.right_axis];
+    const std::int64_t k = axes.up_reversed ? v[axes.up_axis] : nu - 1 - v[axes.up_axis];
+    return {(double(i) + 0.5) * double(width) / double(nr),
+            (double(k) + 0.5) * double(height) / double(nu)};
+}
+
 SliceSampling slice_sampling(const Dims3& dims, const Vec3& spacing, const common::Affine& affine,
                              SlicePlane plane, SliceConvention convention,
                              const Position3& through) {

@@ -63,6 +63,10 @@ struct SliceSampling {
     int width = 0, height = 0;
     /// The voxel pixel (c, r) shows.
     common::Position3 voxel(int c, int r) const;
+    /// Where the centre of voxel `v`'s in-plane position lies on the slice, in continuous pixel
+    /// coordinates ((0, 0) the top-left corner): voxel() of the pixel holding it gives back
+    /// v's in-plane indices.
+    std::array<double, 2> pixel_of(const common::Position3& v) const;
 };
 
 /// The sampling of the slice of `plane` through voxel `through` of a volume of `dims` and

@@ -105,6 +105,31 @@ TEST(Slices, PixelsAreSquareInMillimetres) {
     EXPECT_EQ(s.voxel(9, 14), (common::Position3{0, 4, 0}));
 }
 
+// pixel_of is voxel()'s inverse: every voxel of every plane, under a flipped and permuted
+// affine and a stretched axis, lands in a pixel that shows it.
+TEST(Slices, PixelOfFindsThePixelThatShowsTheVoxel) {
+    Affine a;
+    a.m = {0, 0, -3, 10, -1, 0, 0, 5, 0, 1, 0, -2};  // i → −y, j → +z, k → −x (3 mm)
+    const common::Dims3 dims{6, 7, 5};
+    for (const auto plane : {SlicePlane::axial, SlicePlane::coronal, SlicePlane::sagittal}) {
+        for (const auto conv : {SliceConvention::radiological, SliceConvention::neurological}) {
+            const auto s = slice_sampling(dims, {1, 1, 3}, a, plane, conv, {2, 3, 1});
+            for (std::int64_t i = 0; i < dims[0]; ++i)
+                for (std::int64_t j = 0; j < dims[1]; ++j)
+                    for (std::int64_t k = 0; k < dims[2]; ++k) {
+                        common::Position3 v{i, j, k};
+                        v[s.axes.normal_axis] = s.through;
+                        const auto p = s.pixel_of(v);
+                        ASSERT_GE(p[0], 0);
+                        ASSERT_LT(p[0], s.width);
+                        ASSERT_GE(p[1], 0);
+                        ASSERT_LT(p[1], s.height);
+                        EXPECT_EQ(s.voxel(int(p[0]), int(p[1])), v) << to_string(plane);
+                    }
+        }
+    }
+}
+
 TEST(Slices, WindowLevelGrayIsRoundedAndClamped) {
     EXPECT_EQ(slice_gray(-5, {0, 100}), 0);
     EXPECT_EQ(slice_gray(50, {0, 100}), 128);  // 127.5 rounds up

@@ -38,6 +38,13 @@ int run_view(int argc, const char* const* argv, std::ostream& out, std::ostream&
     add_tf_range_options(app, a.tf_range);
     app.add_option("--renderer", a.renderer, "thick (default), straightforward or leaves");
     app.add_option("--bandwidth", a.bandwidth, "ask the server for at most this rate, e.g. 100M");
+    app.add_option("--layout", a.layout,
+                   "3d (default), four-up (3D Slicer's: axial, 3-D, sagittal, coronal), axial, "
+                   "coronal or sagittal; L cycles them. The panes share the --size square "
+                   "(512 with --size 0 until the first picture sets it)");
+    app.add_flag("--neurological", a.neurological,
+                 "slices with the patient's right on the screen's right (default radiological: "
+                 "on the left, as a film is read)");
     app.add_flag("--no-panel", a.no_panel, "no ImGui panel: the window is the picture");
     app.add_option("--script", a.script, "play timed input from FILE");
     try {

@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "client/app/player.hpp"
+#include "client/app/view/layout.hpp"
 #include "client/app/view/picking.hpp"
 #include "client/app/view/script.hpp"
 #include "client/app/view/view_common.hpp"
@@ -91,12 +92,28 @@ struct Settings {
     bool reference_kept = false;  ///< the node set is kept: R can reach straightforward
     std::string tf = "mri-brain";
     std::optional<TfRange> tf_range;  // --window/--level or --tf-range; none: the data's
+    Layout layout = Layout::volume;
+    int canvas_side = 512;  // the square the panes share (every layout but the 3-D one)
+    SliceConvention convention = SliceConvention::radiological;
+};
+
+// A slice pane of a finished picture: where its slice sits on the canvas and what each of its
+// pixels samples, for clicks and the crosshair.
+struct SlicePane {
+    Pane pane;
+    Fit fit;
+    SliceSampling sampling;
 };
 
 // One finished picture and what made it.
 struct Frame {
-    Image image;
-    std::vector<std::uint8_t> rgb8;  // what the window shows
+    Image image;                     // the 3-D picture (empty in a slice-only layout)
+    Canvas canvas;                   // what the window shows: the panes painted in
+    Layout layout = Layout::volume;
+    std::optional<Pane> volume_pane;  // where the 3-D picture is, and its fit
+    Fit volume_fit;
+    std::vector<SlicePane> slices;
+    Position3 fovea{};               // the fovea the slices were cut through
     RenderSettings render;           // the view and size it was rendered with (for picking)
     RenderStats stats;
 };
@@ -214,6 +231,52 @@ void feed_all(Player& player, const std::deque<Arrival>& due, Log& log,
     }
 }
 
+// Renders the panes of `layout` and paints them into one canvas. The 3-D view alone is its
+// picture as rendered (the canvas is that picture, pixel for pixel); in the other layouts the
+// 3-D pane is rendered at the pane's size and each slice is scaled up to fill its pane.
+std::shared_ptr<Frame> compose(Player& player, Layout layout, int canvas_side,
+                               const RenderSettings& wanted) {
+    auto frame = std::make_shared<Frame>();
+    frame->layout = layout;
+    const auto& g = player.fovea();
+    frame->fovea = {std::int64_t(std::floor(g[0])), std::int64_t(std::floor(g[1])),
+                    std::int64_t(std::floor(g[2]))};
+    player.options().render = wanted;
+    if (layout == Layout::volume) {
+        frame->image = player.render_now(&frame->stats);
+        frame->render = player.options().render;
+        const int w = frame->image.width, h = frame->image.height;
+        frame->canvas.width = w;
+        frame->canvas.height = h;
+        frame->canvas.rgb = to_rgb8(frame->image);
+        if (w > 0 && h > 0) {
+            frame->volume_pane = Pane{true, SlicePlane::axial, {0, 0, w, h}};
+            frame->volume_fit = fit_in(frame->volume_pane->rect, w, h, false);
+        }
+        return frame;
+    }
+    frame->canvas = Canvas(canvas_side, canvas_side);
+    for (const Pane& pane : layout_panes(layout, canvas_side)) {
+        if (pane.volume) {
+            player.options().render.size = std::min(pane.rect.w, pane.rect.h);
+            frame->image = player.render_now(&frame->stats);
+            frame->render = player.options().render;
+            if (frame->image.width == 0) continue;
+            frame->volume_pane = pane;
+            frame->volume_fit =
+                fit_in(pane.rect, frame->image.width, frame->image.height, false);
+            paint(frame->canvas, frame->volume_fit, to_rgb8(frame->image));
+        } else {
+            HeldSlice held = player.slice_now(pane.plane);
+            const Fit fit = fit_in(pane.rect, held.image.width, held.image.height, true);
+            paint(frame->canvas, fit, held.image);
+            frame->slices.push_back({pane, fit, held.sampling});
+        }
+    }
+    player.options().render = wanted;
+    return frame;
+}
+
 // The render thread: owns the Player; feeds what arrived, applies settings and picks, renders
 // when the picture changed and hands it to the UI.
 void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
@@ -224,7 +287,12 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
     options.renderer = initial.renderer;
     options.tf = initial.tf;
     options.tf_range = initial.tf_range;
+    options.slice_convention = initial.convention;
     Player player(options);
+    Layout layout = initial.layout;
+    int canvas_side = initial.canvas_side;
+    RenderSettings wanted_render = initial.render;
+    std::optional<Position3> drawn_fovea;  // the slices' fovea in the last picture
     std::uint64_t applied_generation = 0;
     // Click-to-refined-picture figure: from the click to the first frame showing nodes that
     // arrived after the SetFovea went out.
@@ -269,6 +337,9 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
                 redraw = true;
                 o.render = settings.render;
                 o.renderer = settings.renderer;
+                wanted_render = settings.render;
+                layout = settings.layout;
+                canvas_side = settings.canvas_side;
                 if (settings.tf != o.tf) player.set_tf(settings.tf);
                 applied_generation = generation;
             }
@@ -283,11 +354,14 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
                 }
             }
             std::shared_ptr<Frame> frame;
-            if (player.is_open() && (player.changed() || redraw)) {
-                frame = std::make_shared<Frame>();
-                frame->image = player.render_now(&frame->stats);
-                frame->rgb8 = to_rgb8(frame->image);
-                frame->render = player.options().render;
+            const auto& g = player.fovea();
+            const Position3 fovea_voxel{std::int64_t(std::floor(g[0])),
+                                        std::int64_t(std::floor(g[1])),
+                                        std::int64_t(std::floor(g[2]))};
+            const bool slices_moved = layout != Layout::volume && drawn_fovea != fovea_voxel;
+            if (player.is_open() && (player.changed() || redraw || slices_moved)) {
+                frame = compose(player, layout, canvas_side, wanted_render);
+                drawn_fovea = fovea_voxel;
                 if (click_time && refined_data) {
                     log.line("refined picture " +
                              std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(
@@ -310,10 +384,7 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
             sh.figures.total_nodes = store.is_open() ? store.opened().total_nodes : 0;
             sh.figures.rate = store.complete_rate();
             sh.figures.done = player.done();
-            const auto& g = player.fovea();
-            sh.figures.fovea =
-                Position3{std::int64_t(std::floor(g[0])), std::int64_t(std::floor(g[1])),
-                          std::int64_t(std::floor(g[2]))};
+            sh.figures.fovea = fovea_voxel;
         } catch (const std::exception& e) {
             error = e.what();
         }
@@ -384,6 +455,7 @@ class App {
     // A mouse gesture in progress: from the press to the release.
     struct Drag {
         bool active = false, pan = false;
+        bool slice = false;  // began in a slice: it moves the fovea, not the view
         bool moved = false;  // left the click slop: a drag, not a click
         double start_x = 0, start_y = 0, last_x = 0, last_y = 0;
         Clock::time_point moved_at;
@@ -496,8 +568,9 @@ class App {
         m_log.line("view " + view_text(v));
     }
 
+    // The camera of `view` at the size the 3-D pane is drawn.
     Camera camera_of(const WorldView& view) const {
-        return Camera(m_opened.dims, m_affine, view, m_args.size);
+        return Camera(m_opened.dims, m_affine, view, m_frame ? m_frame->render.size : m_args.size);
     }
 
     void drag_to(double x, double y) {
@@ -519,12 +592,86 @@ class App {
         });
     }
 
-    void pick(double wx, double wy) {
-        // The picture the user sees, and the view it was rendered with.
-        if (!m_frame || m_frame->image.width == 0) return;
+    // The canvas pixel under window point (wx, wy); nullopt off the canvas.
+    std::optional<std::pair<int, int>> canvas_pixel(double wx, double wy) const {
+        if (!m_frame || m_frame->canvas.width == 0) return std::nullopt;
         const auto [fx, fy] = m_window.placement().to_picture(wx, wy);
         const int x = int(std::floor(fx)), y = int(std::floor(fy));
-        if (x < 0 || y < 0 || x >= m_frame->image.width || y >= m_frame->image.height) return;
+        if (x < 0 || y < 0 || x >= m_frame->canvas.width || y >= m_frame->canvas.height)
+            return std::nullopt;
+        return std::pair{x, y};
+    }
+
+    // The slice pane under window point (wx, wy), if any.
+    const SlicePane* slice_pane_at(double wx, double wy) const {
+        const auto c = canvas_pixel(wx, wy);
+        if (!c) return nullptr;
+        for (const SlicePane& sp : m_frame->slices)
+            if (sp.pane.rect.contains(c->first, c->second)) return &sp;
+        return nullptr;
+    }
+
+    // Moves the fovea to `voxel` (a slice click, drag or wheel). One SetFovea waits at most:
+    // a drag replaces the one not yet sent instead of queueing every voxel it crossed.
+    void move_fovea(const Position3& voxel) {
+        std::lock_guard lock(m_sh.mutex);
+        const proto::Message m = proto::SetFovea{voxel_spec(voxel)};
+        auto pending = std::find_if(m_sh.to_send.begin(), m_sh.to_send.end(), [](const auto& x) {
+            return std::holds_alternative<proto::SetFovea>(x);
+        });
+        if (pending != m_sh.to_send.end()) {
+            *pending = m;
+        } else if (m_sh.figures.fovea != voxel) {
+            m_sh.to_send.push_back(m);
+        }
+    }
+
+    // Where the fovea is going: the SetFovea waiting to be sent, else where it is.
+    std::optional<Position3> fovea_heading() {
+        std::lock_guard lock(m_sh.mutex);
+        for (auto it = m_sh.to_send.rbegin(); it != m_sh.to_send.rend(); ++it) {
+            if (const auto* f = std::get_if<proto::SetFovea>(&*it)) {
+                const auto& v = f->fovea.value;
+                return Position3{std::int64_t(v[0]), std::int64_t(v[1]), std::int64_t(v[2])};
+            }
+        }
+        return m_sh.figures.fovea;
+    }
+
+    // A click or drag in a slice: the fovea goes to the voxel that pixel shows.
+    bool slice_pick(double wx, double wy) {
+        const SlicePane* sp = slice_pane_at(wx, wy);
+        if (!sp) return false;
+        const auto c = canvas_pixel(wx, wy);
+        const auto src = sp->fit.source(c->first, c->second);
+        if (!src) return true;  // the pane's margin: nothing there
+        const Position3 v = sp->sampling.voxel(src->first, src->second);
+        if (fovea_heading() != v)
+            m_log.line("slice " + to_string(sp->pane.plane) + " pixel=" +
+                       std::to_string(src->first) + "," + std::to_string(src->second) +
+                       " voxel=" + std::to_string(v[0]) + "," + std::to_string(v[1]) + "," +
+                       std::to_string(v[2]));
+        move_fovea(v);
+        return true;
+    }
+
+    // The wheel over a slice steps the fovea one voxel through it, as in a slice viewer.
+    void slice_step(const SlicePane& sp, double notches) {
+        const int axis = sp.sampling.axes.normal_axis;
+        Position3 v = fovea_heading().value_or(m_frame->fovea);
+        const std::int64_t step = notches > 0 ? 1 : -1;
+        v[axis] = std::clamp<std::int64_t>(v[axis] + step, 0, m_opened.dims[axis] - 1);
+        move_fovea(v);
+    }
+
+    void pick(double wx, double wy) {
+        // The picture the user sees, and the view it was rendered with.
+        if (slice_pick(wx, wy)) return;
+        const auto c = canvas_pixel(wx, wy);
+        if (!c || !m_frame->volume_pane || m_frame->image.width == 0) return;
+        const auto src = m_frame->volume_fit.source(c->first, c->second);
+        if (!src) return;
+        const int x = src->first, y = src->second;
         m_log.line("pick pixel=" + std::to_string(x) + "," + std::to_string(y) +
                    " size=" + std::to_string(m_frame->render.size) + " view " +
                    view_text(m_frame->render.view));
@@ -542,15 +689,29 @@ class App {
                                std::to_string(int(e.y)));
                 pick(e.x, e.y);
                 return;
+            case InputEvent::Kind::resize: {
+                // The window was resized: the pictures take the new area.
+                const int side = std::max(16, int(std::min(e.x, e.y)));
+                change([&](Settings& s) {
+                    s.canvas_side = side;
+                    s.render.size = side;
+                });
+                return;
+            }
             case InputEvent::Kind::press:
                 m_drag = Drag{};
                 m_drag.active = true;
+                m_drag.slice = slice_pick(e.x, e.y);
                 m_drag.pan = e.button == 1 || e.shift;
                 m_drag.start_x = m_drag.last_x = e.x;
                 m_drag.start_y = m_drag.last_y = e.y;
                 return;
             case InputEvent::Kind::move:
                 if (!m_drag.active) return;
+                if (m_drag.slice) {
+                    slice_pick(e.x, e.y);
+                    return;
+                }
                 if (!m_drag.moved) {
                     if (std::hypot(e.x - m_drag.start_x, e.y - m_drag.start_y) < click_slop_px)
                         return;
@@ -560,7 +721,9 @@ class App {
                 drag_to(e.x, e.y);
                 return;
             case InputEvent::Kind::release:
-                if (m_drag.active && m_drag.moved) {
+                if (m_drag.active && m_drag.slice) {
+                    slice_pick(e.x, e.y);
+                } else if (m_drag.active && m_drag.moved) {
                     drag_to(e.x, e.y);
                     const double seconds =
                         std::chrono::duration<double>(Clock::now() - m_drag.moved_at).count();
@@ -576,6 +739,10 @@ class App {
                 m_drag = Drag{};
                 return;
             case InputEvent::Kind::scroll:
+                if (const SlicePane* sp = slice_pane_at(e.x, e.y)) {
+                    slice_step(*sp, e.wheel);
+                    return;
+                }
                 change_view([&](WorldView& v) {
                     v.zoom =
                         std::clamp(v.zoom * std::pow(zoom_per_notch, e.wheel), zoom_min, zoom_max);
@@ -608,6 +775,9 @@ class App {
                 break;
             case Key::crosshair:
                 m_crosshair = !m_crosshair;
+                break;
+            case Key::layout:
+                change([](Settings& s) { s.layout = next_layout(s.layout); });
                 break;
             case Key::tf:
                 change([](Settings& s) {
@@ -702,15 +872,18 @@ class App {
             frame = m_sh.frame;
         }
         m_frame = frame;
-        if (!frame || frame->image.width == 0) return;
+        if (!frame || frame->canvas.width == 0) return;
         if (!m_area_fixed) {
-            const int side =
-                m_args.size > 0 ? m_args.size : std::max(frame->image.width, frame->image.height);
+            const int side = m_args.size > 0
+                                 ? m_args.size
+                                 : std::max(frame->canvas.width, frame->canvas.height);
             m_window.set_image_size(side, side);
             m_area_fixed = true;
+            // The other layouts share that square too.
+            if (m_args.size <= 0) change([&](Settings& s) { s.canvas_side = side; });
         }
         if (m_drag.moved) ++m_drag.pictures;
-        m_window.set_picture(frame->image.width, frame->image.height, frame->rgb8);
+        m_window.set_picture(frame->canvas.width, frame->canvas.height, frame->canvas.rgb);
     }
 
     // Waits until the render thread holds everything received, then writes what the window
@@ -725,7 +898,15 @@ class App {
         try {
             if (m_args.no_panel) {
                 if (!m_frame) throw FormatError("no picture yet");
-                write_image(m_frame->image, file);
+                if (m_frame->layout == Layout::volume) {
+                    write_image(m_frame->image, file);  // the exact floats
+                } else {
+                    const Canvas& c = m_frame->canvas;
+                    Image image(c.width, c.height);
+                    for (std::size_t i = 0; i < c.rgb.size(); ++i)
+                        image.rgb[i] = float(c.rgb[i]) / 255.f;
+                    write_image(image, file);
+                }
             } else {
                 Capture capture;
                 draw(&capture);
@@ -746,39 +927,63 @@ class App {
         m_window.end_frame(capture);
     }
 
-    // Over the picture, in the view it was rendered with: the anatomical letter of the world
-    // axis nearest each edge's direction, a world-axis triad, and (C) the fovea crosshair.
+    // Over the picture: for the 3-D pane, in the view it was rendered with, the anatomical
+    // letter of the world axis nearest each edge's direction, a world-axis triad, and (C) the
+    // fovea crosshair; for each slice pane its name and index, its letters and the crosshair.
     void overlays() {
-        if (!m_frame || m_frame->image.width == 0) return;
+        if (!m_frame || m_frame->canvas.width == 0) return;
         std::optional<Position3> fovea;
         {
             std::lock_guard lock(m_sh.mutex);
             fovea = m_sh.figures.fovea;
         }
-        const WorldView& v = m_frame->render.view;
-        const Vec3 right = v.right();
         const Placement p = m_window.placement();
-        const float x0 = float(p.x), y0 = float(p.y);
-        const float x1 = float(p.x + p.scale * p.width), y1 = float(p.y + p.scale * p.height);
-        ImDrawList* dl = m_window.overlay_draw_list();
-        const ImU32 text_colour = IM_COL32(255, 235, 120, 255), shadow = IM_COL32(0, 0, 0, 200);
-        const auto label = [&](float cx, float cy, const char* text, ImU32 colour) {
-            const ImVec2 size = ImGui::CalcTextSize(text);
-            const ImVec2 at(std::round(cx - 0.5f * size.x), std::round(cy - 0.5f * size.y));
-            dl->AddText(ImVec2(at.x + 1, at.y + 1), shadow, text);
-            dl->AddText(at, colour, text);
-        };
+        if (m_frame->volume_pane && m_frame->image.width > 0) volume_overlay(p, fovea);
+        for (const SlicePane& sp : m_frame->slices) slice_overlay(p, sp);
+    }
+
+    // Text with a shadow, centred on (cx, cy) (left-aligned at cx when `left`).
+    static void label(ImDrawList* dl, float cx, float cy, const char* text, ImU32 colour,
+                      bool left = false) {
+        const ImVec2 size = ImGui::CalcTextSize(text);
+        const ImVec2 at(std::round(left ? cx : cx - 0.5f * size.x), std::round(cy - 0.5f * size.y));
+        dl->AddText(ImVec2(at.x + 1, at.y + 1), IM_COL32(0, 0, 0, 200), text);
+        dl->AddText(at, colour, text);
+    }
+
+    // Letters at the edges of a picture occupying window rectangle [x0, x1] × [y0, y1].
+    static void edge_letters(ImDrawList* dl, float x0, float y0, float x1, float y1,
+                             const Vec3& right, const Vec3& up) {
+        const ImU32 text_colour = IM_COL32(255, 235, 120, 255);
         const Vec3 minus_right{-right[0], -right[1], -right[2]};
-        const Vec3 minus_up{-v.up[0], -v.up[1], -v.up[2]};
+        const Vec3 minus_up{-up[0], -up[1], -up[2]};
         const char letters[4][2] = {{axis_letter(right), 0},
                                     {axis_letter(minus_right), 0},
-                                    {axis_letter(v.up), 0},
+                                    {axis_letter(up), 0},
                                     {axis_letter(minus_up), 0}};
         const float inset = 10;
-        label(x1 - inset, 0.5f * (y0 + y1), letters[0], text_colour);
-        label(x0 + inset, 0.5f * (y0 + y1), letters[1], text_colour);
-        label(0.5f * (x0 + x1), y0 + inset, letters[2], text_colour);
-        label(0.5f * (x0 + x1), y1 - inset, letters[3], text_colour);
+        label(dl, x1 - inset, 0.5f * (y0 + y1), letters[0], text_colour);
+        label(dl, x0 + inset, 0.5f * (y0 + y1), letters[1], text_colour);
+        label(dl, 0.5f * (x0 + x1), y0 + inset, letters[2], text_colour);
+        label(dl, 0.5f * (x0 + x1), y1 - inset, letters[3], text_colour);
+    }
+
+    static void crosshair(ImDrawList* dl, float cx, float cy, float gap, float reach, ImU32 c) {
+        for (const float sgn : {-1.f, 1.f}) {
+            dl->AddLine(ImVec2(cx + sgn * gap, cy), ImVec2(cx + sgn * reach, cy), c, 1.5f);
+            dl->AddLine(ImVec2(cx, cy + sgn * gap), ImVec2(cx, cy + sgn * reach), c, 1.5f);
+        }
+    }
+
+    void volume_overlay(const Placement& p, const std::optional<Position3>& fovea) {
+        const WorldView& v = m_frame->render.view;
+        const Vec3 right = v.right();
+        const Fit& fit = m_frame->volume_fit;
+        const auto [x0d, y0d] = p.to_window(fit.x, fit.y);
+        const auto [x1d, y1d] = p.to_window(fit.x + fit.shown_width, fit.y + fit.shown_height);
+        const float x0 = float(x0d), y0 = float(y0d), x1 = float(x1d), y1 = float(y1d);
+        ImDrawList* dl = m_window.overlay_draw_list();
+        edge_letters(dl, x0, y0, x1, y1, right, v.up);
 
         // The triad: world x, y, z projected on (right, up), bottom left.
         const float length = 22;
@@ -794,25 +999,63 @@ class App {
             dl->AddLine(o, tip, colours[k], 2);
             const float dx = tip.x - o.x, dy = tip.y - o.y;
             const float n = std::sqrt(dx * dx + dy * dy);
-            if (n > 3) label(tip.x + 7 * dx / n, tip.y + 7 * dy / n, names[k], colours[k]);
+            if (n > 3) label(dl, tip.x + 7 * dx / n, tip.y + 7 * dy / n, names[k], colours[k]);
         }
 
         if (m_crosshair && fovea) {
             try {
                 const Vec3 g{double((*fovea)[0]) + 0.5, double((*fovea)[1]) + 0.5,
                              double((*fovea)[2]) + 0.5};
-                const Vec3 at = camera_of(v).project(g);
-                const auto [wx, wy] = p.to_window(at[0], at[1]);
-                const float cx = float(wx), cy = float(wy);
-                const ImU32 c = IM_COL32(80, 255, 255, 230);
-                for (const float sgn : {-1.f, 1.f}) {
-                    dl->AddLine(ImVec2(cx + sgn * 3, cy), ImVec2(cx + sgn * 12, cy), c, 1.5f);
-                    dl->AddLine(ImVec2(cx, cy + sgn * 3), ImVec2(cx, cy + sgn * 12), c, 1.5f);
-                }
+                const Vec3 at = Camera(m_opened.dims, m_affine, v, m_frame->render.size).project(g);
+                const auto [cx, cy] = fit.to_canvas(at[0], at[1]);
+                const auto [wx, wy] = p.to_window(cx, cy);
+                crosshair(dl, float(wx), float(wy), 3, 12, IM_COL32(80, 255, 255, 230));
             } catch (const std::exception&) {
                 // A singular affine: no picture either.
             }
         }
+    }
+
+    // A slice pane: Slicer's colour for the plane on its border, the plane and its index, the
+    // letters of the world directions its right and up run along, and the fovea it was cut
+    // through.
+    void slice_overlay(const Placement& p, const SlicePane& sp) {
+        ImDrawList* dl = m_window.overlay_draw_list();
+        const ImU32 colour = sp.pane.plane == SlicePlane::axial     ? IM_COL32(240, 80, 80, 255)
+                             : sp.pane.plane == SlicePlane::coronal ? IM_COL32(110, 200, 90, 255)
+                                                                    : IM_COL32(240, 210, 70, 255);
+        const Rect& r = sp.pane.rect;
+        const auto [px0, py0] = p.to_window(r.x, r.y);
+        const auto [px1, py1] = p.to_window(r.x + r.w, r.y + r.h);
+        if (m_frame->slices.size() > 1 || m_frame->volume_pane)
+            dl->AddRect(ImVec2(float(px0) + 0.5f, float(py0) + 0.5f),
+                        ImVec2(float(px1) - 0.5f, float(py1) - 0.5f), colour);
+        const SliceAxes& axes = sp.sampling.axes;
+        const auto column = [&](int axis, bool reversed) {
+            const double sign = reversed ? -1 : 1;
+            return Vec3{sign * m_affine.m[axis], sign * m_affine.m[4 + axis],
+                        sign * m_affine.m[8 + axis]};
+        };
+        const Fit& fit = sp.fit;
+        const auto [x0, y0] = p.to_window(fit.x, fit.y);
+        const auto [x1, y1] = p.to_window(fit.x + fit.shown_width, fit.y + fit.shown_height);
+        edge_letters(dl, float(x0), float(y0), float(x1), float(y1),
+                     column(axes.right_axis, axes.right_reversed),
+                     column(axes.up_axis, axes.up_reversed));
+        const int n = axes.normal_axis;
+        Vec3 centre{double(m_frame->fovea[0]), double(m_frame->fovea[1]), double(m_frame->fovea[2])};
+        const Vec3 mm = m_affine.apply(centre);
+        char title[96];
+        std::snprintf(title, sizeof title, "%s  %c=%lld  (%.1f mm)", to_string(sp.pane.plane).c_str(),
+                      "ijk"[n], static_cast<long long>(sp.sampling.through),
+                      sp.pane.plane == SlicePlane::axial     ? mm[2]
+                      : sp.pane.plane == SlicePlane::coronal ? mm[1]
+                                                             : mm[0]);
+        label(dl, float(px0) + 6, float(py0) + 10, title, colour, true);
+        const auto at = sp.sampling.pixel_of(m_frame->fovea);
+        const auto [cx, cy] = fit.to_canvas(at[0], at[1]);
+        const auto [wx, wy] = p.to_window(cx, cy);
+        crosshair(dl, float(wx), float(wy), 4, 16, IM_COL32(80, 255, 255, 230));
     }
 
     void panel() {
@@ -870,6 +1113,7 @@ class App {
             ImGui::Text("           %.1f, %.1f, %.1f mm", mm[0], mm[1], mm[2]);
         }
         ImGui::Separator();
+        ImGui::Text("layout     %s (L)", to_string(s.layout).c_str());
         ImGui::Text("view       %s", s.render.view.name.c_str());
         ImGui::Text("zoom       %.3g  pan %.1f, %.1f mm", s.render.view.zoom,
                     s.render.view.pan_right_mm, s.render.view.pan_up_mm);
@@ -897,6 +1141,10 @@ class App {
                 "       superior inferior\n"
                 "0      the --view again, zoom 1\n"
                 "C      fovea crosshair\n"
+                "L      layout: 3d, four-up, axial,\n"
+                "       coronal, sagittal\n"
+                "click, drag in a slice  move the fovea\n"
+                "wheel in a slice  the next slice\n"
                 "T      next TF preset\n"
                 "E      fovea emphasis\n"
                 "F      low-pass filter\n"
@@ -980,6 +1228,15 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
     settings.renderer = parse_renderer(args.renderer);
     settings.reference_kept = settings.renderer == RendererKind::straightforward;
     settings.tf = args.tf;
+    if (const auto layout = parse_layout(args.layout)) {
+        settings.layout = *layout;
+    } else {
+        throw UsageError("--layout '" + args.layout +
+                         "': expected 3d, four-up, axial, coronal or sagittal");
+    }
+    settings.convention =
+        args.neurological ? SliceConvention::neurological : SliceConvention::radiological;
+    if (args.size > 0) settings.canvas_side = args.size;
     if (args.size < 0 || args.size > 16384)
         throw UsageError("--size must be 0..16384 (0: one pixel per smallest voxel spacing)");
     const std::uint64_t bps = args.bandwidth.empty() ? 0 : parse_bandwidth_bps(args.bandwidth);

@@ -17,6 +17,8 @@ struct ViewArgs {
     std::string server, dataset, fovea, fovea_mm, view = "+x", tf = "mri-brain", renderer = "thick";
     std::string bandwidth, script;
     TfRangeArgs tf_range;  ///< --window/--level or --tf-range
+    std::string layout = "3d";  ///< 3d, four-up, axial, coronal, sagittal
+    bool neurological = false;  ///< slices: the patient's right on the screen's right
     int size = 0;
     bool no_panel = false;
     AccessArgs access;  ///< --tls, --ca, --token-file, --allow-plaintext-token

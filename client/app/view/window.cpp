@@ -18,7 +18,7 @@ namespace fovea::client::view {
 
 namespace {
 
-constexpr std::array<std::pair<Key, const char*>, 18> key_names{{
+constexpr std::array<std::pair<Key, const char*>, 19> key_names{{
     {Key::view1, "1"},
     {Key::view2, "2"},
     {Key::view3, "3"},
@@ -27,6 +27,7 @@ constexpr std::array<std::pair<Key, const char*>, 18> key_names{{
     {Key::view6, "6"},
     {Key::reset_view, "0"},
     {Key::crosshair, "C"},
+    {Key::layout, "L"},
     {Key::tf, "T"},
     {Key::emphasis, "E"},
     {Key::filter, "F"},
@@ -67,6 +68,8 @@ std::optional<Key> key_of_glfw(int key) {
             return Key::reset_view;
         case GLFW_KEY_C:
             return Key::crosshair;
+        case GLFW_KEY_L:
+            return Key::layout;
         case GLFW_KEY_T:
             return Key::tf;
         case GLFW_KEY_E:
@@ -191,6 +194,19 @@ struct Window::Impl {
         self.events.push_back(e);
     }
 
+    // Only the user's resizes: set_image_size's own request comes back with the size asked.
+    static void on_resize(GLFWwindow* w, int width, int height) {
+        Impl& self = of(w);
+        if (width == self.window_w() && height == self.window_h()) return;
+        self.image_w = std::max(1, width - self.panel_w);
+        self.image_h = std::max(1, height);
+        InputEvent e;
+        e.kind = InputEvent::Kind::resize;
+        e.x = self.image_w;
+        e.y = self.image_h;
+        self.events.push_back(e);
+    }
+
     static void on_scroll(GLFWwindow* w, double, double dy) {
         Impl& self = of(w);
         double x = 0, y = 0;
@@ -213,7 +229,7 @@ Window::Window(int width, int height, int panel_width, const std::string& title)
     if (!glfwInit()) throw NoDisplay("GLFW cannot start");
     glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 2);
     glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 1);
-    glfwWindowHint(GLFW_RESIZABLE, GLFW_FALSE);
+    glfwWindowHint(GLFW_RESIZABLE, GLFW_TRUE);
     m->window = glfwCreateWindow(m->window_w(), m->window_h(), title.c_str(), nullptr, nullptr);
     if (!m->window) {
         glfwTerminate();
@@ -229,6 +245,7 @@ Window::Window(int width, int height, int panel_width, const std::string& title)
     glfwSetMouseButtonCallback(m->window, &Impl::on_button);
     glfwSetCursorPosCallback(m->window, &Impl::on_cursor);
     glfwSetScrollCallback(m->window, &Impl::on_scroll);
+    glfwSetWindowSizeCallback(m->window, &Impl::on_resize);
     // ImGui with or without the panel: it also draws the overlays over the picture.
     IMGUI_CHECKVERSION();
     ImGui::CreateContext();

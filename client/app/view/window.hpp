@@ -40,6 +40,7 @@ enum class Key {
     view6,
     reset_view,
     crosshair,
+    layout,
     tf,
     emphasis,
     filter,
@@ -52,7 +53,7 @@ enum class Key {
     escape,
 };
 
-/// Parses a script key name (0..6, C, T, E, F, R, S, H, ESC, PLUS, MINUS, B; case-insensitive);
+/// Parses a script key name (0..6, C, L, T, E, F, R, S, H, ESC, PLUS, MINUS, B; case-insensitive);
 /// nullopt for anything else.
 std::optional<Key> parse_key(const std::string& name);
 /// The script name of a key ("1", "T", "ESC", …).
@@ -69,8 +70,9 @@ inline constexpr double click_slop_px = 4;
 ///   release  the held button came up
 ///   click    after a release: the left button went down and up within click_slop_px
 ///   scroll   the wheel turned over the image area by `wheel` notches (> 0: away from the user)
+///   resize   the user resized the window: the image area is now x × y pixels
 struct InputEvent {
-    enum class Kind { key, click, press, move, release, scroll } kind = Kind::key;
+    enum class Kind { key, click, press, move, release, scroll, resize } kind = Kind::key;
     Key key = Key::escape;
     double x = 0, y = 0;
     int button = 0;
@@ -108,7 +110,9 @@ class Window {
     Window(const Window&) = delete;
     Window& operator=(const Window&) = delete;
 
-    /// Resizes the image area (the window follows; the panel keeps its width).
+    /// Resizes the image area (the window follows; the panel keeps its width). The user may
+    /// resize the window too: the image area then takes all of it beside the panel, and a
+    /// resize event reports it.
     void set_image_size(int width, int height);
     int image_width() const;
     int image_height() const;
