@@ -137,6 +137,7 @@ if(TARGET fovea-view)
     FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_VIEW_PATH="$<TARGET_FILE:fovea-view>"
     FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
   add_dependencies(test_fovea_view fovea-server fovea-view fovea-client)
+  fovea_add_test(test_view_layout client/test_view_layout.cpp LABELS unit LIBS fovea::view_app)
 endif()
 
 # The multiscale pyramid bench_e2e compares against (issue 11): a header in tests/bench,

@@ -472,6 +472,122 @@ TEST_F(FoveaView, OverlaysShowTheOrientationAndCTogglesTheFoveaCrosshair) {
     EXPECT_EQ(count(b, cx + 30, cy - 14, cx + 60, cy + 15, cyan), 0) << "and only there";
 }
 
+// What a pane shows: a picture scaled to fit (nearest), centred in whole pixels — the rule the
+// layouts state, written out here from that statement.
+struct PaneFit {
+    int x = 0, y = 0, shown_w = 0, shown_h = 0;
+    double scale = 1;
+    PaneFit(int pane_x, int pane_y, int pane_w, int pane_h, int w, int h, bool upscale) {
+        scale = std::min(double(pane_w) / w, double(pane_h) / h);
+        if (!upscale) scale = std::min(1.0, scale);
+        // Rounded up: the picture's last row and column show.
+        shown_w = std::min(pane_w, int(std::ceil(w * scale - 1e-9)));
+        shown_h = std::min(pane_h, int(std::ceil(h * scale - 1e-9)));
+        x = pane_x + (pane_w - shown_w) / 2;
+        y = pane_y + (pane_h - shown_h) / 2;
+    }
+    int source(int canvas, int origin, int size) const {
+        return std::min(size - 1, int((canvas - origin + 0.5) / scale));
+    }
+};
+
+// The largest difference between `pane`'s part of a screenshot and `picture` painted by PaneFit.
+int pane_difference(const client::Image& shot, const client::Image& picture, const PaneFit& f) {
+    const auto s = client::to_rgb8(shot), p = client::to_rgb8(picture);
+    int worst = 0;
+    for (int y = f.y; y < f.y + f.shown_h; ++y)
+        for (int x = f.x; x < f.x + f.shown_w; ++x) {
+            const int px = f.source(x, f.x, picture.width), py = f.source(y, f.y, picture.height);
+            for (int k = 0; k < 3; ++k)
+                worst = std::max(worst, std::abs(int(s[3 * (std::size_t(y) * shot.width + x) + k]) -
+                                                 int(p[3 * (std::size_t(py) * picture.width + px) + k])));
+        }
+    return worst;
+}
+
+// The four-up layout (3D Slicer's): axial top left, 3-D top right, sagittal bottom left, coronal
+// bottom right. Each pane shows what fovea-client writes for the same stream and fovea (the 3-D
+// picture at the pane's size, the slices of --slices); a click in the axial slice moves the fovea
+// to the voxel under it — radiological, so left of centre is the patient's right (+x) — and the
+// wheel over the coronal slice steps one voxel through it; L goes on to the axial layout.
+TEST_F(FoveaView, FourUpShowsTheSlicesAndAClickInOneMovesTheFovea) {
+    ASSERT_TRUE(s_xvfb->running()) << "Xvfb could not start (Debian package xvfb)";
+    const common::Volume ch2 = common::load_volume(require_dataset("ch2.nii.gz").string());
+    // The axial slice of ch2 (181 × 217 pixels at 1 mm) fills its 128² pane by height.
+    const PaneFit axial(0, 0, 128, 128, 181, 217, true);
+    const int click_x = axial.x + axial.shown_w / 4, click_y = axial.y + axial.shown_h / 3;
+    TempDir tmp;
+    std::ofstream(tmp / "script") << "wait 3000\n"
+                                  << "screenshot " << (tmp / "a.png").string() << "\n"
+                                  << "click " << click_x << " " << click_y << "\n"
+                                  << "wait 500\n"
+                                  << "wheel 1\n"  // over the canvas centre: the coronal pane
+                                  << "wait 500\n"
+                                  << "key L\n"
+                                  << "wait 500\n"
+                                  << "drag 60 60 200 180 400\n"  // across the axial slice
+                                  << "wait 500\n"
+                                  << "screenshot " << (tmp / "b.png").string() << "\n"
+                                  << "quit\n";
+    const ProcessRun r =
+        run_view("--dataset ch2 --fovea 90,108,90 --layout four-up --no-panel --size 256",
+                 tmp / "script");
+    ASSERT_EQ(r.code, 0) << r.out << r.err;
+
+    TempDir out;
+    const ProcessRun headless =
+        run_process("", std::string(FOVEA_CLIENT_PATH) + " " + server_arg() +
+                            " --dataset ch2 --size 128 --emphasis off --slices --fovea 90,108,90"
+                            " --out " + out.path().string());
+    ASSERT_EQ(headless.code, 0) << headless.err;
+    const client::Image a = client::read_image(tmp / "a.png");
+    ASSERT_EQ(a.width, 256);
+    ASSERT_EQ(a.height, 256);
+    const client::Image volume = client::read_image(out / "final.png");
+    EXPECT_EQ(pane_difference(a, volume, PaneFit(128, 0, 128, 128, volume.width, volume.height, false)), 0)
+        << "the 3-D pane is fovea-client's picture at 128";
+    const client::Image slice_axial = client::read_image(out / "slice_axial_final.png");
+    const client::Image slice_sagittal = client::read_image(out / "slice_sagittal_final.png");
+    const client::Image slice_coronal = client::read_image(out / "slice_coronal_final.png");
+    EXPECT_EQ(pane_difference(a, slice_axial, axial), 0);
+    EXPECT_EQ(pane_difference(a, slice_sagittal,
+                              PaneFit(0, 128, 128, 128, slice_sagittal.width,
+                                      slice_sagittal.height, true)),
+              0);
+    EXPECT_EQ(pane_difference(a, slice_coronal,
+                              PaneFit(128, 128, 128, 128, slice_coronal.width,
+                                      slice_coronal.height, true)),
+              0);
+
+    // The click: pixel (c, r) of the axial slice is x = 180 − c (screen left is +x, the
+    // patient's right), y = 216 − r (anterior up), z the fovea's.
+    const int c = axial.source(click_x, axial.x, 181), row = axial.source(click_y, axial.y, 217);
+    const common::Position3 expected{180 - c, 216 - row, 90};
+    EXPECT_GT(expected[0], 90) << "left of centre is the patient's right";
+    EXPECT_GT(expected[1], 108) << "above centre is anterior";
+    const std::regex fovea_line(R"(^fovea (\d+),(\d+),(\d+)$)");
+    std::vector<common::Position3> foveas;
+    for (const std::string& line : lines_of(r.out)) {
+        std::smatch m;
+        if (std::regex_match(line, m, fovea_line))
+            foveas.push_back({std::stoll(m[1]), std::stoll(m[2]), std::stoll(m[3])});
+    }
+    ASSERT_GE(foveas.size(), 4u) << "the start, the click, the wheel, the drag\n" << r.out;
+    EXPECT_EQ(foveas[1], expected) << r.out;
+    EXPECT_EQ(foveas[2], (common::Position3{expected[0], expected[1] + 1, expected[2]}))
+        << "a wheel notch over the coronal slice is the next coronal slice (y + 1)";
+    // The drag in the axial layout leaves the fovea under its end point; z stays.
+    const PaneFit whole(0, 0, 256, 256, 181, 217, true);
+    EXPECT_EQ(foveas.back(), (common::Position3{180 - whole.source(200, whole.x, 181),
+                                                216 - whole.source(180, whole.y, 217), 90}))
+        << r.out;
+
+    // L: the axial layout, the slice through the new fovea (still z = 90) filling the canvas.
+    const client::Image b = client::read_image(tmp / "b.png");
+    ASSERT_EQ(b.width, 256);
+    EXPECT_EQ(pane_difference(b, slice_axial, PaneFit(0, 0, 256, 256, 181, 217, true)), 0);
+}
+
 // --fovea-mm: the world position becomes the voxel it falls in, through the data set's
 // affine; with --fovea too it is a usage error.
 TEST_F(FoveaView, FoveaMmIsConvertedWithTheAffine) {

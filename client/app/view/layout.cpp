@@ -80,8 +80,9 @@ Fit fit_in(const Rect& pane, int width, int height, bool upscale) {
     f.height = height;
     f.scale = std::min(double(pane.w) / width, double(pane.h) / height);
     if (!upscale) f.scale = std::min(1.0, f.scale);
-    f.shown_width = std::clamp(static_cast<int>(std::floor(width * f.scale)), 1, pane.w);
-    f.shown_height = std::clamp(static_cast<int>(std::floor(height * f.scale)), 1, pane.h);
+    // Rounded up, so the picture's last row and column show, if only in part.
+    f.shown_width = std::clamp(static_cast<int>(std::ceil(width * f.scale - 1e-9)), 1, pane.w);
+    f.shown_height = std::clamp(static_cast<int>(std::ceil(height * f.scale - 1e-9)), 1, pane.h);
     f.x = pane.x + (pane.w - f.shown_width) / 2;
     f.y = pane.y + (pane.h - f.shown_height) / 2;
     return f;

@@ -2,7 +2,8 @@
 // fovea-view, the interactive front end (issue 6):
 //
 //   fovea-view --server HOST:PORT --dataset NAME [--fovea i,j,k | --fovea-mm x,y,z]
-//              [--view +x] [--size N] [--tf PRESET|FILE]
+//              [--view +x] [--size N] [--layout 3d|four-up|axial|coronal|sagittal]
+//              [--neurological] [--tf PRESET|FILE]
 //              [--renderer thick|straightforward|leaves] [--bandwidth RATE] [--no-panel]
 //              [--script FILE] [--tls [--ca FILE]] [--token-file FILE [--allow-plaintext-token]]
 //
@@ -21,6 +22,10 @@
 // the --view (zoom 1, pan 0), C toggles the fovea crosshair. Over the picture: the
 // orientation letters of the world axis nearest each edge (RAS: R L A P S I), a world-axis
 // triad (x red, y green, z blue) and the crosshair.
+//
+// --layout four-up shows 3D Slicer's four panes (axial, 3-D, sagittal, coronal; L cycles 3d,
+// four-up, axial, coronal, sagittal): a click or drag in a slice moves the fovea to the voxel
+// under it, the wheel over a slice steps through it.
 //
 // --fovea-mm names the first fovea in world mm: the stream opens at the centre voxel and,
 // once Opened gives the data set's affine, moves to the voxel that position falls in.

@@ -952,8 +952,9 @@ class App {
     }
 
     // Letters at the edges of a picture occupying window rectangle [x0, x1] × [y0, y1].
+    // `top_inset` leaves room for a pane's title above the top letter.
     static void edge_letters(ImDrawList* dl, float x0, float y0, float x1, float y1,
-                             const Vec3& right, const Vec3& up) {
+                             const Vec3& right, const Vec3& up, float top_inset = 10) {
         const ImU32 text_colour = IM_COL32(255, 235, 120, 255);
         const Vec3 minus_right{-right[0], -right[1], -right[2]};
         const Vec3 minus_up{-up[0], -up[1], -up[2]};
@@ -964,7 +965,7 @@ class App {
         const float inset = 10;
         label(dl, x1 - inset, 0.5f * (y0 + y1), letters[0], text_colour);
         label(dl, x0 + inset, 0.5f * (y0 + y1), letters[1], text_colour);
-        label(dl, 0.5f * (x0 + x1), y0 + inset, letters[2], text_colour);
+        label(dl, 0.5f * (x0 + x1), y0 + top_inset, letters[2], text_colour);
         label(dl, 0.5f * (x0 + x1), y1 - inset, letters[3], text_colour);
     }
 
@@ -1041,7 +1042,8 @@ class App {
         const auto [x1, y1] = p.to_window(fit.x + fit.shown_width, fit.y + fit.shown_height);
         edge_letters(dl, float(x0), float(y0), float(x1), float(y1),
                      column(axes.right_axis, axes.right_reversed),
-                     column(axes.up_axis, axes.up_reversed));
+                     column(axes.up_axis, axes.up_reversed),
+                     float(std::max(10.0, py0 + 26 - y0)));
         const int n = axes.normal_axis;
         Vec3 centre{double(m_frame->fovea[0]), double(m_frame->fovea[1]), double(m_frame->fovea[2])};
         const Vec3 mm = m_affine.apply(centre);
@@ -1114,6 +1116,10 @@ class App {
         }
         ImGui::Separator();
         ImGui::Text("layout     %s (L)", to_string(s.layout).c_str());
+        if (s.layout != Layout::volume)
+            ImGui::Text("slices     %s", s.convention == SliceConvention::radiological
+                                             ? "radiological (R on the left)"
+                                             : "neurological (R on the right)");
         ImGui::Text("view       %s", s.render.view.name.c_str());
         ImGui::Text("zoom       %.3g  pan %.1f, %.1f mm", s.render.view.zoom,
                     s.render.view.pan_right_mm, s.render.view.pan_up_mm);
@@ -1237,6 +1243,8 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
     settings.convention =
         args.neurological ? SliceConvention::neurological : SliceConvention::radiological;
     if (args.size > 0) settings.canvas_side = args.size;
+    if (settings.layout != Layout::volume && args.size > 0 && args.size < 16)
+        throw UsageError("--layout " + args.layout + " needs --size 16 or more (its panes share it)");
     if (args.size < 0 || args.size > 16384)
         throw UsageError("--size must be 0..16384 (0: one pixel per smallest voxel spacing)");
     const std::uint64_t bps = args.bandwidth.empty() ? 0 : parse_bandwidth_bps(args.bandwidth);
