@@ -517,17 +517,17 @@ TEST_F(FoveaView, FourUpShowsTheSlicesAndAClickInOneMovesTheFovea) {
     const PaneFit axial(0, 0, 128, 128, 181, 217, true);
     const int click_x = axial.x + axial.shown_w / 4, click_y = axial.y + axial.shown_h / 3;
     TempDir tmp;
-    std::ofstream(tmp / "script") << "wait 3000\n"
+    std::ofstream(tmp / "script") << "wait done\n"
                                   << "screenshot " << (tmp / "a.png").string() << "\n"
                                   << "click " << click_x << " " << click_y << "\n"
                                   << "wait 500\n"
                                   << "wheel 1\n"  // over the canvas centre: the coronal pane
                                   << "wait 500\n"
                                   << "key L\n"
-                                  << "wait 500\n"
-                                  << "drag 60 60 200 180 400\n"  // across the axial slice
-                                  << "wait 500\n"
+                                  // Once the axial layout is on the screen, a drag across it.
                                   << "screenshot " << (tmp / "b.png").string() << "\n"
+                                  << "drag 60 60 200 180 400\n"
+                                  << "screenshot " << (tmp / "c.png").string() << "\n"
                                   << "quit\n";
     const ProcessRun r =
         run_view("--dataset ch2 --fovea 90,108,90 --layout four-up --no-panel --size 256",
@@ -586,6 +586,41 @@ TEST_F(FoveaView, FourUpShowsTheSlicesAndAClickInOneMovesTheFovea) {
     const client::Image b = client::read_image(tmp / "b.png");
     ASSERT_EQ(b.width, 256);
     EXPECT_EQ(pane_difference(b, slice_axial, PaneFit(0, 0, 256, 256, 181, 217, true)), 0);
+}
+
+// A screenshot never stops the window: at 1 Mbit/s, where messages keep coming and the render
+// thread is never idle, a screenshot asked for right after a click waits — drawing UI frames —
+// for the picture that holds the click's fovea and what had arrived, then is written; the
+// script goes on after it.
+TEST_F(FoveaView, AScreenshotOnASlowLinkWaitsWithoutBlockingTheWindow) {
+    ASSERT_TRUE(s_xvfb->running()) << "Xvfb could not start (Debian package xvfb)";
+    TempDir tmp;
+    std::ofstream(tmp / "script") << "wait 1500\n"
+                                  << "click 128 128\n"
+                                  << "screenshot " << (tmp / "a.png").string() << "\n"
+                                  << "quit\n";
+    const ProcessRun r = run_view("--dataset ch2 --size 256 --bandwidth 1M --no-panel --layout four-up",
+                                  tmp / "script");
+    ASSERT_EQ(r.code, 0) << r.out << r.err;
+    const auto lines = lines_of(r.out);
+    const std::size_t asked = find_line(lines, " ms] screenshot ");
+    const std::size_t written = find_line(lines, "screenshot " + (tmp / "a.png").string() + " after");
+    const std::size_t quit = find_line(lines, " ms] quit");
+    ASSERT_LT(asked, lines.size()) << r.out;
+    ASSERT_LT(written, lines.size()) << r.out;
+    ASSERT_LT(quit, lines.size()) << r.out;
+    EXPECT_LT(asked, written);
+    EXPECT_LT(written, quit) << "the script waits for the screenshot";
+    // The click (in the coronal pane at the canvas centre) moved the fovea before the picture
+    // was taken.
+    std::size_t moved = lines.size();
+    for (std::size_t i = asked; i < written; ++i)
+        if (lines[i].rfind("fovea ", 0) == 0) moved = i;
+    EXPECT_LT(moved, written) << r.out;
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(lines[written], m, std::regex("after ([0-9]+) UI frames")));
+    EXPECT_GE(std::stoi(m[1]), 1) << "the window kept drawing while it waited";
+    EXPECT_TRUE(fs::exists(tmp / "a.png"));
 }
 
 // --fovea-mm: the world position becomes the voxel it falls in, through the data set's

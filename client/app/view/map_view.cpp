@@ -171,6 +171,7 @@ class MapView {
             log_action(act.kind == Action::Kind::screenshot ? "screenshot " + act.text : act.text);
             switch (act.kind) {
                 case Action::Kind::wait:
+                case Action::Kind::wait_done:  // a map has no stream end to wait for: the time
                     m_resume = Clock::now() + std::chrono::milliseconds(std::int64_t(act.a));
                     return;
                 case Action::Kind::click:

@@ -24,8 +24,23 @@ std::vector<Action> read_script(const std::filesystem::path& path) {
         Action act;
         bool ok = true;
         if (verb == "wait") {
-            act.kind = Action::Kind::wait;
-            ok = bool(words >> act.a) && act.a >= 0;
+            std::string what;
+            ok = bool(words >> what);
+            if (ok && what == "done") {
+                // wait done [MS]: the stream complete (or stopped), at most MS (default 60 s).
+                act.kind = Action::Kind::wait_done;
+                act.a = 60000;
+                std::string ms;
+                if (words >> ms) {
+                    std::istringstream number(ms);
+                    ok = bool(number >> act.a) && act.a >= 0 && std::isfinite(act.a);
+                }
+            } else if (ok) {
+                act.kind = Action::Kind::wait;
+                std::istringstream number(what);
+                std::string rest;
+                ok = bool(number >> act.a) && !(number >> rest) && act.a >= 0;
+            }
         } else if (verb == "click") {
             act.kind = Action::Kind::click;
             ok = bool(words >> act.a >> act.b);
@@ -70,7 +85,8 @@ std::vector<Action> read_script(const std::filesystem::path& path) {
         if (!ok || (words >> extra)) {
             throw UsageError("--script " + path.string() + " line " + std::to_string(number) +
                              ": '" + line +
-                             "': expected wait MS, click X Y, key NAME, screenshot FILE or quit");
+                             "': expected wait MS, wait done [MS], click X Y, drag X0 Y0 X1 Y1 [MS] [shift], "
+                             "wheel N, key NAME, screenshot FILE or quit");
         }
         if (act.kind != Action::Kind::screenshot) act.text = line.substr(line.find(verb));
         actions.push_back(act);

@@ -3,6 +3,8 @@
 // input, one action a line; blank lines and lines starting with # are skipped.
 //
 //   wait MS                          do nothing for MS milliseconds
+//   wait done [MS]                   until the stream is complete or stopped (the server's
+//                                    Done), at most MS milliseconds (default 60000)
 //   click X Y                        a left click at window pixel (X, Y)
 //   drag X0 Y0 X1 Y1 [MS] [shift]    a left-drag (with Shift held: a pan in the volume view)
 //                                    from (X0, Y0) to (X1, Y1) over MS milliseconds (default
@@ -24,8 +26,8 @@ namespace fovea::client::view::detail {
 
 /// One scripted action.
 struct Action {
-    enum class Kind { wait, click, drag, wheel, key, screenshot, quit } kind = Kind::wait;
-    double a = 0, b = 0;  // wait: a = MS; click: (a, b); wheel: a = notches
+    enum class Kind { wait, wait_done, click, drag, wheel, key, screenshot, quit } kind = Kind::wait;
+    double a = 0, b = 0;  // wait, wait_done: a = MS; click: (a, b); wheel: a = notches
     double c = 0, d = 0;  // drag: from (a, b) to (c, d) ...
     double ms = 300;      // ... over ms milliseconds
     bool shift = false;   // ... with Shift held

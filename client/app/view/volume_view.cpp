@@ -142,6 +142,7 @@ struct Shared {
     Settings desired;
     std::uint64_t desired_generation = 0;
     std::optional<std::pair<int, int>> pick;  // image pixel of a click
+    bool picking = false;                     // the render thread holds a pick not yet sent
     RenderSettings pick_render;               // the view of the picture clicked
     bool quit = false;
     // The data could not be applied (a malformed message from the server): nothing after it
@@ -154,12 +155,12 @@ struct Shared {
     bool busy = false;
     Figures figures;
     std::string render_error;
-
-    // Everything received so far is in the last picture, with the settings asked for.
-    bool settled() const {
-        return arrivals.empty() && to_send.empty() && !busy && !pick &&
-               rendered_generation == desired_generation;
-    }
+    // Messages queued as arrivals so far, and how many of them the render thread has applied
+    // in rounds that have finished (their picture, if they changed it, published): a
+    // screenshot waits for what had arrived when it was asked for, not for a quiet moment,
+    // which a slow link never gives.
+    std::uint64_t arrived = 0;
+    std::uint64_t applied = 0;
 };
 
 // Receives frames until the connection breaks or the window quits, sending queued messages
@@ -174,8 +175,9 @@ void receive_loop(Connection& connection, Shared& sh, Clock::time_point t0) {
                 std::lock_guard lock(sh.mutex);
                 if (sh.quit) break;
                 sends.swap(sh.to_send);
-                // Queued as arrivals at once, so settled() never sees a message in between.
+                // Queued as arrivals at once, so a screenshot's count never misses one in between.
                 for (const auto& m : sends) sh.arrivals.push_back({micros_since(t0), true, m, 0});
+                sh.arrived += sends.size();
             }
             if (!sends.empty()) sh.cv.notify_all();
             for (const auto& m : sends) connection.send(m);
@@ -192,6 +194,7 @@ void receive_loop(Connection& connection, Shared& sh, Clock::time_point t0) {
             {
                 std::lock_guard lock(sh.mutex);
                 sh.arrivals.push_back({micros_since(t0), false, std::move(message), raw.size()});
+                ++sh.arrived;
                 if (error) {
                     sh.ended = true;
                     sh.failure = failure;
@@ -293,6 +296,7 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
     int canvas_side = initial.canvas_side;
     RenderSettings wanted_render = initial.render;
     std::optional<Position3> drawn_fovea;  // the slices' fovea in the last picture
+    std::uint64_t fed = 0;                 // arrivals applied
     std::uint64_t applied_generation = 0;
     // Click-to-refined-picture figure: from the click to the first frame showing nodes that
     // arrived after the SetFovea went out.
@@ -315,12 +319,20 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
             settings = sh.desired;
             generation = sh.desired_generation;
             pick = std::exchange(sh.pick, std::nullopt);
+            sh.picking = pick.has_value();
             pick_render = sh.pick_render;
             sh.busy = true;
         }
         std::string error;
         try {
             feed_all(player, due, log, click_time, moved, refined_data);
+            fed += due.size();
+            // At once, not after the render: the UI steps slices from where the fovea is.
+            const auto& g = player.fovea();
+            std::lock_guard lock(sh.mutex);
+            sh.figures.fovea = Position3{std::int64_t(std::floor(g[0])),
+                                         std::int64_t(std::floor(g[1])),
+                                         std::int64_t(std::floor(g[2]))};
         } catch (const std::exception& e) {
             {
                 std::lock_guard lock(sh.mutex);
@@ -374,6 +386,7 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
             }
             std::lock_guard lock(sh.mutex);
             if (picked) sh.to_send.push_back(proto::SetFovea{voxel_spec(*picked)});
+            sh.picking = false;
             if (frame) {
                 sh.frame = std::move(frame);
                 ++sh.frame_serial;
@@ -391,6 +404,8 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
         {
             std::lock_guard lock(sh.mutex);
             sh.rendered_generation = applied_generation;
+            sh.applied = fed;
+            sh.picking = false;
             sh.busy = false;
             if (!error.empty()) {
                 sh.render_error = error;
@@ -430,6 +445,7 @@ class App {
             if (m_drag.moved) ++m_drag.ui_frames;
             m_window.poll();
             for (const InputEvent& e : m_window.take_events()) handle(e, false);
+            take_screenshot_when_ready();
             run_script();
             if (m_quit) break;
             {
@@ -460,6 +476,15 @@ class App {
         double start_x = 0, start_y = 0, last_x = 0, last_y = 0;
         Clock::time_point moved_at;
         std::uint64_t ui_frames = 0, pictures = 0;
+    };
+    // A screenshot waiting for its picture: everything that had arrived when it was asked for
+    // (`target`, fixed once a pending click and its SetFovea are through).
+    struct PendingShot {
+        std::string file;
+        std::optional<std::uint64_t> target;
+        std::uint64_t generation = 0;
+        Clock::time_point asked;
+        std::uint64_t ui_frames = 0;  // drawn while it waited
     };
     // A scripted drag being played, one mouse move a UI frame.
     struct ScriptDrag {
@@ -505,7 +530,18 @@ class App {
         return true;
     }
 
+    // The stream is complete or stopped (Done applied), or can no longer come.
+    bool stream_done() {
+        std::lock_guard lock(m_sh.mutex);
+        return m_sh.figures.done || m_sh.ended;
+    }
+
     void run_script() {
+        if (m_shot) return;  // the screenshot asked for comes first
+        if (m_waiting_done) {
+            if (!stream_done() && Clock::now() < *m_waiting_done) return;
+            m_waiting_done.reset();
+        }
         if (!play_drag()) return;
         while (m_next_action < m_script.size() && Clock::now() >= m_resume) {
             const Action& act = m_script[m_next_action++];
@@ -513,6 +549,12 @@ class App {
                 case Action::Kind::wait:
                     log_action(act.text);
                     m_resume = Clock::now() + std::chrono::microseconds(std::llround(act.a * 1e3));
+                    break;
+                case Action::Kind::wait_done:
+                    log_action(act.text);
+                    m_waiting_done = Clock::now() + std::chrono::microseconds(std::llround(act.a * 1e3));
+                    if (!stream_done()) return;
+                    m_waiting_done.reset();
                     break;
                 case Action::Kind::click:
                     log_action(act.text);
@@ -539,6 +581,7 @@ class App {
                 case Action::Kind::screenshot:
                     log_action("screenshot " + act.text);
                     screenshot(act.text);
+                    if (m_shot) return;
                     break;
                 case Action::Kind::quit:
                     log_action(act.text);
@@ -614,6 +657,7 @@ class App {
     // Moves the fovea to `voxel` (a slice click, drag or wheel). One SetFovea waits at most:
     // a drag replaces the one not yet sent instead of queueing every voxel it crossed.
     void move_fovea(const Position3& voxel) {
+        if (fovea_heading() == voxel) return;
         std::lock_guard lock(m_sh.mutex);
         const proto::Message m = proto::SetFovea{voxel_spec(voxel)};
         auto pending = std::find_if(m_sh.to_send.begin(), m_sh.to_send.end(), [](const auto& x) {
@@ -621,20 +665,24 @@ class App {
         });
         if (pending != m_sh.to_send.end()) {
             *pending = m;
-        } else if (m_sh.figures.fovea != voxel) {
+        } else {
             m_sh.to_send.push_back(m);
         }
     }
 
-    // Where the fovea is going: the SetFovea waiting to be sent, else where it is.
+    // Where the fovea is going: the newest SetFovea still waiting to be sent, else the newest
+    // sent but not yet applied, else where the render thread last put it.
     std::optional<Position3> fovea_heading() {
         std::lock_guard lock(m_sh.mutex);
-        for (auto it = m_sh.to_send.rbegin(); it != m_sh.to_send.rend(); ++it) {
-            if (const auto* f = std::get_if<proto::SetFovea>(&*it)) {
-                const auto& v = f->fovea.value;
-                return Position3{std::int64_t(v[0]), std::int64_t(v[1]), std::int64_t(v[2])};
-            }
-        }
+        const auto voxel_of = [](const proto::SetFovea& f) {
+            const auto& v = f.fovea.value;
+            return Position3{std::int64_t(v[0]), std::int64_t(v[1]), std::int64_t(v[2])};
+        };
+        for (auto it = m_sh.to_send.rbegin(); it != m_sh.to_send.rend(); ++it)
+            if (const auto* f = std::get_if<proto::SetFovea>(&*it)) return voxel_of(*f);
+        for (auto it = m_sh.arrivals.rbegin(); it != m_sh.arrivals.rend(); ++it)
+            if (const auto* f = std::get_if<proto::SetFovea>(&it->message); f && it->sent)
+                return voxel_of(*f);
         return m_sh.figures.fovea;
     }
 
@@ -886,15 +934,46 @@ class App {
         m_window.set_picture(frame->canvas.width, frame->canvas.height, frame->canvas.rgb);
     }
 
-    // Waits until the render thread holds everything received, then writes what the window
-    // shows: with no panel that is the picture itself (no overlays); with one, the window read
-    // back.
+    // Asks for a screenshot: it is written once the picture shows everything that had arrived
+    // by then, with the settings asked for — the window keeps running meanwhile, and a script
+    // waits for it before its next action.
     void screenshot(const std::string& file) {
+        m_shot = PendingShot{file, std::nullopt, 0, Clock::now(), 0};
+        take_screenshot_when_ready();
+    }
+
+    // Writes the pending screenshot if its picture is ready. A click or a message still to be
+    // sent first joins what it waits for (the picture after the click); after 60 s it is taken
+    // as it is.
+    void take_screenshot_when_ready() {
+        if (!m_shot) return;
+        bool ready = false;
         {
-            std::unique_lock lock(m_sh.mutex);
-            m_sh.cv.wait_for(lock, 60s, [&] { return m_sh.settled() || m_sh.quit; });
+            std::lock_guard lock(m_sh.mutex);
+            if (!m_shot->target && !m_sh.pick && !m_sh.picking && m_sh.to_send.empty()) {
+                m_shot->target = m_sh.arrived;
+                m_shot->generation = m_sh.desired_generation;
+            }
+            ready = m_sh.quit || (m_sh.ended && m_sh.applied >= m_sh.arrived) ||
+                    (m_shot->target && m_sh.applied >= *m_shot->target &&
+                     m_sh.rendered_generation >= m_shot->generation && !m_sh.pick);
+            if (ready && m_shot->target)
+                m_log.line("screenshot " + m_shot->file + " after " +
+                           std::to_string(m_shot->ui_frames) + " UI frames, showing " +
+                           std::to_string(*m_shot->target) + " messages");
         }
+        if (!ready && Clock::now() - m_shot->asked < 60s) {
+            ++m_shot->ui_frames;
+            return;
+        }
+        const std::string file = std::exchange(m_shot, std::nullopt)->file;
         pull_frame();
+        write_screenshot(file);
+    }
+
+    // Writes what the window shows: with no panel that is the picture itself (no overlays);
+    // with one, the window read back.
+    void write_screenshot(const std::string& file) {
         try {
             if (m_args.no_panel) {
                 if (!m_frame) throw FormatError("no picture yet");
@@ -1182,6 +1261,8 @@ class App {
     WorldView m_start_view;  // the --view, for key 0
     Drag m_drag;
     ScriptDrag m_script_drag;
+    std::optional<PendingShot> m_shot;
+    std::optional<Clock::time_point> m_waiting_done;  // a `wait done` and its deadline
     bool m_area_fixed = false, m_crosshair = false;
     bool m_quit = false, m_help = false, m_bandwidth_on = false;
     int m_stop_rate = 0, m_shots = 0;
@@ -1283,6 +1364,7 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
     open.fovea = voxel_spec(fovea);
     sh.arrivals.push_back({0, true, open, 0});
     sh.arrivals.push_back({micros_since(t0), false, opened, 0});
+    sh.arrived = 2;
     log.line("fovea " + std::to_string(fovea[0]) + "," + std::to_string(fovea[1]) + "," +
              std::to_string(fovea[2]));
     if (moved_to) {
