@@ -69,10 +69,10 @@ GP
 # 2. The data at those rates: ch2, the fovea in the left hemisphere.
 start_server "$build" "$work/server.log" --data "$root/datasets"
 fovea=60,120,90
-rates=(1 2 4 8 16 done)
+rates=(1 2 4 8 16 all)   # all: the whole stream
 for r in "${rates[@]}"; do
     until=rate=$r
-    [ "$r" = done ] && until=done
+    [ "$r" = all ] && until="done"
     "$build/client/fovea-client" --server "127.0.0.1:$server_port" --dataset ch2 --fovea $fovea \
         --until "$until" --every 100s --size 256 --view superior --slices --quiet \
         --out "$work/r$r" >/dev/null
@@ -85,7 +85,7 @@ font=/usr/share/fonts/truetype/dejavu/DejaVuSans-Bold.ttf
 rgb() { [ "$(oiiotool "$1" --echo '{TOP.nchannels}')" = 1 ] && echo 0,0,0 || echo R,G,B; }
 slices=() pictures=()
 for r in "${rates[@]}"; do
-    label="rate $r"; [ "$r" = done ] && label="whole stream"
+    label="rate $r"; [ "$r" = all ] && label="whole stream"
     s="$work/r$r/slice_axial_final.png" p="$work/r$r/final.png"
     oiiotool "$s" --ch "$(rgb "$s")" --resize 256x0 \
         --text:x=8:y=26:size=22:color=1,1,0:font="$font" "$label" -o "$work/s$r.png"
