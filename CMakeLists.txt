@@ -1,7 +1,7 @@
 cmake_minimum_required(VERSION 3.25)
 project(fovea VERSION 0.1.0 LANGUAGES C CXX)
 
-# Foveated remote visualization: see README.md and ../shared/DESIGN.md.
+# Foveated remote visualization: see README.md and docs/design.md.
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

@@ -3,7 +3,7 @@
 // (lossless) and 3 (quantized) for streams whose words are integers.
 //
 // What it buys: the complete lossless stream of an 8-bit MRI comes out smaller than zstd −19
-// of the raw volume (README, "Bytes"), where the per-batch zstd block of §4.1 is 25–30 % larger.
+// of the raw volume (docs/performance.md, "Bytes"), where the per-batch zstd block of §4.1 is 25–30 % larger.
 // Two things make the difference, both measured (tests/bench/bench_bytes.cpp):
 //
 //   - the coefficients are range coded bit by bit with adaptive probabilities, in contexts

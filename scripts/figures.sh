@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates the README's ch2 oblique figure from a real stream: fovea-server on datasets/,
+# Regenerates the ch2 oblique figure of docs/performance.md from a real stream: fovea-server on datasets/,
 # the headless client to foveal rate 8 (recorded), then the recording replayed with the default
 # renderer and with the exact leaf caster, side by side (oiiotool). The frame statistics
 # (rays, visits) it prints are the figure's caption numbers.

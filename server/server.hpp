@@ -38,7 +38,7 @@ struct ServerConfig {
     std::uint32_t batch_tiles = 32;    ///< largest TileBatch, tiles
     int zstd_level = 1;
     /// Send version-2 clients the modelled NodeBatch encoding (PROTOCOL.md §4.6): about a third
-    /// fewer bytes than per-batch zstd, for more server CPU a node (README, "Bytes").
+    /// fewer bytes than per-batch zstd, for more server CPU a node (docs/performance.md, "Bytes").
     bool modelled = true;
     int max_per_address = 16;  ///< most concurrent sessions from one client address; 0 = no cap
     SessionLimits limits;      ///< queues, minimum pace and timeouts of every session
