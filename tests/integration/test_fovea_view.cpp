@@ -751,7 +751,7 @@ TEST(FoveaViewMap, AClickMovesTheMapFoveaAndPlusChangesTheDistortion) {
         "DISPLAY=" + xvfb.display() + " LIBGL_ALWAYS_SOFTWARE=1",
         std::string(FOVEA_VIEW_PATH) + " map --server 127.0.0.1:" + std::to_string(server.port()) +
             " --dataset counties-10m --fovea -72.6851,41.7637 --layers counties,states --where "
-            "id^=09 --extent-km 80 --size 400 --script " +
+            "id^=09 --extent-km 80 --size 400 --no-panel --script " +
             (tmp / "script").string());
     ASSERT_EQ(r.code, 0) << r.out << r.err;
     // The click, south-west of the centre, moves the fovea south-west, still in Connecticut.
@@ -771,6 +771,47 @@ TEST(FoveaViewMap, AClickMovesTheMapFoveaAndPlusChangesTheDistortion) {
     // Dark borders on a white ground: the map is drawn, not a blank window.
     const float darkest = *std::min_element(a.rgb.begin(), a.rgb.end());
     EXPECT_LT(darkest, 0.3f);
+}
+
+// The map window has the volume view's panel beside it and the map fovea marked at the
+// fisheye's centre; its screenshot is the window read back.
+TEST(FoveaViewMap, ThePanelAndTheFoveaMarkerAreInTheWindow) {
+    TempDir data, tmp;
+    fs::create_symlink(require_dataset("states-10m.json"), data / "states-10m.json");
+    ServerProcess server(FOVEA_SERVER_PATH, {"--data", data.path().string()});
+    Xvfb xvfb;
+    ASSERT_TRUE(xvfb.running()) << "Xvfb could not start (Debian package xvfb)";
+    std::ofstream(tmp / "script") << "wait 1500\nscreenshot " << (tmp / "a.png").string()
+                                  << "\nquit\n";
+    const ProcessRun r = run_process(
+        "DISPLAY=" + xvfb.display() + " LIBGL_ALWAYS_SOFTWARE=1",
+        std::string(FOVEA_VIEW_PATH) + " map --server 127.0.0.1:" + std::to_string(server.port()) +
+            " --dataset states-10m --fovea -72.7,41.7 --extent-km 800 --size 400 --script " +
+            (tmp / "script").string());
+    ASSERT_EQ(r.code, 0) << r.out << r.err;
+    const auto a = client::read_image(tmp / "a.png");
+    EXPECT_EQ(a.width, 400 + 320) << "the picture and the panel";
+    const auto px = client::to_rgb8(a);
+    const auto red_near = [&](int x0, int y0, int x1, int y1) {
+        int n = 0;
+        for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x) {
+                const std::size_t i = 3 * (std::size_t(y) * a.width + x);
+                n += px[i] > 180 && px[i + 1] < 90 && px[i + 2] < 90;
+            }
+        return n;
+    };
+    EXPECT_GT(red_near(186, 186, 215, 215), 10) << "the marker at the centre";
+    EXPECT_EQ(red_near(0, 0, 150, 150), 0) << "and only there";
+    // The panel's dark background with light text right of the picture.
+    int light = 0, dark = 0;
+    for (int y = 0; y < 200; ++y)
+        for (int x = 410; x < 700; ++x) {
+            const std::size_t i = 3 * (std::size_t(y) * a.width + x);
+            (px[i] > 180 ? light : dark) += px[i] > 180 || px[i] < 60;
+        }
+    EXPECT_GT(dark, 10 * light);
+    EXPECT_GT(light, 100);
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 #include "client/app/view/map_view.hpp"
 
 #include <CLI/CLI.hpp>
+#include <imgui.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -32,8 +34,11 @@ struct MapViewArgs {
     std::string server, dataset, fovea, layers, where, script;
     double distortion = 3, gamma = 0.01, extent_km = 150;
     int size = 512;
+    bool no_panel = false;
     AccessArgs access;
 };
+
+constexpr int map_panel_width_px = 320;
 
 class MapView {
   public:
@@ -64,6 +69,8 @@ class MapView {
             run_script();
             if (m_dirty) redraw();
             m_window.begin_frame();
+            fovea_marker();
+            if (!m_args.no_panel) panel();
             m_window.end_frame(nullptr);
             next += ui_period;
             const auto now = Clock::now();
@@ -80,7 +87,10 @@ class MapView {
             for (int i = 0; i < 16; ++i) {
                 const proto::Message m = m_connection.receive(2ms);
                 if (const auto* b = std::get_if<proto::TileBatch>(&m)) {
+                    m_done = false;
                     if (m_store.apply(*b) > 0) m_dirty = true;
+                } else if (std::holds_alternative<proto::Done>(m)) {
+                    m_done = true;
                 } else if (const auto* e = std::get_if<proto::Error>(&m)) {
                     m_lost = true;
                     m_err << "fovea-view: the server ended the stream: " << e->sentence << "\n";
@@ -119,6 +129,93 @@ class MapView {
         m_window.set_picture(m_args.size, m_args.size, m_rgb);
     }
 
+    // What the window shows: with no panel the map itself (no marker), with one the window
+    // read back, as the volume view does.
+    void screenshot(const std::string& file) {
+        if (m_dirty) redraw();
+        try {
+            if (m_args.no_panel) {
+                client::Image image(m_args.size, m_args.size);
+                for (std::size_t i = 0; i < m_rgb.size(); ++i) image.rgb[i] = m_rgb[i] / 255.f;
+                write_image(image, file);
+                return;
+            }
+            Capture capture;
+            m_window.begin_frame();
+            fovea_marker();
+            panel();
+            m_window.end_frame(&capture);
+            client::Image image(capture.width, capture.height);
+            for (std::size_t i = 0; i < capture.rgb.size(); ++i)
+                image.rgb[i] = float(capture.rgb[i]) / 255.f;
+            write_image(image, file);
+        } catch (const std::exception& e) {
+            m_err << "fovea-view: screenshot " << file << ": " << e.what() << "\n";
+        }
+    }
+
+    // The map fovea sits at the fisheye's centre: a crosshair there, over the picture.
+    void fovea_marker() {
+        const Placement p = m_window.placement();
+        if (p.width == 0) return;
+        const auto [cx, cy] = p.to_window(0.5 * p.width, 0.5 * p.height);
+        ImDrawList* dl = m_window.overlay_draw_list();
+        const ImU32 c = IM_COL32(220, 30, 30, 230);
+        const ImVec2 at{float(cx), float(cy)};
+        for (const float sgn : {-1.f, 1.f}) {
+            dl->AddLine(ImVec2(at.x + sgn * 4, at.y), ImVec2(at.x + sgn * 12, at.y), c, 2);
+            dl->AddLine(ImVec2(at.x, at.y + sgn * 4), ImVec2(at.x, at.y + sgn * 12), c, 2);
+        }
+    }
+
+    // The panel beside the map, as the volume view's: the stream, the fisheye, the keys.
+    void panel() {
+        m_bytes = m_connection.bytes_received();
+        const double t = std::chrono::duration<double>(Clock::now() - m_t0).count();
+        if (t - m_rate_t >= 1.0) {
+            m_rate_bps = 8.0 * double(m_bytes - m_rate_bytes) / (t - m_rate_t);
+            m_rate_t = t;
+            m_rate_bytes = m_bytes;
+        }
+        ImGui::SetNextWindowPos(ImVec2(float(m_window.image_width()), 0));
+        ImGui::SetNextWindowSize(ImVec2(float(map_panel_width_px), 0));
+        ImGui::Begin("fovea-view map", nullptr,
+                     ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize |
+                         ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_AlwaysAutoResize);
+        ImGui::Text("%s  %s", m_args.dataset.c_str(), m_args.server.c_str());
+        if (m_lost) {
+            ImGui::TextColored(ImVec4(1, 0.4f, 0.3f, 1), "server lost (the last picture stays)");
+        } else {
+            ImGui::Text("%s", m_done ? "stream complete" : "streaming");
+        }
+        ImGui::Separator();
+        ImGui::Text("bytes      %.2f MB", double(m_bytes) / 1e6);
+        if (m_store.is_open()) {
+            ImGui::Text("tiles      %zu", m_store.tiles());
+            ImGui::Text("vertices   %zu", m_store.vertices_held());
+            ImGui::Text("rate       %u (complete shells)", m_store.complete_rate());
+        }
+        ImGui::Text("throughput %.1f Mbit/s", m_rate_bps / 1e6);
+        ImGui::Text("fovea      %.4f, %.4f", m_fovea.lon, m_fovea.lat);
+        ImGui::Separator();
+        ImGui::Text("fisheye    d = %.1f, %.0f km radius", m_args.distortion, m_args.extent_km);
+        ImGui::Text("smoothing  gamma = %g", m_args.gamma);
+        ImGui::Text("layers     %s", m_args.layers.empty() ? "all" : m_args.layers.c_str());
+        if (!m_args.where.empty()) ImGui::Text("where      %s", m_args.where.c_str());
+        if (m_help) {
+            ImGui::Separator();
+            ImGui::TextUnformatted(
+                "click  move the map fovea\n"
+                "+ -    fisheye distortion\n"
+                "S      screenshot\n"
+                "H      this help\n"
+                "Esc    quit");
+        } else {
+            ImGui::TextDisabled("H: help");
+        }
+        ImGui::End();
+    }
+
     void log_action(const std::string& what) {
         char stamp[32];
         const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - m_t0);
@@ -149,14 +246,13 @@ class MapView {
                 m_args.distortion = std::max(0.0, m_args.distortion - 0.5);
                 m_dirty = true;
                 break;
-            case Key::screenshot: {
-                const std::string name = "fovea-view-map.png";
-                client::Image image(m_args.size, m_args.size);
-                for (std::size_t i = 0; i < m_rgb.size(); ++i) image.rgb[i] = m_rgb[i] / 255.f;
-                write_image(image, name);
-                m_log.line("screenshot " + name);
+            case Key::screenshot:
+                screenshot("fovea-view-map.png");
+                m_log.line("screenshot fovea-view-map.png");
                 break;
-            }
+            case Key::help:
+                m_help = !m_help;
+                break;
             case Key::escape:
                 m_quit = true;
                 break;
@@ -184,13 +280,9 @@ class MapView {
                 case Action::Kind::wheel:
                     break;  // the map has no drag or zoom
 
-                case Action::Kind::screenshot: {
-                    if (m_dirty) redraw();
-                    client::Image image(m_args.size, m_args.size);
-                    for (std::size_t i = 0; i < m_rgb.size(); ++i) image.rgb[i] = m_rgb[i] / 255.f;
-                    write_image(image, act.text);
+                case Action::Kind::screenshot:
+                    screenshot(act.text);
                     break;
-                }
                 case Action::Kind::quit:
                     m_quit = true;
                     return;
@@ -210,7 +302,9 @@ class MapView {
     std::vector<Action> m_script;
     std::size_t m_next = 0;
     Clock::time_point m_t0, m_resume = Clock::now();
-    bool m_dirty = false, m_quit = false, m_lost = false;
+    bool m_dirty = false, m_quit = false, m_lost = false, m_done = false, m_help = false;
+    std::uint64_t m_bytes = 0, m_rate_bytes = 0;  // received on the wire
+    double m_rate_t = 0, m_rate_bps = 0;
 };
 
 }  // namespace
@@ -230,6 +324,7 @@ int run_map_view(int argc, const char* const* argv, std::ostream& out, std::ostr
     app.add_option("--size", a.size, "window side in pixels (default 512)")
         ->check(CLI::Range(64, 4096));
     app.add_option("--script", a.script, "play timed input from FILE");
+    app.add_flag("--no-panel", a.no_panel, "no panel: the window is the map");
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
@@ -246,7 +341,8 @@ int run_map_view(int argc, const char* const* argv, std::ostream& out, std::ostr
         const Access access = a.access.resolve();  // a bad flag fails before the window opens
         std::unique_ptr<Window> window;
         try {
-            window = std::make_unique<Window>(a.size, a.size, 0, "fovea-view map " + a.dataset);
+            window = std::make_unique<Window>(a.size, a.size, a.no_panel ? 0 : map_panel_width_px,
+                                              "fovea-view map " + a.dataset);
         } catch (const NoDisplay&) {
             err << no_display_message << "\n";
             return 1;
