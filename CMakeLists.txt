@@ -87,6 +87,13 @@ target_include_directories(fovea_teem INTERFACE ${TEEM_INCLUDE_DIR})
 target_link_libraries(fovea_teem INTERFACE ${TEEM_LIBRARY})
 add_library(fovea::teem ALIAS fovea_teem)
 
+# GDCM (DICOM series): Debian's config (lib/<multiarch>/gdcm-3.0) imports one target per
+# library; gdcmMSFF (the image reader and its codecs) brings the rest and the include path.
+find_package(GDCM REQUIRED CONFIG)
+add_library(fovea_gdcm INTERFACE)
+target_link_libraries(fovea_gdcm INTERFACE gdcmMSFF)
+add_library(fovea::gdcm ALIAS fovea_gdcm)
+
 add_subdirectory(common)
 add_subdirectory(proto)
 add_subdirectory(server)

@@ -1,6 +1,6 @@
 # fovea::common — volumes, the wavelet transform, the foveal order, map data and tiles (no
-# networking here; GeographicLib only in geo/azimuthal.cpp; OpenImageIO only in the image
-# module, image/image_module_oiio.cpp).
+# networking here; GDCM only in volume/dicom_series.cpp; GeographicLib only in
+# geo/azimuthal.cpp; OpenImageIO only in the image module, image/image_module_oiio.cpp).
 add_library(fovea_common
   util/errors.cpp
   util/parallel.cpp
@@ -19,6 +19,8 @@ add_library(fovea_common
   volume/den_reader.cpp
   volume/raw_reader.cpp
   volume/image_stack.cpp
+  volume/dicom_series.cpp
+  volume/metaimage_io.cpp
   wavelet/wavelet_layout.cpp
   wavelet/s_transform.cpp
   wavelet/wavelet_volume.cpp
@@ -34,7 +36,7 @@ add_library(fovea::common ALIAS fovea_common)
 target_include_directories(fovea_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(fovea_common
   PUBLIC Threads::Threads
-  PRIVATE fovea::nifti fovea::teem nlohmann_json::nlohmann_json ZLIB::ZLIB
+  PRIVATE fovea::nifti fovea::teem fovea::gdcm nlohmann_json::nlohmann_json ZLIB::ZLIB
           ${GEOGRAPHICLIB_LIBRARY} ${CMAKE_DL_LIBS})
 
 # The image module (common/image/image_codec.hpp): OpenImageIO's ~245 libraries load only

@@ -10,6 +10,9 @@ packages=(
   libboost-dev libzstd-dev libglfw3-dev libopenimageio-dev openimageio-tools libgeographiclib-dev
   # volume formats: NIfTI-1/2 (nifticlib) and NRRD (Teem); zlib for gzip
   libnifti2-dev libteem-dev zlib1g-dev
+  # DICOM series (GDCM); the tests' independent writers of DICOM and MetaImage from a NIfTI
+  # (plastimatch), of edited tags (DCMTK's dcmodify) and of compressed syntaxes (gdcmconv)
+  libgdcm-dev plastimatch dcmtk libgdcm-tools
   # command lines and JSON
   libcli11-dev nlohmann-json3-dev
   # TLS for the sessions (OpenSSL; the openssl tool makes the tests' throwaway certificates)

@@ -31,6 +31,11 @@ fovea_add_test(test_phantom       common/test_phantom.cpp       LABELS unit)
 fovea_add_test(test_volume_io     common/test_volume_io.cpp     LABELS unit
                LIBS OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json ZLIB::ZLIB)
 fovea_add_test(test_real_datasets common/test_real_datasets.cpp LABELS integration)
+# DICOM and MetaImage written from ch2 by Debian's tools (plastimatch, DCMTK, GDCM), run in
+# the tests.
+fovea_add_test(test_dicom         common/test_dicom.cpp         LABELS integration)
+fovea_add_test(test_metaimage     common/test_metaimage.cpp     LABELS integration
+               LIBS ZLIB::ZLIB)
 fovea_add_test(test_s_transform   common/test_s_transform.cpp   LABELS unit
                LIBS nlohmann_json::nlohmann_json)
 fovea_add_test(test_foveated_octree common/test_foveated_octree.cpp LABELS unit)

@@ -1,13 +1,16 @@
 // Image stacks through the image module (OpenImageIO): a folder of 2-D slices, or a multi-page
-// TIFF.
+// TIFF. A folder's spacing and placement come from its `volume.json` (keys in volume_io.hpp).
 //
 // Orientation: image row r, column c of slice k is voxel (x = c, y = r, z = k), a straight
 // copy with no flip, so a stack's first row is y = 0. (write_slice_image draws +y upward for
 // viewing; the two are not meant to round-trip.)
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstring>
+#include <fstream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -30,12 +33,102 @@ std::string lower(std::string s) {
 }
 
 bool is_slice_file(const std::filesystem::directory_entry& entry) {
-    if (!entry.is_regular_file()) return false;
-    const std::string file = entry.path().filename().string();
-    if (file.empty() || file.front() == '.') return false;
-    const std::string ext = lower(entry.path().extension().string());
-    return std::find(std::begin(slice_extensions), std::end(slice_extensions), ext) !=
-           std::end(slice_extensions);
+    return entry.is_regular_file() && is_slice_image_name(entry.path());
+}
+
+using nlohmann::json;
+
+[[noreturn]] void bad_key(const std::string& sidecar, const std::string& key,
+                          const std::string& what) {
+    throw FormatError(sidecar + ": " + what + " (" + key + ")");
+}
+
+Vec3 read_vec3(const json& v, const std::string& sidecar, const char* key) {
+    if (!v.is_array() || v.size() != 3 || !std::all_of(v.begin(), v.end(), [](const json& e) {
+            return e.is_number() && std::isfinite(e.get<double>());
+        })) {
+        bad_key(sidecar, key, "expected an array of 3 finite numbers, got " + v.dump());
+    }
+    return {v[0].get<double>(), v[1].get<double>(), v[2].get<double>()};
+}
+
+/// Applies the folder's `volume.json` (keys in volume_io.hpp), when there is one.
+void apply_sidecar(const std::filesystem::path& folder, Volume& volume) {
+    const auto path = folder / "volume.json";
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) return;
+    const std::string sidecar = path.string();
+    json meta;
+    {
+        std::ifstream in(path);
+        if (!in) throw FormatError(sidecar + ": cannot open the sidecar");
+        try {
+            meta = json::parse(in);
+        } catch (const json::exception& e) {
+            throw FormatError(sidecar + ": not valid JSON: " + e.what());
+        }
+    }
+    if (!meta.is_object()) throw FormatError(sidecar + ": expected a JSON object at the top");
+    for (const auto& [key, value] : meta.items()) {
+        if (key != "spacing" && key != "origin" && key != "affine") {
+            bad_key(sidecar, key, "unknown key, expected \"spacing\", \"origin\" or \"affine\"");
+        }
+    }
+    if (meta.contains("affine") && meta.contains("origin")) {
+        bad_key(sidecar, "origin", "give either \"affine\" or \"origin\", not both");
+    }
+
+    std::optional<Vec3> spacing;
+    if (meta.contains("spacing")) {
+        spacing = read_vec3(meta["spacing"], sidecar, "spacing");
+        for (double s : *spacing) {
+            if (!(s > 0)) bad_key(sidecar, "spacing", "each spacing must be > 0");
+        }
+    }
+    if (meta.contains("affine")) {
+        const json& rows = meta["affine"];
+        const bool shaped = rows.is_array() && rows.size() == 3 &&
+                            std::all_of(rows.begin(), rows.end(), [](const json& r) {
+                                return r.is_array() && r.size() == 4 &&
+                                       std::all_of(r.begin(), r.end(), [](const json& e) {
+                                           return e.is_number() && std::isfinite(e.get<double>());
+                                       });
+                            });
+        if (!shaped) {
+            bad_key(sidecar, "affine",
+                    "expected 3 rows of 4 finite numbers (index to RAS mm), got " + rows.dump());
+        }
+        Affine affine;
+        for (int r = 0; r < 3; ++r) {
+            for (int c = 0; c < 4; ++c) affine.m[r * 4 + c] = rows[r][c].get<double>();
+        }
+        if (!affine.apply_inverse({0, 0, 0})) bad_key(sidecar, "affine", "the matrix is singular");
+        Vec3 lengths{};
+        for (int c = 0; c < 3; ++c) {
+            lengths[c] = std::hypot(affine.m[c], affine.m[4 + c], affine.m[8 + c]);
+        }
+        if (spacing) {
+            for (int c = 0; c < 3; ++c) {
+                if (std::abs(lengths[c] - (*spacing)[c]) > 1e-6 * (*spacing)[c]) {
+                    bad_key(sidecar, "spacing",
+                            "spacing " + std::to_string((*spacing)[c]) + " on axis " +
+                                std::to_string(c) + " disagrees with the affine's column " +
+                                "length " + std::to_string(lengths[c]));
+                }
+            }
+        }
+        volume.set_spacing(lengths);
+        volume.set_affine(affine);
+        return;
+    }
+    const Vec3 s = spacing.value_or(Vec3{1, 1, 1});
+    Affine affine = Affine::from_spacing(s);
+    if (meta.contains("origin")) {
+        const Vec3 origin = read_vec3(meta["origin"], sidecar, "origin");
+        for (int r = 0; r < 3; ++r) affine.m[r * 4 + 3] = origin[r];
+    }
+    volume.set_spacing(s);
+    volume.set_affine(affine);
 }
 
 /// Natural order: runs of digits compare by value, so "slice2" < "slice10".
@@ -118,8 +211,8 @@ std::vector<ImageHeader> read_headers(const std::string& file, std::size_t max_p
 }
 
 /// Checks one slice's spec against the shape (or sets the shape from the first slice).
-void check_slice(const ImageHeader& spec, const std::string& where, SliceShape& shape,
-                 bool first, const std::string& first_where) {
+void check_slice(const ImageHeader& spec, const std::string& where, SliceShape& shape, bool first,
+                 const std::string& first_where) {
     if (spec.depth != 1) {
         throw FormatError(where + ": a 3-D image (depth " + std::to_string(spec.depth) +
                           ") cannot be a slice (depth)");
@@ -145,10 +238,9 @@ void check_slice(const ImageHeader& spec, const std::string& where, SliceShape& 
                           " (size)");
     }
     if (spec.channels != shape.channels || spec.type_name != shape.type_name) {
-        throw FormatError(where + ": slice has " + std::to_string(spec.channels) +
-                          " channels of " + spec.type_name + " but " + first_where + " has " +
-                          std::to_string(shape.channels) + " of " + shape.type_name +
-                          " (format)");
+        throw FormatError(where + ": slice has " + std::to_string(spec.channels) + " channels of " +
+                          spec.type_name + " but " + first_where + " has " +
+                          std::to_string(shape.channels) + " of " + shape.type_name + " (format)");
     }
 }
 
@@ -157,6 +249,14 @@ std::string slice_name(const SliceRef& ref, bool multipage) {
 }
 
 }  // namespace
+
+bool is_slice_image_name(const std::filesystem::path& path) {
+    const std::string file = path.filename().string();
+    if (file.empty() || file.front() == '.') return false;
+    const std::string ext = lower(path.extension().string());
+    return std::find(std::begin(slice_extensions), std::end(slice_extensions), ext) !=
+           std::end(slice_extensions);
+}
 
 Volume read_image_stack(const std::filesystem::path& path) {
     const std::string name = path.string();
@@ -209,12 +309,12 @@ Volume read_image_stack(const std::filesystem::path& path) {
         if (!error.empty()) throw FormatError(name + ": " + error);
     } else {
         for (std::size_t k = 0; k < slices.size(); ++k) {
-            const std::string error = codec.read_pixels(slices[k].file, 0, 1, 1,
-                                                        pixel_type_of(type),
-                                                        out.data() + k * slice_bytes);
+            const std::string error = codec.read_pixels(
+                slices[k].file, 0, 1, 1, pixel_type_of(type), out.data() + k * slice_bytes);
             if (!error.empty()) throw FormatError(slices[k].file + ": " + error);
         }
     }
+    if (!multipage) apply_sidecar(path, volume);
     volume.set_source(name);
     return volume;
 }

@@ -1,7 +1,6 @@
 // Dispatch from a spec or path to the reader for its format, and slice images for viewing.
 #include "common/volume/volume_io.hpp"
 
-
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -16,7 +15,7 @@
 namespace fovea::common {
 namespace {
 
-enum class Format { nifti, nrrd, den, raw, image_stack };
+enum class Format { nifti, nrrd, metaimage, den, raw, image_stack };
 
 struct Suffix {
     std::string_view text;
@@ -24,7 +23,7 @@ struct Suffix {
 };
 
 // Longest first, so ".nii.gz" wins over a bare ".gz".
-constexpr std::array<Suffix, 12> suffixes{{
+constexpr std::array<Suffix, 14> suffixes{{
     {".nii.gz", Format::nifti},
     {".hdr.gz", Format::nifti},
     {".img.gz", Format::nifti},
@@ -35,6 +34,8 @@ constexpr std::array<Suffix, 12> suffixes{{
     {".hdr", Format::nifti},
     {".img", Format::nifti},
     {".den", Format::den},
+    {".mha", Format::metaimage},
+    {".mhd", Format::metaimage},
     {".raw", Format::raw},
     {".tif", Format::image_stack},
 }};
@@ -70,19 +71,24 @@ Volume load_volume(const std::string& spec) {
     std::error_code ec;
     const auto status = std::filesystem::status(path, ec);
     if (!std::filesystem::exists(status)) throw FormatError(spec + ": no such file or folder");
-    if (std::filesystem::is_directory(status)) return read_image_stack(path);
+    if (std::filesystem::is_directory(status)) {
+        return holds_dicom_files(path) ? read_dicom_series(path) : read_image_stack(path);
+    }
 
     const Suffix* suffix = find_suffix(path.filename().string());
     if (suffix == nullptr) {
         throw FormatError(spec +
-                          ": unknown volume format (expected .nii, .nii.gz, .nrrd, .nhdr, .den, "
-                          ".raw, .tif, .tiff, a folder of slices or phantom:NAME:SIZE)");
+                          ": unknown volume format (expected .nii, .nii.gz, .nrrd, .nhdr, .mha, "
+                          ".mhd, .den, .raw, .tif, .tiff, a folder of slices or of one DICOM "
+                          "series, or phantom:NAME:SIZE)");
     }
     switch (suffix->format) {
         case Format::nifti:
             return read_nifti(path);
         case Format::nrrd:
             return read_nrrd(path);
+        case Format::metaimage:
+            return read_metaimage(path);
         case Format::den:
             return read_den(path);
         case Format::raw:
@@ -110,6 +116,16 @@ bool looks_like_volume(const std::filesystem::path& path) {
     // The .img of an Analyze/NIfTI pair is read through its .hdr; listing both would show
     // the data set twice.
     return suffix != nullptr && suffix->text != ".img" && suffix->text != ".img.gz";
+}
+
+bool looks_like_volume_folder(const std::filesystem::path& path) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(path, ec)) return false;
+    for (const auto& entry : std::filesystem::directory_iterator(path, ec)) {
+        if (!entry.is_regular_file(ec)) continue;
+        if (is_slice_image_name(entry.path()) || is_dicom_file(entry.path())) return true;
+    }
+    return false;
 }
 
 void write_volume(const Volume& volume, const std::filesystem::path& path) {
@@ -161,9 +177,8 @@ void write_slice_image(const Volume& volume, int axis, std::int64_t index,
         }
     }
 
-    const std::string error = image_codec().write(name, static_cast<int>(width),
-                                                  static_cast<int>(height), 1, PixelType::u8,
-                                                  pixels.data());
+    const std::string error = image_codec().write(
+        name, static_cast<int>(width), static_cast<int>(height), 1, PixelType::u8, pixels.data());
     if (!error.empty()) throw FormatError(name + ": " + error);
 }
 
