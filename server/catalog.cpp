@@ -28,18 +28,8 @@ Catalog Catalog::scan(const fs::path& data_dir) {
         const bool volume = !stack && common::looks_like_volume(path);
         const bool map = !stack && !volume && common::geo::looks_like_map(path);
         if (!stack && !volume && !map) continue;
-        if (stack) {
-            // A folder counts only when it holds image slices.
-            bool has_image = false;
-            for (const auto& f : fs::directory_iterator(path, ec)) {
-                const auto ext = f.path().extension().string();
-                if (ext == ".png" || ext == ".tif" || ext == ".tiff" || ext == ".jpg") {
-                    has_image = true;
-                    break;
-                }
-            }
-            if (!has_image) continue;
-        }
+        // A folder counts only when it holds image slices or a DICOM series.
+        if (stack && !common::looks_like_volume_folder(path)) continue;
         const std::string name = common::dataset_name(path);
         if (invalid_name_reason(name)) {
             catalog.m_warnings.push_back(path.string() + ": skipped, its name '" + name +

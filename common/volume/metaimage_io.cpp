@@ -101,19 +101,23 @@ class Fields {
     std::string m_file;
 };
 
-Header read_header(const fs::path& path, std::uintmax_t file_size) {
+Header read_header(const fs::path& path) {
     const std::string name = path.string();
     std::ifstream in(path, std::ios::binary);
     if (!in) throw FormatError(name + ": cannot open the file");
+    // At most max_header_bytes are read, so a binary file with no line ends costs no more.
+    std::string text(max_header_bytes, '\0');
+    in.read(text.data(), static_cast<std::streamsize>(text.size()));
+    text.resize(static_cast<std::size_t>(in.gcount()));
+
     Header h;
-    std::string line;
-    bool ended = false;
-    while (std::getline(in, line)) {
-        if (static_cast<std::uintmax_t>(in.tellg()) > max_header_bytes) {
-            throw FormatError(name + ": no ElementDataFile within the first " +
-                              std::to_string(max_header_bytes) +
-                              " bytes: not a MetaImage header (ElementDataFile)");
-        }
+    std::size_t at = 0;
+    while (at < text.size()) {
+        const auto newline = text.find('\n', at);
+        if (newline == std::string::npos && text.size() == max_header_bytes) break;
+        const auto next = newline == std::string::npos ? text.size() : newline + 1;
+        const std::string line = text.substr(at, next - at);
+        at = next;
         const auto eq = line.find('=');
         const std::string key = trim(line.substr(0, eq));
         if (eq == std::string::npos) {
@@ -121,22 +125,21 @@ Header read_header(const fs::path& path, std::uintmax_t file_size) {
             throw FormatError(name + ": header line '" + key.substr(0, 60) +
                               "' is not 'Key = Value': not a MetaImage header");
         }
-        h.fields[lower(key)] = trim(line.substr(eq + 1));
+        h.fields[lower(key)] = trim(line.substr(eq + 1, line.find('\n') - eq - 1));
         h.spelling[lower(key)] = key;
         if (lower(key) == "elementdatafile") {
-            ended = true;
-            // tellg is -1 at the end of the stream: nothing follows the header.
-            const auto pos = in.tellg();
-            h.data_offset = pos < 0 ? file_size : static_cast<std::uintmax_t>(pos);
-            break;
+            h.data_offset = at;
+            return h;
         }
     }
-    if (!ended) {
-        throw FormatError(name +
-                          ": the header ends without ElementDataFile, which must be its "
-                          "last key (ElementDataFile)");
+    if (text.size() == max_header_bytes) {
+        throw FormatError(name + ": no ElementDataFile within the first " +
+                          std::to_string(max_header_bytes) +
+                          " bytes: not a MetaImage header (ElementDataFile)");
     }
-    return h;
+    throw FormatError(name +
+                      ": the header ends without ElementDataFile, which must be its last key "
+                      "(ElementDataFile)");
 }
 
 struct ElementType {
@@ -180,11 +183,11 @@ void inflate_exactly(const std::string& name, const std::vector<unsigned char>& 
 Volume read_metaimage(const std::filesystem::path& path) {
     const std::string name = path.string();
     std::error_code ec;
-    const auto header_size = fs::file_size(path, ec);
+    const auto header_file_size = fs::file_size(path, ec);
     if (ec) throw FormatError(name + ": cannot read the file (" + ec.message() + ")");
 
     // Step 1: the header, every key checked before anything is allocated.
-    const Header header = read_header(path, header_size);
+    const Header header = read_header(path);
     const Fields f(header, name);
     if (!f.has("ObjectType") || lower(f.text("ObjectType")) != "image") {
         f.fail("ObjectType", f.has("ObjectType")
@@ -269,7 +272,7 @@ Volume read_metaimage(const std::filesystem::path& path) {
     const bool local = data_lower == "local";
     const fs::path data_path = local ? path : path.parent_path() / data_name;
     const std::string data_file = data_path.string();
-    const auto data_size = local ? header_size : fs::file_size(data_path, ec);
+    const auto data_size = local ? header_file_size : fs::file_size(data_path, ec);
     if (ec) {
         f.fail("ElementDataFile",
                "cannot read the data file " + data_file + " (" + ec.message() + ")");

@@ -113,9 +113,17 @@ std::string dataset_name(const std::filesystem::path& path) {
 
 bool looks_like_volume(const std::filesystem::path& path) {
     const Suffix* suffix = find_suffix(path.filename().string());
-    // The .img of an Analyze/NIfTI pair is read through its .hdr; listing both would show
-    // the data set twice.
-    return suffix != nullptr && suffix->text != ".img" && suffix->text != ".img.gz";
+    // The .img of an Analyze/NIfTI pair is read through its .hdr, and NAME.raw beside
+    // NAME.mhd is that MetaImage's data (ITK's default pair); listing both would show the
+    // data set twice.
+    if (suffix == nullptr || suffix->text == ".img" || suffix->text == ".img.gz") return false;
+    if (suffix->text == ".raw") {
+        auto header = path;
+        header.replace_extension(".mhd");
+        std::error_code ec;
+        if (std::filesystem::exists(header, ec)) return false;
+    }
+    return true;
 }
 
 bool looks_like_volume_folder(const std::filesystem::path& path) {

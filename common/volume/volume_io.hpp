@@ -27,7 +27,8 @@ Volume load_volume(const std::string& spec);
 /// folder's name for an image stack or a DICOM series.
 std::string dataset_name(const std::filesystem::path& path);
 
-/// True when `path` has an extension load_volume reads (not checking the content).
+/// True when `path` has an extension load_volume reads (not checking the content), and is not
+/// the data half of a pair: an Analyze/NIfTI .img, or NAME.raw beside NAME.mhd.
 bool looks_like_volume(const std::filesystem::path& path);
 /// True when the folder `path` holds something load_volume reads as one volume: a 2-D image
 /// slice (by extension) or a DICOM file (by its magic). Reads at most 132 bytes per file.

@@ -1123,6 +1123,103 @@ TEST(ImageStack, RefusesAFolderWithNoImages) {
         std::string::npos);
 }
 
+/// A folder of 3 PNG slices of `v` (7x5x3) and, when `sidecar` is not empty, its volume.json.
+void write_png_folder(const std::filesystem::path& folder, const Volume& v,
+                      const std::string& sidecar) {
+    std::filesystem::create_directories(folder);
+    for (std::int64_t k = 0; k < v.dims()[2]; ++k) {
+        write_slice(folder / ("s" + std::to_string(k) + ".png"), v, k);
+    }
+    if (!sidecar.empty()) write_text(folder / "volume.json", sidecar);
+}
+
+TEST(ImageStack, TakesSpacingAndOriginFromVolumeJson) {
+    TempDir dir;
+    const auto v = random_volume(odd_dims, ScalarType::u8, 97);
+    write_png_folder(dir / "a", v, R"({"spacing": [0.5, 0.75, 2.5], "origin": [-10, 20, 3]})");
+    const auto back = load_volume((dir / "a").string());
+    EXPECT_EQ(back.spacing(), (Vec3{0.5, 0.75, 2.5}));
+    EXPECT_EQ(back.affine().apply({2, 4, 1}), (Vec3{-9, 23, 5.5}));
+    EXPECT_EQ(back.value_at(6, 4, 2), v.value_at(6, 4, 2));
+
+    // Spacing alone: the origin stays at voxel 0.
+    write_png_folder(dir / "b", v, R"({"spacing": [2, 3, 4]})");
+    EXPECT_EQ(load_volume((dir / "b").string()).affine(), Affine::from_spacing({2, 3, 4}));
+    // No sidecar: spacing 1, as before.
+    write_png_folder(dir / "c", v, "");
+    EXPECT_EQ(load_volume((dir / "c").string()).spacing(), (Vec3{1, 1, 1}));
+}
+
+TEST(ImageStack, TakesAFullAffineFromVolumeJson) {
+    TempDir dir;
+    const auto v = random_volume(odd_dims, ScalarType::u8, 98);
+    // x along -y, y along +x at 2 mm, z at 3 mm: the spacing is the columns' lengths.
+    write_png_folder(dir / "a", v, R"({"affine": [[0, 2, 0, 5], [-1, 0, 0, 6], [0, 0, 3, 7]]})");
+    const auto back = load_volume((dir / "a").string());
+    EXPECT_EQ(back.spacing(), (Vec3{1, 2, 3}));
+    EXPECT_EQ(back.affine().apply({1, 1, 1}), (Vec3{7, 5, 10}));
+    // With a spacing that agrees it is accepted; one that does not is refused.
+    write_png_folder(
+        dir / "b", v,
+        R"({"spacing": [1, 2, 3], "affine": [[0, 2, 0, 5], [-1, 0, 0, 6], [0, 0, 3, 7]]})");
+    EXPECT_EQ(load_volume((dir / "b").string()).affine(), back.affine());
+    write_png_folder(
+        dir / "c", v,
+        R"({"spacing": [1, 1, 3], "affine": [[0, 2, 0, 5], [-1, 0, 0, 6], [0, 0, 3, 7]]})");
+    EXPECT_NE(format_error_of([&] {
+                  load_volume((dir / "c").string());
+              }).find("disagrees with the affine's column length 2.000000 (spacing)"),
+              std::string::npos);
+}
+
+TEST(ImageStack, RefusesABadVolumeJsonNamingTheFileAndKey) {
+    TempDir dir;
+    const auto v = random_volume(odd_dims, ScalarType::u8, 99);
+    const auto error = [&](const std::string& name, const std::string& sidecar) {
+        write_png_folder(dir / name, v, sidecar);
+        return format_error_of([&] { load_volume((dir / name).string()); });
+    };
+    const auto json_of = [&](const std::string& name) {
+        return (dir / name / "volume.json").string();
+    };
+    EXPECT_EQ(error("a", R"({"spacing": [1, 0, 1]})"),
+              json_of("a") + ": each spacing must be > 0 (spacing)");
+    EXPECT_EQ(error("b", R"({"spacing": [1, 1]})"),
+              json_of("b") + ": expected an array of 3 finite numbers, got [1,1] (spacing)");
+    EXPECT_EQ(
+        error("c", R"({"spacings": [1, 1, 1]})"),
+        json_of("c") + ": unknown key, expected \"spacing\", \"origin\" or \"affine\" (spacings)");
+    EXPECT_EQ(
+        error("d",
+              R"({"origin": [0, 0, 0], "affine": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]]})"),
+        json_of("d") + ": give either \"affine\" or \"origin\", not both (origin)");
+    EXPECT_EQ(error("e", R"({"affine": [[1, 0, 0, 0], [0, 1, 0, 0]]})")
+                  .find(json_of("e") + ": expected 3 rows of 4 finite numbers"),
+              0u);
+    EXPECT_EQ(error("f", R"({"affine": [[1, 0, 0, 0], [1, 0, 0, 0], [0, 0, 1, 0]]})"),
+              json_of("f") + ": the matrix is singular (affine)");
+    EXPECT_EQ(error("g", "[1, 2]"), json_of("g") + ": expected a JSON object at the top");
+    EXPECT_EQ(error("h", "{spacing").find(json_of("h") + ": not valid JSON"), 0u);
+}
+
+TEST(ImageStack, FolderDiscoveryByContent) {
+    TempDir dir;
+    write_png_folder(dir / "a", random_volume(odd_dims, ScalarType::u8, 100), "");
+    EXPECT_TRUE(looks_like_volume_folder(dir / "a"));
+    std::filesystem::create_directory(dir / "empty");
+    write_text(dir / "empty" / "readme.txt", "nothing");
+    EXPECT_FALSE(looks_like_volume_folder(dir / "empty"));
+    EXPECT_FALSE(looks_like_volume_folder(dir / "a" / "s0.png"));
+    // DICOM by its magic, whatever the name.
+    std::filesystem::create_directory(dir / "dicom");
+    write_text(dir / "dicom" / "IM0001", std::string(128, '\0') + "DICM" + std::string(8, 'x'));
+    EXPECT_TRUE(is_dicom_file(dir / "dicom" / "IM0001"));
+    EXPECT_TRUE(looks_like_volume_folder(dir / "dicom"));
+    EXPECT_TRUE(looks_like_volume("head.mha"));
+    EXPECT_TRUE(looks_like_volume("head.MHD"));
+    EXPECT_EQ(dataset_name("head.mhd"), "head");
+}
+
 TEST(ImageStack, RefusesAnUnreadableImage) {
     TempDir dir;
     write_text(dir / "broken.png", "this is not a png");

@@ -37,6 +37,27 @@ TEST(Catalog, IgnoresOtherFilesAndWarnsAboutDuplicateNames) {
     EXPECT_NE(c.warnings()[0].find("already taken"), std::string::npos);
 }
 
+TEST(Catalog, ListsDicomFoldersImageStacksAndMetaImagesOnce) {
+    test::TempDir dir;
+    // Found by content: a DICOM file is "DICM" at byte 128, whatever its name.
+    std::filesystem::create_directories(dir / "ct-head");
+    std::ofstream(dir / "ct-head" / "IM0001") << std::string(128, '\0') << "DICM"
+                                              << "rest";
+    std::filesystem::create_directories(dir / "slices");
+    std::ofstream(dir / "slices" / "s01.PNG") << "x";
+    std::ofstream(dir / "slices" / "volume.json") << "{}";
+    // head.raw is head.mhd's data, not a second data set.
+    std::ofstream(dir / "head.mhd") << "x";
+    std::ofstream(dir / "head.raw") << "x";
+    std::ofstream(dir / "scan.mha") << "x";
+    const Catalog c = Catalog::scan(dir.path());
+    std::vector<std::string> names;
+    for (const auto& e : c.entries()) names.push_back(e.name);
+    EXPECT_EQ(names, (std::vector<std::string>{"ct-head", "head", "scan", "slices"}));
+    EXPECT_TRUE(c.warnings().empty()) << c.warnings()[0];
+    EXPECT_EQ(c.find("head")->source, (dir / "head.mhd").string());
+}
+
 TEST(Catalog, ClosestNamesAreWhatDidYouMeanOffers) {
     const std::vector<std::string> names = {"ch2", "ch2bet", "ch2better", "aal", "brodmann"};
     EXPECT_EQ(closest_names("ch3", names), (std::vector<std::string>{"ch2"}));
