@@ -152,16 +152,18 @@ TEST_F(DicomSeries, AppliesAFractionalRescaleAsFloat) {
 TEST_F(DicomSeries, DecodesCompressedTransferSyntaxes) {
     TempDir dir;
     const auto files = shuffled_copy(dir / "s");
-    // Lossless JPEG-LS and RLE mixed with uncompressed slices in one series, as an archive
-    // may hold them (every 6th slice: one gdcmconv run costs about 0.15 s).
+    // Lossless RLE, JPEG-LS and JPEG 2000 mixed with uncompressed slices in one series, as
+    // an archive may hold them (every 6th slice: one gdcmconv run costs about 0.15 s).
+    const char* codecs[] = {"--rle", "--jpegls", "--j2k"};
     for (std::size_t i = 0; i < files.size(); i += 6) {
-        run(std::string("gdcmconv ") + (i % 12 ? "--jpegls" : "--rle") + " " + quoted(files[i]) +
-            " " + quoted(files[i]));
+        run(std::string("gdcmconv ") + codecs[(i / 6) % 3] + " " + quoted(files[i]) + " " +
+            quoted(files[i]));
     }
-    const auto bytes = test::slurp(files[0]);
-    EXPECT_NE(bytes.find("1.2.840.10008.1.2.5"), std::string::npos) << "not RLE";
+    EXPECT_NE(test::slurp(files[0]).find("1.2.840.10008.1.2.5"), std::string::npos) << "not RLE";
     EXPECT_NE(test::slurp(files[6]).find("1.2.840.10008.1.2.4.80"), std::string::npos)
         << "not JPEG-LS lossless";
+    EXPECT_NE(test::slurp(files[12]).find("1.2.840.10008.1.2.4.90"), std::string::npos)
+        << "not JPEG 2000 lossless";
     expect_ch2(read_dicom_series(dir / "s"), [](double x) { return x; });
 }
 
