@@ -249,6 +249,10 @@ CacheKey TransformCache::key_for(const std::string& source, const std::string& p
         }
     } else {
         hash_file(source);
+        // A MetaImage header's samples live in the file it names.
+        if (fs::path(source).extension() == ".mhd") {
+            if (const auto data = metaimage_data_file(source)) hash_file(*data);
+        }
         // A raw file's meaning lives in its sidecar too.
         if (fs::path(source).extension() == ".raw") {
             for (const fs::path& sidecar :

@@ -155,4 +155,4 @@ endif()
 # The fuzz targets' seed corpora generator (scripts/fuzz.sh --seeds); the targets themselves
 # build with clang in build-fuzz (tests/fuzz/CMakeLists.txt).
 add_executable(make_seeds fuzz/make_seeds.cpp)
-target_link_libraries(make_seeds PRIVATE fovea::proto fovea::common fovea::server)
+target_link_libraries(make_seeds PRIVATE fovea::proto fovea::common fovea::server ZLIB::ZLIB)

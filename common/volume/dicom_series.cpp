@@ -403,8 +403,9 @@ Volume read_dicom_series(const std::filesystem::path& path) {
     std::sort(slices.begin(), slices.end(), [](const SliceHeader& a, const SliceHeader& b) {
         return a.along_normal < b.along_normal;
     });
-    Vec3 step{normal[0], normal[1], normal[2]};
+    // One slice: its thickness (else 1 mm) along the normal.
     double gap = slices.front().slice_thickness > 0 ? slices.front().slice_thickness : 1.0;
+    Vec3 step{normal[0] * gap, normal[1] * gap, normal[2] * gap};
     if (slices.size() > 1) {
         std::vector<double> gaps;
         for (std::size_t k = 1; k < slices.size(); ++k) {
@@ -439,6 +440,21 @@ Volume read_dicom_series(const std::filesystem::path& path) {
         const double n = static_cast<double>(slices.size() - 1);
         step = {(pn[0] - p0[0]) / n, (pn[1] - p0[1]) / n, (pn[2] - p0[2]) / n};
         gap = std::sqrt(dot(step, step));
+        // Every slice on that line, also across the plane (the gaps above are along the normal).
+        for (std::size_t k = 1; k + 1 < slices.size(); ++k) {
+            const auto& p = slices[k].position;
+            const double kd = static_cast<double>(k);
+            const Vec3 off{p[0] - p0[0] - kd * step[0], p[1] - p0[1] - kd * step[1],
+                           p[2] - p0[2] - kd * step[2]};
+            if (std::sqrt(dot(off, off)) > gap_tolerance * gap) {
+                std::ostringstream out;
+                out << folder << ": " << slices[k].file << " lies " << std::sqrt(dot(off, off))
+                    << " mm off the line from the first slice to the last "
+                       "(ImagePositionPatient "
+                    << tag_name(tag_position) << "): the slices are not one straight stack";
+                throw FormatError(out.str());
+            }
+        }
     }
 
     // Step 3: the pixels, stored values first (the output type depends on their range).
@@ -488,6 +504,7 @@ Volume read_dicom_series(const std::filesystem::path& path) {
         ras.m[0 * 4 + c] = -lps.m[0 * 4 + c];
         ras.m[1 * 4 + c] = -lps.m[1 * 4 + c];
     }
+    for (double& v : ras.m) v = v == 0 ? 0.0 : v;  // no -0 from the negation in printouts
     volume.set_affine(ras);
     volume.set_source(folder);
     return volume;

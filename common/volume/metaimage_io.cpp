@@ -180,6 +180,13 @@ void inflate_exactly(const std::string& name, const std::vector<unsigned char>& 
 
 }  // namespace
 
+std::optional<std::filesystem::path> metaimage_data_file(const std::filesystem::path& path) {
+    const Header header = read_header(path);
+    const std::string data_name = header.fields.at("elementdatafile");
+    if (lower(data_name) == "local") return std::nullopt;
+    return path.parent_path() / data_name;
+}
+
 Volume read_metaimage(const std::filesystem::path& path) {
     const std::string name = path.string();
     std::error_code ec;
@@ -369,6 +376,7 @@ Volume read_metaimage(const std::filesystem::path& path) {
         for (int c = 0; c < 3; ++c) affine.m[r * 4 + c] = sign * direction[c][r] * spacing[c];
         affine.m[r * 4 + 3] = sign * offset[r];
     }
+    for (double& v : affine.m) v = v == 0 ? 0.0 : v;  // no -0 (negated, or written "-0")
     if (!affine.apply_inverse({0, 0, 0})) {
         f.fail("TransformMatrix", "the direction matrix is singular");
     }

@@ -6,6 +6,7 @@
 // message that names the file and the field that is wrong. Nothing here prints.
 
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "common/volume/volume.hpp"
@@ -84,6 +85,9 @@ bool holds_dicom_files(const std::filesystem::path& folder);
 /// axis i's direction) and Offset (alias Position, Origin) in ITK's LPS world, turned to RAS.
 /// AnatomicalOrientation is informational and ignored, as ITK's own reader does.
 Volume read_metaimage(const std::filesystem::path& path);
+/// The data file a MetaImage header names (ElementDataFile, relative to the header), or
+/// nullopt when the data is attached (LOCAL). Throws FormatError on an unreadable header.
+std::optional<std::filesystem::path> metaimage_data_file(const std::filesystem::path& path);
 
 /// Writes by extension: .nrrd (gzip), .nhdr, .nii, .nii.gz. Exact samples, the volume's type,
 /// spacing and affine. Throws FormatError on an unknown extension or a write failure.

@@ -189,6 +189,30 @@ TEST_F(DicomSeries, RefusesAMissingSliceNamingItsNeighbours) {
         << e;
 }
 
+TEST_F(DicomSeries, RefusesASliceOffTheStack) {
+    TempDir dir;
+    const auto files = shuffled_copy(dir / "s");
+    // Slice 100 moved 5 mm sideways: its position along the normal is unchanged.
+    run("dcmodify -nb -i '(0020,0032)=95\\125\\29' " + quoted(files[100]));
+    const std::string e = format_error_of([&] { read_dicom_series(dir / "s"); });
+    EXPECT_NE(e.find(files[100].string() +
+                     " lies 5 mm off the line from the first slice to the last"),
+              std::string::npos)
+        << e;
+}
+
+TEST_F(DicomSeries, ReadsOneSliceAsAOneSliceVolume) {
+    TempDir dir;
+    const auto files = shuffled_copy(dir / "all");
+    fs::create_directories(dir / "one");
+    fs::copy_file(files[50], dir / "one" / "only");
+    const Volume v = read_dicom_series(dir / "one");
+    ASSERT_EQ(v.dims(), (Dims3{181, 217, 1}));
+    EXPECT_EQ(v.value_at(90, 100, 0), s_ch2->value_at(90, 100, 50));
+    EXPECT_EQ(v.affine().apply({3, 4, 0}), s_ch2->affine().apply({3, 4, 50}));
+    EXPECT_EQ(v.affine().apply({0, 0, 1})[2] - v.affine().apply({0, 0, 0})[2], 1.0);
+}
+
 TEST_F(DicomSeries, RefusesADuplicatedSlice) {
     TempDir dir;
     const auto files = shuffled_copy(dir / "s");

@@ -1,5 +1,6 @@
 // Every volume reader on arbitrary file contents: the first byte picks the format (NIfTI,
-// gzipped NIfTI, NRRD with its data attached, VolPack .den); the rest is the file. Readers
+// gzipped NIfTI, NRRD with its data attached, VolPack .den, MetaImage .mha); the rest is the
+// file. Readers
 // must refuse with an error, and never allocate by a header's numbers beyond what the file
 // holds.
 #include <nifti2_io.h>
@@ -17,8 +18,8 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     using namespace fovea;
     fuzz::InputReader in(data, size);
-    static const char* const extensions[] = {".nii", ".nii.gz", ".nrrd", ".den"};
-    const int format = in.take<std::uint8_t>() % 4;
+    static const char* const extensions[] = {".nii", ".nii.gz", ".nrrd", ".den", ".mha"};
+    const int format = in.take<std::uint8_t>() % 5;
     const auto path = fuzz::write_temp(in.rest(), extensions[format]);
     try {
         switch (format) {
@@ -29,8 +30,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
             case 2:
                 common::read_nrrd(path);
                 break;
-            default:
+            case 3:
                 common::read_den(path);
+                break;
+            default:
+                common::read_metaimage(path);
         }
     } catch (const std::exception&) {
     }

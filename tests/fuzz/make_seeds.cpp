@@ -2,15 +2,17 @@
 // from the committed recordings, a real map stream from a small GeoJSON, small volumes from
 // our own writers. Run by scripts/fuzz.sh --seeds; the output is deterministic.
 //   make_seeds RECORDINGS_DIR OUT_DIR
+#include <zlib.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 
-#include "common/volume/phantom.hpp"
-#include "common/volume/volume_io.hpp"
 #include "common/foveal/fovea.hpp"
 #include "common/foveal/foveal_scheduler.hpp"
+#include "common/volume/phantom.hpp"
+#include "common/volume/volume_io.hpp"
 #include "common/wavelet/wavelet_volume.hpp"
 #include "proto/map_codec.hpp"
 #include "proto/node_stream_codec.hpp"
@@ -229,6 +231,28 @@ int main(int argc, char** argv) {
         append(den, std::int32_t(27));
         for (int i = 0; i < 27; ++i) den.push_back(std::uint8_t(i * 9));
         put(out / "fuzz_volume", "cube-3.den", den);
+    }
+    // MetaImage headers by hand (no MetaImage writer here): one raw, one zlib-compressed.
+    for (const bool compressed : {false, true}) {
+        std::string samples;
+        for (int i = 0; i < 24; ++i) samples.push_back(static_cast<char>(i * 10));
+        if (compressed) {
+            uLongf size = compressBound(samples.size());
+            std::string packed(size, '\0');
+            compress2(reinterpret_cast<Bytef*>(packed.data()), &size,
+                      reinterpret_cast<const Bytef*>(samples.data()), samples.size(), 6);
+            packed.resize(size);
+            samples = packed;
+        }
+        const std::string text = std::string("ObjectType = Image\nNDims = 3\nDimSize = 4 3 2\n") +
+                                 "ElementSpacing = 0.5 1 2\nOffset = 1 2 3\n" +
+                                 "TransformMatrix = 0 1 0 -1 0 0 0 0 1\n" +
+                                 "BinaryDataByteOrderMSB = False\n" +
+                                 (compressed ? "CompressedData = True\n" : "") +
+                                 "ElementType = MET_UCHAR\nElementDataFile = LOCAL\n" + samples;
+        Bytes mha{4};
+        mha.insert(mha.end(), text.begin(), text.end());
+        put(out / "fuzz_volume", compressed ? "small-z.mha" : "small.mha", mha);
     }
     fs::remove_all(tmp);
     std::printf("seeds written to %s\n", out.c_str());

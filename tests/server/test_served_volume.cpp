@@ -71,6 +71,25 @@ TEST(TransformCache, RebuildsWhenTheSourceOrTheLevelsChange) {
     EXPECT_EQ(files, 1);
 }
 
+TEST(TransformCache, AMetaImagesKeyCoversItsDataFileAndAFoldersItsSidecar) {
+    // The samples of head.mhd are in head.raw, and a stack folder's spacing in volume.json:
+    // changing either must change the key, or a stale transform would be served.
+    test::TempDir data;
+    std::ofstream(data / "head.mhd") << "ObjectType = Image\nNDims = 3\nDimSize = 2 2 2\n"
+                                        "ElementType = MET_UCHAR\nElementDataFile = head.raw\n";
+    std::ofstream(data / "head.raw") << "abcdefgh";
+    const auto before = TransformCache::key_for((data / "head.mhd").string(), 1);
+    std::ofstream(data / "head.raw") << "abcdefgX";
+    EXPECT_NE(TransformCache::key_for((data / "head.mhd").string(), 1), before);
+
+    std::filesystem::create_directories(data / "stack");
+    std::ofstream(data / "stack" / "s0.png") << "x";
+    std::ofstream(data / "stack" / "volume.json") << R"({"spacing": [1, 1, 1]})";
+    const auto stack_before = TransformCache::key_for((data / "stack").string(), 1);
+    std::ofstream(data / "stack" / "volume.json") << R"({"spacing": [1, 1, 2]})";
+    EXPECT_NE(TransformCache::key_for((data / "stack").string(), 1), stack_before);
+}
+
 TEST(TransformCache, ACorruptCacheFileIsRebuiltNotServed) {
     test::TempDir data, cache;
     common::write_volume(test::random_volume({8, 8, 8}, common::ScalarType::i16, 1),
