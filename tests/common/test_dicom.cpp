@@ -92,7 +92,11 @@ class DicomSeries : public ::testing::Test {
     /// Voxel for voxel against ch2, each voxel mapped by `value` (the rescale).
     template <class F>
     static void expect_ch2(const Volume& v, F&& value) {
-        const Volume& ch2 = *s_ch2;
+        expect_same(v, *s_ch2, value);
+    }
+    /// Voxel for voxel and in world position against `ch2` (ch2 or a re-placed copy).
+    template <class F>
+    static void expect_same(const Volume& v, const Volume& ch2, F&& value) {
         ASSERT_EQ(v.dims(), ch2.dims());
         std::int64_t wrong = 0;
         const auto& d = v.dims();
@@ -129,6 +133,20 @@ TEST_F(DicomSeries, ReadsAShuffledSeriesAsCh2VoxelForVoxelAndInWorldPosition) {
     expect_ch2(v, [](double x) { return x; });
     EXPECT_TRUE(looks_like_volume_folder(dir / "ch2"));
     EXPECT_EQ(dataset_name(dir / "ch2"), "ch2");
+}
+
+TEST_F(DicomSeries, ReadsARotatedAnisotropicSeriesInWorldPosition) {
+    // ch2 re-placed (x along -y at 0.8 mm, y along +x at 1.2 mm, 2 mm slices), so that the
+    // two PixelSpacing values, the two direction cosines and their signs all differ.
+    TempDir dir;
+    Volume placed = *s_ch2;
+    placed.set_spacing({0.8, 1.2, 2});
+    placed.set_affine(Affine{{0, 1.2, 0, 100, -0.8, 0, 0, -120, 0, 0, 2, -70}});
+    write_nifti(placed, dir / "placed.nii");
+    run("plastimatch convert --input " + quoted(dir / "placed.nii") + " --output-dicom " +
+        quoted(dir / "s"));
+    const Volume v = read_dicom_series(dir / "s");
+    expect_same(v, read_nifti(dir / "placed.nii"), [](double x) { return x; });
 }
 
 TEST_F(DicomSeries, AppliesAnIntegerRescaleAndKeepsAnIntegerType) {
@@ -195,9 +213,9 @@ TEST_F(DicomSeries, RefusesASliceOffTheStack) {
     // Slice 100 moved 5 mm sideways: its position along the normal is unchanged.
     run("dcmodify -nb -i '(0020,0032)=95\\125\\29' " + quoted(files[100]));
     const std::string e = format_error_of([&] { read_dicom_series(dir / "s"); });
-    EXPECT_NE(e.find(files[100].string() +
-                     " lies 5 mm off the line from the first slice to the last"),
-              std::string::npos)
+    EXPECT_NE(
+        e.find(files[100].string() + " lies 5 mm off the line from the first slice to the last"),
+        std::string::npos)
         << e;
 }
 

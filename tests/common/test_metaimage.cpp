@@ -118,10 +118,11 @@ TEST_F(MetaImage, ReadsPlastimatchsMhaAndMhdOfEachTypeAsCh2) {
 
 TEST_F(MetaImage, TurnsItksLpsIntoRasForARotatedVolume) {
     // A rotated affine (x and y axes swapped, one reversed), whose TransformMatrix is not
-    // symmetric, so rows and columns cannot be confused.
+    // symmetric, so rows and columns cannot be confused, with a different spacing per axis.
     TempDir dir;
     Volume rotated = *s_ch2;
-    rotated.set_affine(Affine{{0, -1, 0, 100, 1, 0, 0, -120, 0, 0, 1, -70}});
+    rotated.set_spacing({0.8, 1.2, 2});
+    rotated.set_affine(Affine{{0, -1.2, 0, 100, 0.8, 0, 0, -120, 0, 0, 2, -70}});
     write_nifti(rotated, dir / "rotated.nii");
     run("plastimatch convert --input " + quoted(dir / "rotated.nii") + " --output-img " +
         quoted(dir / "rotated.mha"));
