@@ -276,6 +276,17 @@ TEST_F(DicomSeries, RefusesMultiFrameImages) {
         << e;
 }
 
+TEST_F(DicomSeries, RefusesColourImages) {
+    TempDir dir;
+    const auto files = shuffled_copy(dir / "s");
+    run("dcmodify -nb -i '(0028,0002)=3' -i '(0028,0004)=RGB' " + quoted(files[7]));
+    const std::string e = format_error_of([&] { read_dicom_series(dir / "s"); });
+    EXPECT_NE(e.find(files[7].string() +
+                     ": SamplesPerPixel (0028,0002) is 3 (RGB): colour images are not read"),
+              std::string::npos)
+        << e;
+}
+
 TEST_F(DicomSeries, RefusesAFolderWithNoDicomFile) {
     TempDir dir;
     std::ofstream(dir / "notes.txt")
