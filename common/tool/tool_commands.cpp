@@ -156,7 +156,8 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
     int levels = -1;
     int threads = 0;
     auto add_common = [&](CLI::App* cmd) {
-        cmd->add_option("file", file, "volume file, image-stack folder, or phantom:NAME:SIZE")
+        cmd->add_option("file", file,
+                        "volume file, image-stack or DICOM-series folder, or phantom:NAME:SIZE")
             ->required();
         cmd->add_option("--levels", levels,
                         "wavelet levels L (default: smallest L with ceil(max dim / 2^L) <= 16)")
