@@ -206,11 +206,16 @@ void Player::frame(std::uint64_t t_us, FrameCut cut) {
     write_frame(name, t_us, cut == FrameCut::rate ? "rate" : "tick");
 }
 
+TfRange Player::tf_range_in_use() const {
+    FOVEA_CHECK(m_store.is_open());
+    const proto::Opened& opened = m_store.opened();
+    return m_options.tf_range.value_or(TfRange{opened.value_min, opened.value_max});
+}
+
 HeldSlice Player::slice_now(SlicePlane plane) const {
     FOVEA_CHECK(m_store.is_open());
     const WaveletHeader& h = m_store.header();
-    const proto::Opened& opened = m_store.opened();
-    const TfRange range = m_options.tf_range.value_or(TfRange{opened.value_min, opened.value_max});
+    const TfRange range = tf_range_in_use();
     const Position3 through{static_cast<std::int64_t>(std::floor(m_fovea[0])),
                             static_cast<std::int64_t>(std::floor(m_fovea[1])),
                             static_cast<std::int64_t>(std::floor(m_fovea[2]))};

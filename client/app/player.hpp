@@ -112,6 +112,9 @@ class Player {
     void set_tf(const std::string& spec);
     /// The baked transfer function; null before Opened.
     const BakedTransferFunction* baked_tf() const { return m_tf ? &*m_tf : nullptr; }
+    /// The data values the transfer function and the slices' gray span (--window/--level or
+    /// --tf-range, else the data's). Only once open.
+    TfRange tf_range_in_use() const;
     /// The slice of `plane` through the fovea (the convention in options()), from the octree,
     /// gray over the TF's range (--window/--level or --tf-range, else the data's). Only once
     /// open.

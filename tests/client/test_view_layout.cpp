@@ -89,6 +89,25 @@ TEST(ViewLayout, AFitIsCentredWholeAndMapsBackToItsPixels) {
         }
 }
 
+TEST(ViewLayout, NiceLengthsAreOneTwoOrFiveTimesAPowerOfTen) {
+    EXPECT_EQ(nice_length(1), 1);
+    EXPECT_EQ(nice_length(1.99), 1);
+    EXPECT_EQ(nice_length(2), 2);
+    EXPECT_EQ(nice_length(4.9), 2);
+    EXPECT_EQ(nice_length(5), 5);
+    EXPECT_EQ(nice_length(9.99), 5);
+    EXPECT_EQ(nice_length(10), 10);
+    EXPECT_EQ(nice_length(73), 50);
+    EXPECT_EQ(nice_length(1000), 1000);
+    EXPECT_DOUBLE_EQ(nice_length(0.3), 0.2);
+    EXPECT_DOUBLE_EQ(nice_length(0.05), 0.05);
+    for (double x = 0.01; x < 1e4; x *= 1.07) {
+        const double n = nice_length(x);
+        EXPECT_LE(n, x);
+        EXPECT_GT(n, x / 2.5 - 1e-12) << "the next nice length would fit: " << x;
+    }
+}
+
 TEST(ViewLayout, PaintCopiesNearestAndLeavesTheMarginAlone) {
     SliceImage slice{2, 1, {10, 200}};
     Canvas canvas(8, 8);

@@ -88,6 +88,17 @@ Fit fit_in(const Rect& pane, int width, int height, bool upscale) {
     return f;
 }
 
+double nice_length(double longest) {
+    FOVEA_CHECK(longest > 0 && std::isfinite(longest));
+    double unit = std::pow(10.0, std::floor(std::log10(longest)));
+    // log10 may land a hair off for exact powers of ten.
+    if (unit > longest) unit /= 10;
+    if (unit * 10 <= longest) unit *= 10;
+    for (const double m : {5.0, 2.0, 1.0})
+        if (m * unit <= longest) return m * unit;
+    return unit;
+}
+
 namespace {
 
 template <class Copy>

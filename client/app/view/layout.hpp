@@ -66,6 +66,10 @@ struct Fit {
 /// (never above 1 unless `upscale`), centred.
 Fit fit_in(const Rect& pane, int width, int height, bool upscale);
 
+/// A scale bar's length: the largest 1, 2 or 5 × 10^k (k any integer) that is at most
+/// `longest` (> 0, finite).
+double nice_length(double longest);
+
 /// An 8-bit RGB canvas, row 0 on top.
 struct Canvas {
     int width = 0, height = 0;

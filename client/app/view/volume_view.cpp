@@ -3,6 +3,7 @@
 #include <imgui.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -114,6 +115,10 @@ struct Frame {
     Fit volume_fit;
     std::vector<SlicePane> slices;
     Position3 fovea{};               // the fovea the slices were cut through
+    // The colour bar: the TF's colours at colour_bar_samples values evenly over its range.
+    std::vector<std::array<std::uint8_t, 3>> bar;
+    TfRange tf_range;
+    std::string tf_name;
     RenderSettings render;           // the view and size it was rendered with (for picking)
     RenderStats stats;
 };
@@ -138,6 +143,9 @@ struct Shared {
     std::string failure;  // why the stream ended ("" for a normal close)
     // UI / render thread → receiver (which owns the socket)
     std::deque<proto::Message> to_send;
+    // The voxel of the newest SetFovea that left to_send: where the fovea is going, known
+    // before the render thread applies it.
+    std::optional<Position3> sent_fovea;
     // UI → render thread
     Settings desired;
     std::uint64_t desired_generation = 0;
@@ -176,7 +184,14 @@ void receive_loop(Connection& connection, Shared& sh, Clock::time_point t0) {
                 if (sh.quit) break;
                 sends.swap(sh.to_send);
                 // Queued as arrivals at once, so a screenshot's count never misses one in between.
-                for (const auto& m : sends) sh.arrivals.push_back({micros_since(t0), true, m, 0});
+                for (const auto& m : sends) {
+                    sh.arrivals.push_back({micros_since(t0), true, m, 0});
+                    if (const auto* f = std::get_if<proto::SetFovea>(&m)) {
+                        const auto& v = f->fovea.value;
+                        sh.sent_fovea =
+                            Position3{std::int64_t(v[0]), std::int64_t(v[1]), std::int64_t(v[2])};
+                    }
+                }
                 sh.arrived += sends.size();
             }
             if (!sends.empty()) sh.cv.notify_all();
@@ -234,6 +249,13 @@ void feed_all(Player& player, const std::deque<Arrival>& due, Log& log,
     }
 }
 
+constexpr int colour_bar_samples = 256;
+
+// 8-bit as the pictures are: round(clamp(v, 0, 1) · 255), no gamma.
+std::uint8_t to_8bit(float v) {
+    return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.f, 1.f) * 255.f));
+}
+
 // Renders the panes of `layout` and paints them into one canvas. The 3-D view alone is its
 // picture as rendered (the canvas is that picture, pixel for pixel); in the other layouts the
 // 3-D pane is rendered at the pane's size and each slice is scaled up to fill its pane.
@@ -245,6 +267,15 @@ std::shared_ptr<Frame> compose(Player& player, Layout layout, int canvas_side,
     frame->fovea = {std::int64_t(std::floor(g[0])), std::int64_t(std::floor(g[1])),
                     std::int64_t(std::floor(g[2]))};
     player.options().render = wanted;
+    if (const BakedTransferFunction* tf = player.baked_tf()) {
+        frame->tf_range = player.tf_range_in_use();
+        frame->tf_name = player.options().tf;
+        const double lo = frame->tf_range.lo, hi = frame->tf_range.hi;
+        for (int i = 0; i < colour_bar_samples; ++i) {
+            const TfSample& t = tf->lookup(lo + (i + 0.5) / colour_bar_samples * (hi - lo));
+            frame->bar.push_back({to_8bit(t.r), to_8bit(t.g), to_8bit(t.b)});
+        }
+    }
     if (layout == Layout::volume) {
         frame->image = player.render_now(&frame->stats);
         frame->render = player.options().render;
@@ -671,7 +702,7 @@ class App {
     }
 
     // Where the fovea is going: the newest SetFovea still waiting to be sent, else the newest
-    // sent but not yet applied, else where the render thread last put it.
+    // sent, else where the stream opened.
     std::optional<Position3> fovea_heading() {
         std::lock_guard lock(m_sh.mutex);
         const auto voxel_of = [](const proto::SetFovea& f) {
@@ -680,9 +711,7 @@ class App {
         };
         for (auto it = m_sh.to_send.rbegin(); it != m_sh.to_send.rend(); ++it)
             if (const auto* f = std::get_if<proto::SetFovea>(&*it)) return voxel_of(*f);
-        for (auto it = m_sh.arrivals.rbegin(); it != m_sh.arrivals.rend(); ++it)
-            if (const auto* f = std::get_if<proto::SetFovea>(&it->message); f && it->sent)
-                return voxel_of(*f);
+        if (m_sh.sent_fovea) return m_sh.sent_fovea;
         return m_sh.figures.fovea;
     }
 
@@ -1082,6 +1111,14 @@ class App {
             if (n > 3) label(dl, tip.x + 7 * dx / n, tip.y + 7 * dy / n, names[k], colours[k]);
         }
 
+        colour_bar(dl, x0, y0, x1, y1);
+        try {
+            const Camera camera(m_opened.dims, m_affine, v, m_frame->render.size);
+            scale_bar(dl, x0 + 10, y0 + 14, x1 - x0, camera.pixel_mm_x() / (p.scale * fit.scale));
+        } catch (const std::exception&) {
+            // A singular affine: no picture either.
+        }
+
         if (m_crosshair && fovea) {
             try {
                 const Vec3 g{double((*fovea)[0]) + 0.5, double((*fovea)[1]) + 0.5,
@@ -1094,6 +1131,49 @@ class App {
                 // A singular affine: no picture either.
             }
         }
+    }
+
+    // The transfer function's colours over its range along the bottom right of a picture in
+    // window rectangle [x0, x1] × [y0, y1], one window pixel a column, its ends labelled.
+    void colour_bar(ImDrawList* dl, float x0, float, float x1, float y1) {
+        if (m_frame->bar.empty()) return;
+        const int bx0 = int(std::lround(x0 + 0.55f * (x1 - x0)));
+        const int bx1 = int(std::lround(x0 + 0.95f * (x1 - x0)));
+        const int by1 = int(std::lround(y1)) - 22, by0 = by1 - 8;
+        const int width = bx1 - bx0;
+        if (width < 8) return;
+        dl->AddRect(ImVec2(float(bx0 - 1), float(by0 - 1)), ImVec2(float(bx1 + 1), float(by1 + 1)),
+                    IM_COL32(200, 200, 200, 255));
+        for (int x = 0; x < width; ++x) {
+            const int i = std::min(colour_bar_samples - 1,
+                                   int((x + 0.5) / width * colour_bar_samples));
+            const auto& c = m_frame->bar[std::size_t(i)];
+            dl->AddRectFilled(ImVec2(float(bx0 + x), float(by0)), ImVec2(float(bx0 + x + 1), float(by1)),
+                              IM_COL32(c[0], c[1], c[2], 255));
+        }
+        char lo[32], hi[32];
+        std::snprintf(lo, sizeof lo, "%g", m_frame->tf_range.lo);
+        std::snprintf(hi, sizeof hi, "%g", m_frame->tf_range.hi);
+        const ImU32 text = IM_COL32(230, 230, 230, 255);
+        label(dl, float(bx0), float(by1 + 9), lo, text, true);
+        label(dl, float(bx1) - ImGui::CalcTextSize(hi).x, float(by1 + 9), hi, text, true);
+    }
+
+    // A scale bar from (x, y) to the right: the longest 1-2-5 length in mm that fits in a
+    // third of `room` window pixels, at `mm_per_pixel` window pixels.
+    void scale_bar(ImDrawList* dl, float x, float y, float room, double mm_per_pixel) {
+        if (!(mm_per_pixel > 0) || !std::isfinite(mm_per_pixel) || room < 30) return;
+        const double mm = nice_length(room / 3 * mm_per_pixel);
+        const float length = float(mm / mm_per_pixel);
+        const ImU32 white = IM_COL32(240, 240, 240, 255), shadow = IM_COL32(0, 0, 0, 200);
+        for (const auto& [c, d] : {std::pair{shadow, 1.f}, std::pair{white, 0.f}}) {
+            dl->AddLine(ImVec2(x + d, y + d), ImVec2(x + length + d, y + d), c, 2);
+            dl->AddLine(ImVec2(x + d, y - 4 + d), ImVec2(x + d, y + 4 + d), c, 1);
+            dl->AddLine(ImVec2(x + length + d, y - 4 + d), ImVec2(x + length + d, y + 4 + d), c, 1);
+        }
+        char text[32];
+        std::snprintf(text, sizeof text, "%g mm", mm);
+        label(dl, x, y + (y > 40 ? -11 : 11), text, white, true);
     }
 
     // A slice pane: Slicer's colour for the plane on its border, the plane and its index, the
@@ -1133,6 +1213,11 @@ class App {
                       : sp.pane.plane == SlicePlane::coronal ? mm[1]
                                                              : mm[0]);
         label(dl, float(px0) + 6, float(py0) + 10, title, colour, true);
+        // Slice pixels are square, the finer in-plane spacing on a side.
+        const double pixel_mm = std::min(m_opened.spacing[axes.right_axis],
+                                         m_opened.spacing[axes.up_axis]);
+        scale_bar(dl, float(px0) + 10, float(py1) - 14, float(px1 - px0),
+                  pixel_mm / (fit.scale * p.scale));
         const auto at = sp.sampling.pixel_of(m_frame->fovea);
         const auto [cx, cy] = fit.to_canvas(at[0], at[1]);
         const auto [wx, wy] = p.to_window(cx, cy);
