@@ -1,7 +1,8 @@
 # fovea::client — what a client does with a stream: store/ (coefficients held and the
 # super-voxel octree), render/ (thick rays, references, transfer functions; no sockets, no
 # files), net/ (the connection: Asio only here), io/ (image files, through common's image module),
-# map/ (fisheye, smoothing, drawing: Cairo only in map_drawing.cpp).
+# map/ (fisheye, smoothing, drawing). Cairo draws the maps (map_drawing.cpp) and the text of
+# the picture annotations (render/annotations.cpp), nowhere else.
 add_library(fovea_client
   store/coefficient_store.cpp
   store/super_voxel_octree.cpp
@@ -15,6 +16,8 @@ add_library(fovea_client
   render/oblique_renderer.cpp
   render/render_view.cpp
   render/picking.cpp
+  render/orientation.cpp
+  render/annotations.cpp
   net/connection.cpp
   io/image_io.cpp
   io/png_file.cpp

@@ -69,6 +69,7 @@ fovea_add_test(test_oblique_real  client/test_oblique_real.cpp  LABELS integrati
 fovea_add_test(test_super_voxel_octree client/test_super_voxel_octree.cpp LABELS unit
                LIBS fovea::client)
 fovea_add_test(test_slices        client/test_slices.cpp        LABELS unit LIBS fovea::client)
+fovea_add_test(test_annotations   client/test_annotations.cpp   LABELS unit LIBS fovea::client)
 fovea_add_test(test_transfer_function client/test_transfer_function.cpp LABELS unit
                LIBS fovea::client nlohmann_json::nlohmann_json)
 fovea_add_test(test_image_io      client/test_image_io.cpp      LABELS unit

@@ -228,6 +228,8 @@ PlayerOptions resolve(CommonOptions& o) {
         throw UsageError("--size must be 0..16384 (0: one pixel per smallest voxel spacing)");
     check_transfer_function_spec(p.tf);  // before connecting, like every other option
     p.tf_range = o.tf_range.resolve();
+    p.window = o.tf_range.window;
+    p.level = o.tf_range.level;
     p.slice_convention =
         o.neurological ? SliceConvention::neurological : SliceConvention::radiological;
     return p;
@@ -565,6 +567,10 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
                  "(slice_axial_00001.png …; patient's right on the left unless --neurological)");
     app.add_flag("--neurological", o.neurological,
                  "slices with the patient's right on the right (default: radiological)");
+    app.add_flag("--annotate", o.player.annotate,
+                 "draw context on every picture: a colour bar of the transfer function, a scale "
+                 "bar in mm, orientation letters, the fovea crosshair and the rate, nodes and "
+                 "bytes held (slices: letters, scale bar, crosshair)");
     bool quiet = false, force_progress = false;
     app.add_flag("--quiet", quiet, "no progress line (shown on a terminal by default)");
     app.add_flag("--progress", force_progress,
@@ -613,7 +619,8 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     replay_cmd->footer(
         "It also takes fovea-client's picture options, before or after `replay`: --out, "
         "--view, --size, --tf, --window/--level, --tf-range, --renderer, --emphasis, "
-        "--post-filter, --background, --every, --format, --turntable (see fovea-client --help).");
+        "--post-filter, --background, --every, --format, --turntable, --slices, --annotate (see "
+        "fovea-client --help).");
     map_cmd->footer(
         "It also takes --server, --dataset, --fovea LON,LAT (degrees), --size, --out and the "
         "access options (--tls, --ca, --token-file) of fovea-client (see fovea-client --help).");

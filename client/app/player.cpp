@@ -8,6 +8,8 @@
 
 #include "client/io/image_io.hpp"
 #include "client/io/png_file.hpp"
+#include "client/render/annotations.hpp"
+#include "client/render/orientation.hpp"
 #include "client/render/reference_renderers.hpp"
 #include "client/render/thick_ray_renderer.hpp"
 #include "common/foveal/fovea.hpp"
@@ -100,8 +102,8 @@ void Player::bake_tf() {
     const Vec3& s = m.spacing;
     const double unit =
         m_options.opacity_unit > 0 ? m_options.opacity_unit : std::min({s[0], s[1], s[2]});
-    const auto tf =
-        TransferFunction::from_spec(m_options.tf, m.value_min, m.value_max, unit, m_options.tf_range);
+    const auto tf = TransferFunction::from_spec(m_options.tf, m.value_min, m.value_max, unit,
+                                                m_options.tf_range);
     m_tf.emplace(tf, m.value_min, m.value_max, m.type != ScalarType::f32);
     m_changed = true;
 }
@@ -151,7 +153,15 @@ void Player::write_frame(const std::string& name, std::uint64_t t_us, const char
     keep(render(stats));
     const double render_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    write_image(m_last, m_options.out_dir / (name + "." + m_options.format));
+    const std::filesystem::path file = m_options.out_dir / (name + "." + m_options.format);
+    if (m_options.annotate) {
+        // On a copy: m_last stays the renderer's picture (last_image(), the buffer reuse).
+        Image shown = m_last;
+        annotate_frame(shown);
+        write_image(shown, file);
+    } else {
+        write_image(m_last, file);
+    }
     if (m_options.slices) write_slices(name);
     const auto cells = voxel_count(m_store.header().layout.approximation_dims());
     m_log.push_back({{"file", name + "." + m_options.format},
@@ -206,6 +216,24 @@ void Player::frame(std::uint64_t t_us, FrameCut cut) {
     write_frame(name, t_us, cut == FrameCut::rate ? "rate" : "tick");
 }
 
+void Player::annotate_frame(Image& image) const {
+    const WaveletHeader& h = m_store.header();
+    const proto::Opened& opened = m_store.opened();
+    const Camera camera = make_camera(h, m_options.render);
+    Annotations a;
+    a.colour_bar = Annotations::ColourBar{
+        baked_tf(), m_options.tf_range.value_or(TfRange{opened.value_min, opened.value_max}),
+        m_options.window, m_options.level};
+    a.pixel_mm = camera.pixel_mm_x();
+    a.letters = edge_letters(m_options.render.view);
+    // Where the window puts its crosshair too: the fovea's γ projected by the camera.
+    const Vec3 at = camera.project({m_fovea[0], m_fovea[1], m_fovea[2]});
+    a.crosshair = std::array<double, 2>{at[0], at[1]};
+    a.text = stream_figures_text(m_store.complete_rate(), m_store.node_count(), opened.total_nodes,
+                                 m_wire_bytes, m_store.octree_bytes(), m_done);
+    annotate(image, a);
+}
+
 void Player::write_slices(const std::string& name) {
     // frame_00001 → slice_axial_00001; final → slice_axial_final.
     const std::string suffix = name.rfind("frame_", 0) == 0 ? name.substr(6) : name;
@@ -222,8 +250,23 @@ void Player::write_slices(const std::string& name) {
             return render_slice(octree, sampling, range);
         });
         std::vector<std::uint8_t> rgb(3 * slice.gray.size());
-        for (std::size_t i = 0; i < slice.gray.size(); ++i) {
-            rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = slice.gray[i];
+        if (m_options.annotate) {
+            // Through a float picture, whose 8-bit rounding gives each gray level back.
+            Image picture(slice.width, slice.height);
+            for (std::size_t i = 0; i < slice.gray.size(); ++i) {
+                picture.rgb[3 * i] = picture.rgb[3 * i + 1] = picture.rgb[3 * i + 2] =
+                    float(slice.gray[i]) / 255.f;
+            }
+            Annotations a;
+            a.pixel_mm = sampling.pixel_mm(h.spacing);
+            a.letters = edge_letters(plane, m_options.slice_convention);
+            a.crosshair = sampling.pixel_of({m_fovea[0], m_fovea[1], m_fovea[2]});
+            annotate(picture, a);
+            rgb = to_rgb8(picture);
+        } else {
+            for (std::size_t i = 0; i < slice.gray.size(); ++i) {
+                rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = slice.gray[i];
+            }
         }
         write_png_rgb8(m_options.out_dir / ("slice_" + to_string(plane) + "_" + suffix + ".png"),
                        slice.width, slice.height, rgb);

@@ -44,6 +44,11 @@ struct PlayerOptions {
     /// (slice_axial_00001.png …, slice_axial_final.png), gray over the TF's range.
     bool slices = false;
     SliceConvention slice_convention = SliceConvention::radiological;
+    /// `--annotate`: every picture written (frames, turntable, slices) gets the context of
+    /// annotations.hpp drawn over it; off, the files are the renderers' pictures as they are.
+    bool annotate = false;
+    /// `--window/--level` as given, for the colour bar's label (tf_range holds their span).
+    std::optional<double> window, level;
     /// Keep the node set beside the octree, so the straightforward renderer can be chosen later
     /// (it is kept anyway when `renderer` is straightforward).
     bool keep_node_set = false;
@@ -115,6 +120,8 @@ class Player {
     void write_frame(const std::string& name, std::uint64_t t_us, const char* cut);
     void write_turntable(std::uint64_t t_us);
     void write_slices(const std::string& name);
+    /// Draws the annotations of the current view, fovea and stream figures onto `image`.
+    void annotate_frame(Image& image) const;
     void bake_tf();
 
     PlayerOptions m_options;

@@ -50,23 +50,21 @@ std::pair<int, bool> nearest_axis(const common::Affine& a, const Vec3& w, int sk
 
 }  // namespace
 
-SliceAxes slice_axes(const common::Affine& affine, SlicePlane plane, SliceConvention convention) {
+SliceScreen slice_screen(SlicePlane plane, SliceConvention convention) {
     const double lr = convention == SliceConvention::radiological ? -1 : 1;
-    Vec3 right{}, up{};
     switch (plane) {
         case SlicePlane::axial:
-            right = {lr, 0, 0};
-            up = {0, 1, 0};
-            break;
+            return {{lr, 0, 0}, {0, 1, 0}};
         case SlicePlane::coronal:
-            right = {lr, 0, 0};
-            up = {0, 0, 1};
-            break;
+            return {{lr, 0, 0}, {0, 0, 1}};
         case SlicePlane::sagittal:
-            right = {0, -1, 0};
-            up = {0, 0, 1};
-            break;
+            return {{0, -1, 0}, {0, 0, 1}};
     }
+    return {};
+}
+
+SliceAxes slice_axes(const common::Affine& affine, SlicePlane plane, SliceConvention convention) {
+    const auto [right, up] = slice_screen(plane, convention);
     // The up axis first among all three, then right among the other two: each screen direction
     // gets its own index axis even under an oblique affine.
     SliceAxes axes;
@@ -93,6 +91,17 @@ Position3 SliceSampling::voxel(int c, int r) const {
     v[axes.up_axis] = axes.up_reversed ? k : nu - 1 - k;
     v[axes.normal_axis] = through;
     return v;
+}
+
+std::array<double, 2> SliceSampling::pixel_of(const Vec3& g) const {
+    const double nr = double(dims[axes.right_axis]), nu = double(dims[axes.up_axis]);
+    const double i = axes.right_reversed ? nr - g[axes.right_axis] : g[axes.right_axis];
+    const double k = axes.up_reversed ? g[axes.up_axis] : nu - g[axes.up_axis];
+    return {i * double(width) / nr, k * double(height) / nu};
+}
+
+double SliceSampling::pixel_mm(const Vec3& spacing) const {
+    return double(dims[axes.right_axis]) * spacing[axes.right_axis] / double(width);
 }
 
 SliceSampling slice_sampling(const Dims3& dims, const Vec3& spacing, const common::Affine& affine,

@@ -22,8 +22,8 @@
 #include <string>
 #include <vector>
 
-#include "client/store/super_voxel_octree.hpp"
 #include "client/render/transfer_function.hpp"
+#include "client/store/super_voxel_octree.hpp"
 #include "common/volume/volume.hpp"
 #include "common/wavelet/wavelet_volume.hpp"
 
@@ -35,13 +35,20 @@ enum class SliceConvention { radiological, neurological };
 /// "axial", "coronal", "sagittal".
 std::string to_string(SlicePlane plane);
 
+/// The world directions (RAS, unit) of a slice picture's right and up, as the table above says.
+struct SliceScreen {
+    common::Vec3 right{-1, 0, 0};
+    common::Vec3 up{0, 1, 0};
+};
+SliceScreen slice_screen(SlicePlane plane, SliceConvention convention);
+
 /// Which index axis each screen direction follows, and whether it runs backwards.
 struct SliceAxes {
     int right_axis = 0;
     bool right_reversed = false;  ///< screen right goes down the index
     int up_axis = 1;
-    bool up_reversed = false;     ///< screen up goes down the index
-    int normal_axis = 2;          ///< the axis the slice is perpendicular to
+    bool up_reversed = false;  ///< screen up goes down the index
+    int normal_axis = 2;       ///< the axis the slice is perpendicular to
     bool operator==(const SliceAxes&) const = default;
 };
 
@@ -63,6 +70,13 @@ struct SliceSampling {
     int width = 0, height = 0;
     /// The voxel pixel (c, r) shows.
     common::Position3 voxel(int c, int r) const;
+    /// Pixel-space (x, y) of a grid point g (voxel i spans [i, i + 1), so a voxel's centre is
+    /// i + ½; pixel (c, r) spans [c, c + 1) × [r, r + 1)): the inverse of voxel() in the
+    /// slice's plane. The slice's own axis is ignored.
+    std::array<double, 2> pixel_of(const common::Vec3& g) const;
+    /// Side of a pixel in mm along the slice's right and up (square up to the rounding of the
+    /// stretched side), from the voxel spacing.
+    double pixel_mm(const common::Vec3& spacing) const;
 };
 
 /// The sampling of the slice of `plane` through voxel `through` of a volume of `dims` and

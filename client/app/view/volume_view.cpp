@@ -24,6 +24,7 @@
 #include "client/app/view/window.hpp"
 #include "client/io/image_io.hpp"
 #include "client/net/connection.hpp"
+#include "client/render/orientation.hpp"
 #include "client/render/world_view.hpp"
 #include "common/foveal/fovea.hpp"
 #include "common/util/bandwidth.hpp"
@@ -72,16 +73,6 @@ std::string view_text(const WorldView& v) {
 WorldView rotated(const WorldView& v, double dx, double dy) {
     return turned(v, dx * degrees_per_pixel * std::numbers::pi / 180,
                   dy * degrees_per_pixel * std::numbers::pi / 180);
-}
-
-// The anatomical letter of the world axis most aligned with v (RAS: +x R, −x L, +y A, −y P,
-// +z S, −z I).
-char axis_letter(const Vec3& v) {
-    int k = 0;
-    for (int i = 1; i < 3; ++i)
-        if (std::abs(v[i]) > std::abs(v[k])) k = i;
-    static constexpr char pos[] = {'R', 'A', 'S'}, neg[] = {'L', 'P', 'I'};
-    return v[k] >= 0 ? pos[k] : neg[k];
 }
 
 // What a render depends on besides the data: changed by the UI, applied by the render thread.
