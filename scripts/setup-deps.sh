@@ -20,6 +20,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev libvolpack1-dev gnuplot-nox
   # later modules: maps (Cairo, GEOS judge), interactive client (ImGui), headless X
   libcairo2-dev libpng-dev libgeos-dev libimgui-dev libstb-dev xvfb xauth
+  # a sans font for the text Cairo draws (picture annotations), found through fontconfig
+  fonts-dejavu-core
   # OpenGL for the window: Mesa's software renderer runs it without a GPU (and under Xvfb)
   libgl-dev libgl1-mesa-dri libglx-mesa0
 )

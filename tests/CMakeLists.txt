@@ -130,6 +130,12 @@ target_compile_definitions(test_headless_client PRIVATE
   FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
 add_dependencies(test_headless_client fovea-server fovea-client)
 
+fovea_add_test(test_annotated_client integration/test_annotated_client.cpp LABELS integration
+               LIBS fovea::client)
+target_compile_definitions(test_annotated_client PRIVATE
+  FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
+add_dependencies(test_annotated_client fovea-server fovea-client)
+
 # fovea-view under an Xvfb the test starts itself (only when fovea-view is built).
 if(TARGET fovea-view)
   fovea_add_test(test_fovea_view integration/test_fovea_view.cpp LABELS integration

@@ -2,9 +2,10 @@
 // Drawing a PlanarMap (issue 5, the map command's outputs): PNG and SVG pictures through Cairo,
 // the same raster as RGBA bytes for a window, and the lines as GeoJSON in pixel coordinates.
 //
-// This is the only place fovea uses Cairo, and no Cairo type shows in this header. Map
-// coordinates are Cairo's user space on a square canvas: (0, 0) is the top-left corner of the
-// top-left pixel, y grows downwards, and the centre of pixel (i, j) is (i + 0.5, j + 0.5).
+// Cairo is used here and for the text of the picture annotations (render/annotations.cpp)
+// only, and no Cairo type shows in this header. Map coordinates are Cairo's user space on a
+// square canvas: (0, 0) is the top-left corner of the top-left pixel, y grows downwards, and
+// the centre of pixel (i, j) is (i + 0.5, j + 0.5).
 
 #include <array>
 #include <cstddef>
