@@ -29,6 +29,7 @@ add_library(fovea_client
   map/map_view.cpp
   map/map_store.cpp
   map/map_drawing.cpp
+  map/map_labels.cpp
 )
 add_library(fovea::client ALIAS fovea_client)
 target_link_libraries(fovea_client PUBLIC fovea::proto

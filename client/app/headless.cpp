@@ -608,6 +608,11 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     map_cmd->add_option("--layers", map_options.layers, "layers to keep, comma-separated");
     map_cmd->add_option("--where", map_options.where,
                         "features to keep: KEY=V, KEY^=PREFIX or KEY!=V, comma-separated");
+    map_cmd->add_option("--fill", map_options.fill,
+                        "fill regions by a property's value (id, layer, a feature property such "
+                        "as name; region: one colour per region)");
+    map_cmd->add_option("--names", map_options.names,
+                        "write a property's value (e.g. name) inside each region that has room");
     map_cmd
         ->add_option("--extent-km", map_options.extent_km,
                      "ground radius shown in the window's circle (default 150)")
@@ -622,7 +627,8 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
         "--post-filter, --background, --every, --format, --turntable, --slices, --annotate (see "
         "fovea-client --help).");
     map_cmd->footer(
-        "It also takes --server, --dataset, --fovea LON,LAT (degrees), --size, --out and the "
+        "It also takes --server, --dataset, --fovea LON,LAT (degrees), --size, --out, --annotate "
+        "(the fovea marked, the fisheye's scale) and the "
         "access options (--tls, --ca, --token-file) of fovea-client (see fovea-client --help).");
     try {
         app.parse(argc, argv);
@@ -652,6 +658,7 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
             map_options.lat = pos[1];
             map_options.size_px = o.player.render.size > 0 ? o.player.render.size : 512;
             map_options.out_dir = o.player.out_dir;
+            map_options.annotate = o.player.annotate;
             return run_map_command(map_options, out);
         }
         PlayerOptions options = resolve(o);

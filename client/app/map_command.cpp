@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <ostream>
 #include <set>
 
@@ -46,6 +48,36 @@ std::size_t vertex_count(const map::PlanarMap& m) {
     return n;
 }
 
+// The value of `key` for a feature: its id, its layer or a property (none: it lacks it).
+std::optional<std::string> feature_value(const geo::Feature& f, const std::string& key) {
+    if (key == "id") return f.id;
+    if (key == "layer") return f.layer;
+    const auto it = f.properties.find(key);
+    if (it == f.properties.end()) return std::nullopt;
+    return it->second;
+}
+
+// Refuses a property no kept feature has, naming those there are.
+void check_property(const geo::MapData& data, const map::FeatureFilter& filter,
+                    const std::string& key, const std::string& option) {
+    std::set<std::string> keys = {"id", "layer"};
+    for (const auto& f : data.features) {
+        if (!filter.keeps(f)) continue;
+        if (feature_value(f, key)) return;
+        for (const auto& [k, v] : f.properties) keys.insert(k);
+    }
+    std::string known;
+    for (const auto& k : keys) known += (known.empty() ? "" : ", ") + k;
+    throw UsageError(option + " '" + key + "': no feature kept has it (properties: " + known +
+                     (option == "--fill" ? "; or region" : "") + ")");
+}
+
+std::string km_text(double km) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.3g km", km);
+    return text;
+}
+
 }  // namespace
 
 std::string draw_map(const geo::MapData& data, const MapCommandOptions& o, double stream_ms_first,
@@ -65,8 +97,8 @@ std::string draw_map(const geo::MapData& data, const MapCommandOptions& o, doubl
         for (const auto& l : data.layers) layers += (layers.empty() ? "" : ", ") + l;
         for (const auto& k : keys) properties += (properties.empty() ? "" : ", ") + k;
         throw UsageError("--layers '" + o.layers + "' --where '" + o.where +
-                                 "' keeps no feature of " + o.dataset + " (layers: " + layers +
-                                 "; properties: " + properties + ")");
+                         "' keeps no feature of " + o.dataset + " (layers: " + layers +
+                         "; properties: " + properties + ")");
     }
     const map::Fisheye fisheye({o.lon, o.lat}, o.distortion, o.extent_km, o.size_px);
     map::ViewFigures figures;
@@ -81,9 +113,52 @@ std::string draw_map(const geo::MapData& data, const MapCommandOptions& o, doubl
     style.size_px = o.size_px;
     style.layer_width["states"] = 1.6;
     style.layer_width["nation"] = 2.0;
+    style.label_font_px = std::clamp(o.size_px / 45.0, 9.0, 20.0);
+    if (!o.fill.empty() && o.fill != "region") check_property(data, filter, o.fill, "--fill");
+    if (!o.names.empty()) check_property(data, filter, o.names, "--names");
+    if (o.annotate) {
+        // The fisheye magnifies the centre d + 1 times and shrinks the rim as much: one bar,
+        // and the ground it covers at the fovea, half way out and at the edge.
+        const double bar = std::max(10.0, std::round(o.size_px / 10.0));
+        const double r = fisheye.radius_px();
+        const auto ticks = map::fisheye_scale(fisheye, bar, {0, 0.5 * r - 0.5 * bar, r - bar});
+        style.legend = map::DrawStyle::Legend{
+            bar,
+            {"bar = " + km_text(ticks[0].km) + " at the fovea",
+             km_text(ticks[1].km) + " half way out, " + km_text(ticks[2].km) + " at the edge"}};
+        style.fovea_marker = fisheye.centre_px();
+    }
+    nlohmann::json labels_json = nlohmann::json::array();
     for (const auto& [name, m] : {std::pair{"before", &before}, std::pair{"after", &after}}) {
-        map::write_png(*m, style, o.out_dir / (std::string(name) + ".png"));
-        map::write_svg(*m, style, o.out_dir / (std::string(name) + ".svg"));
+        map::DrawStyle s = style;
+        if (o.fill == "region") {
+            s.fill_regions = true;
+        } else if (!o.fill.empty()) {
+            std::vector<std::optional<std::string>> values;
+            for (const auto& region : m->regions)
+                values.push_back(feature_value(data.features.at(region.feature), o.fill));
+            s.region_colors = map::fills_by_value(values);
+        }
+        if (!o.names.empty()) {
+            std::vector<std::string> texts;
+            for (const auto& region : m->regions)
+                texts.push_back(
+                    feature_value(data.features.at(region.feature), o.names).value_or(""));
+            const double font = s.label_font_px;
+            s.labels = map::place_labels(
+                *m, texts, [&](const std::string& t) { return map::label_extent(t, font); },
+                o.size_px, map::context_boxes(s));
+            if (std::string(name) == "after") {
+                for (const auto& l : s.labels) {
+                    labels_json.push_back({{"text", l.text},
+                                           {"region", l.region},
+                                           {"anchor", {l.anchor.x, l.anchor.y}},
+                                           {"box", {l.box.x0, l.box.y0, l.box.x1, l.box.y1}}});
+                }
+            }
+        }
+        map::write_png(*m, s, o.out_dir / (std::string(name) + ".png"));
+        map::write_svg(*m, s, o.out_dir / (std::string(name) + ".svg"));
         map::write_lines_geojson(*m, o.out_dir / (std::string(name) + ".geojson"));
     }
     nlohmann::json j = {{"dataset", o.dataset},
@@ -105,6 +180,7 @@ std::string draw_map(const geo::MapData& data, const MapCommandOptions& o, doubl
                         {"iterations", report.iterations},
                         {"replacements_tried", report.attempted},
                         {"replacements_kept", report.accepted},
+                        {"labels", labels_json},
                         {"times_ms",
                          {{"first_batch", stream_ms_first},
                           {"stream_done", stream_ms_done},

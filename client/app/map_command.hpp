@@ -21,6 +21,13 @@ struct MapCommandOptions {
     double extent_km = 150;
     int size_px = 512;
     std::string layers, where;
+    /// `--fill PROPERTY`: regions filled by the property's value (`id`, `layer` or a feature
+    /// property; `region` for one colour per region); empty: unfilled.
+    std::string fill;
+    /// `--names PROPERTY`: the property's value written inside each region that has room.
+    std::string names;
+    /// `--annotate`: the fovea marked and the fisheye's scale legend.
+    bool annotate = false;
     map::SmoothingParams smoothing;
     std::filesystem::path out_dir = "out";
 };

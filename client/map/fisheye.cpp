@@ -109,6 +109,17 @@ common::geo::LonLat Fisheye::unmap(const Point2& pixel) const {
     return m_projection.reverse({qx * scale, qy * scale});
 }
 
+double Fisheye::ground_m_at_radius(double rho_px) const {
+    FOVEA_CHECK(rho_px >= 0);
+    double r = rho_px;
+    if (rho_px <= m_radius_px) {
+        // Sarkar–Brown inverted, as unmap() does.
+        const double u1 = rho_px / m_radius_px;
+        r = m_radius_px * u1 / (m_d + 1 - m_d * u1);
+    }
+    return r / m_px_per_m;
+}
+
 bool Fisheye::inside(const common::geo::LonLat& p) const {
     const common::geo::PlaneXY xy = m_projection.forward(p);
     return std::hypot(xy.x, xy.y) <= m_extent_m;

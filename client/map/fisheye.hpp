@@ -37,6 +37,12 @@ class Fisheye {
     Point2 map(const common::geo::LonLat& p) const;
     /// The lon/lat a window pixel shows: the inverse of map() (for picking a new fovea).
     common::geo::LonLat unmap(const Point2& pixel) const;
+    /// The ground distance (metres) from the fovea to every point at image radius `rho_px`
+    /// ≥ 0 from the centre: the azimuthal equidistant projection keeps distances from its
+    /// centre true, so it is the radius before the distortion over the scale. A fixed pixel
+    /// length along a radius covers ground_m_at_radius(ρ + L) − ground_m_at_radius(ρ), which
+    /// grows from L / ((d + 1) · scale) at the fovea to (d + 1) · L / scale at the circle.
+    double ground_m_at_radius(double rho_px) const;
     /// True when the ground distance of `p` from the fovea is at most the extent.
     bool inside(const common::geo::LonLat& p) const;
     /// The image of a polyline: each segment is taken as straight on the projection plane,

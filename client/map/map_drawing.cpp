@@ -47,6 +47,9 @@ void check_style(const DrawStyle& style) {
                              std::to_string(w));
     };
     check_width(style.line_width_px, "the default style");
+    if (!(style.label_font_px > 0) || !std::isfinite(style.label_font_px))
+        throw UsageError("map drawing: label font size must be > 0, got " +
+                         std::to_string(style.label_font_px));
     for (const auto& [layer, w] : style.layer_width) check_width(w, "layer '" + layer + "'");
 }
 
@@ -81,6 +84,81 @@ void append_region_path(cairo_t* cr, const PlanarMap& map, const Region& region)
     if (!first) cairo_close_path(cr);
 }
 
+void select_label_font(cairo_t* cr, double font_px) {
+    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+    cairo_set_font_size(cr, font_px);
+}
+
+// Text centred on (cx, cy), `fill` over an outline of `outline`, so it reads on any fill.
+void centred_text(cairo_t* cr, const std::string& text, double cx, double cy,
+                  const std::array<double, 3>& fill, const std::array<double, 3>& outline) {
+    cairo_text_extents_t e;
+    cairo_text_extents(cr, text.c_str(), &e);
+    cairo_new_path(cr);
+    cairo_move_to(cr, cx - 0.5 * e.width - e.x_bearing, cy - 0.5 * e.height - e.y_bearing);
+    cairo_text_path(cr, text.c_str());
+    set_rgb(cr, outline);
+    cairo_set_line_width(cr, 2.5);
+    cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+    cairo_stroke_preserve(cr);
+    set_rgb(cr, fill);
+    cairo_fill(cr);
+}
+
+double marker_arm(const DrawStyle& style) { return std::max(8.0, style.label_font_px); }
+
+LabelBox legend_box(const DrawStyle& style) {
+    const double margin = std::max(4.0, style.label_font_px / 2), pad = 3;
+    const double line = 1.3 * style.label_font_px;
+    double width = style.legend->bar_px;
+    for (const auto& t : style.legend->lines)
+        width = std::max(width, label_extent(t, style.label_font_px)[0]);
+    const double height = line * double(style.legend->lines.size()) + 6;
+    const double bottom = style.size_px - margin;
+    return {margin, bottom - height - 2 * pad, margin + width + 2 * pad, bottom};
+}
+
+// Names, the fovea marker and the legend, over the map.
+void draw_context(cairo_t* cr, const DrawStyle& style) {
+    constexpr std::array<double, 3> dark{0.05, 0.05, 0.05}, light{1, 1, 1};
+    select_label_font(cr, style.label_font_px);
+    for (const MapLabel& l : style.labels)
+        centred_text(cr, l.text, l.anchor.x, l.anchor.y, dark, light);
+    if (style.fovea_marker) {
+        const double x = style.fovea_marker->x, y = style.fovea_marker->y;
+        const double gap = 3, arm = marker_arm(style);
+        cairo_new_path(cr);
+        for (const double s : {-1.0, 1.0}) {
+            cairo_move_to(cr, x + s * gap, y);
+            cairo_line_to(cr, x + s * arm, y);
+            cairo_move_to(cr, x, y + s * gap);
+            cairo_line_to(cr, x, y + s * arm);
+        }
+        set_rgb(cr, light);
+        cairo_set_line_width(cr, 4);
+        cairo_stroke_preserve(cr);
+        cairo_set_source_rgb(cr, 0.85, 0.1, 0.1);
+        cairo_set_line_width(cr, 2);
+        cairo_stroke(cr);
+    }
+    if (style.legend) {
+        const LabelBox box = legend_box(style);
+        cairo_rectangle(cr, box.x0, box.y0, box.x1 - box.x0, box.y1 - box.y0);
+        cairo_set_source_rgba(cr, 1, 1, 1, 0.8);
+        cairo_fill(cr);
+        const double pad = 3, line = 1.3 * style.label_font_px;
+        const double bar_y = box.y1 - pad - 3;
+        cairo_rectangle(cr, box.x0 + pad, bar_y, style.legend->bar_px, 3);
+        set_rgb(cr, dark);
+        cairo_fill(cr);
+        const std::size_t n = style.legend->lines.size();
+        for (std::size_t i = 0; i < n; ++i) {
+            cairo_move_to(cr, box.x0 + pad, bar_y - 0.4 * line - line * double(n - i - 1));
+            cairo_show_text(cr, style.legend->lines[i].c_str());
+        }
+    }
+}
+
 // One drawing for every surface kind, so the PNG, the SVG and the window show the same map.
 void draw(cairo_t* cr, const PlanarMap& map, const DrawStyle& style) {
     FOVEA_CHECK(map.line_layers.empty() || map.line_layers.size() == map.lines.size());
@@ -89,7 +167,21 @@ void draw(cairo_t* cr, const PlanarMap& map, const DrawStyle& style) {
     set_rgb(cr, style.background);
     cairo_paint(cr);
 
-    if (style.fill_regions) {
+    if (!style.region_colors.empty()) {
+        FOVEA_CHECK(style.region_colors.size() == map.regions.size());
+        cairo_set_fill_rule(cr, CAIRO_FILL_RULE_EVEN_ODD);
+        // Largest first: a state drawn with its counties lies under them, not over.
+        std::vector<std::pair<double, std::size_t>> order;
+        for (std::size_t i = 0; i < map.regions.size(); ++i)
+            order.push_back({-std::abs(region_area(map, map.regions[i])), i});
+        std::sort(order.begin(), order.end());
+        for (const auto& [area, i] : order) {
+            if (!style.region_colors[i]) continue;
+            append_region_path(cr, map, map.regions[i]);
+            set_rgb(cr, *style.region_colors[i]);
+            cairo_fill(cr);
+        }
+    } else if (style.fill_regions) {
         // Even-odd, so a boundary that winds twice round a spot still reads as one region.
         cairo_set_fill_rule(cr, CAIRO_FILL_RULE_EVEN_ODD);
         for (std::size_t i = 0; i < map.regions.size(); ++i) {
@@ -141,6 +233,7 @@ void draw(cairo_t* cr, const PlanarMap& map, const DrawStyle& style) {
         set_rgb(cr, color != style.layer_color.end() ? color->second : style.line_color);
         cairo_stroke(cr);
     }
+    draw_context(cr, style);
 }
 
 // The picture on an image surface; Cairo failures here are resource failures (memory).
@@ -195,6 +288,26 @@ double round_3_decimals(double v) {
 }
 
 }  // namespace
+
+std::vector<LabelBox> context_boxes(const DrawStyle& style) {
+    std::vector<LabelBox> out;
+    if (style.legend) out.push_back(legend_box(style));
+    if (style.fovea_marker) {
+        const double arm = marker_arm(style) + 2;
+        out.push_back({style.fovea_marker->x - arm, style.fovea_marker->y - arm,
+                       style.fovea_marker->x + arm, style.fovea_marker->y + arm});
+    }
+    return out;
+}
+
+std::array<double, 2> label_extent(const std::string& text, double font_px) {
+    const Surface surface(cairo_image_surface_create(CAIRO_FORMAT_ARGB32, 1, 1));
+    const Context cr(cairo_create(surface.get()));
+    select_label_font(cr.get(), font_px);
+    cairo_text_extents_t e;
+    cairo_text_extents(cr.get(), text.c_str(), &e);
+    return {e.width, e.height};
+}
 
 std::array<double, 3> region_fill_color(std::size_t index) {
     // Hues stepped by the golden ratio never repeat and keep consecutive regions far apart;

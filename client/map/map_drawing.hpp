@@ -12,9 +12,11 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "client/map/map_labels.hpp"
 #include "client/map/planar_map.hpp"
 
 namespace fovea::client::map {
@@ -33,7 +35,28 @@ struct DrawStyle {
     bool draw_circle = true;
     /// Fill each region with region_fill_color(its index) under the lines.
     bool fill_regions = false;
+    /// A fill per region (parallel to map.regions when not empty; an empty entry stays
+    /// unfilled), e.g. fills_by_value of a property; takes the place of fill_regions.
+    std::vector<std::optional<std::array<double, 3>>> region_colors;
+    /// Names drawn over everything, each centred on its anchor, dark on a light outline.
+    std::vector<MapLabel> labels;
+    double label_font_px = 12;  ///< > 0
+    /// A crosshair here: the fovea (the fisheye's centre).
+    std::optional<Point2> fovea_marker;
+    /// A legend at the bottom left: a bar of bar_px pixels with these lines above it.
+    struct Legend {
+        double bar_px = 40;
+        std::vector<std::string> lines;
+    };
+    std::optional<Legend> legend;
 };
+
+/// Where style.legend's box goes (bottom left) and the box the fovea marker covers: what
+/// labels must leave free. None where the style has no legend or marker.
+std::vector<LabelBox> context_boxes(const DrawStyle& style);
+
+/// Width and height in pixels of `text` as labels are drawn at `font_px` (Cairo's sans face).
+std::array<double, 2> label_extent(const std::string& text, double font_px);
 
 /// The light fill colour of region `index` when DrawStyle::fill_regions is on: neighbouring
 /// indices get well-separated hues, all pale enough that dark lines stay readable.

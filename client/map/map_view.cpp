@@ -110,12 +110,14 @@ PlanarMap fisheye_view(const geo::MapData& map, const FeatureFilter& filter, con
     }
     // Regions: the rings whose arcs are all whole, so their areas are defined and constrained.
     std::set<std::vector<std::pair<std::uint32_t, bool>>> seen_rings;
-    for (const auto& f : map.features) {
+    for (std::size_t fi = 0; fi < map.features.size(); ++fi) {
+        const geo::Feature& f = map.features[fi];
         if (!filter.keeps(f)) continue;
         for (const auto& polygon : f.polygons) {
             for (const auto& ring : polygon.rings) {
                 Region region;
                 region.name = f.properties.count("name") ? f.properties.at("name") : f.id;
+                region.feature = static_cast<std::uint32_t>(fi);
                 bool ok = !ring.arcs.empty();
                 std::vector<std::pair<std::uint32_t, bool>> key;
                 for (const auto& r : ring.arcs) {

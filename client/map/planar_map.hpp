@@ -28,6 +28,9 @@ struct LineRef {
 struct Region {
     std::string name;  ///< the feature's id or name, for reports
     std::vector<LineRef> boundary;
+    /// Index of its feature in the MapData it was made from (fills and names read its
+    /// properties); rings of one feature share it.
+    std::uint32_t feature = 0;
 };
 
 struct PlanarMap {
