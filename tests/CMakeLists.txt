@@ -107,6 +107,11 @@ fovea_add_test(test_map_pipeline  integration/test_map_pipeline.cpp LABELS integ
 target_compile_definitions(test_map_pipeline PRIVATE
   FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
 add_dependencies(test_map_pipeline fovea-server fovea-client)
+fovea_add_test(test_map_labels    integration/test_map_labels.cpp LABELS integration
+               LIBS fovea::client nlohmann_json::nlohmann_json ${GEOGRAPHICLIB_LIBRARY})
+target_compile_definitions(test_map_labels PRIVATE
+  FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
+add_dependencies(test_map_labels fovea-server fovea-client)
 
 # A fake server written from PROTOCOL.md against the real fovea-client; whole-world and
 # antimeridian maps from the real fovea-server.

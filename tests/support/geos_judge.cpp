@@ -41,6 +41,19 @@ class Geos {
         return area;
     }
 
+    bool polygon_contains(const Polyline& ring, double x, double y) const {
+        GEOSCoordSequence* seq = GEOSCoordSeq_create_r(m_ctx, ring.size(), 2);
+        for (std::size_t i = 0; i < ring.size(); ++i)
+            GEOSCoordSeq_setXY_r(m_ctx, seq, i, ring[i].x, ring[i].y);
+        GEOSGeometry* shell = GEOSGeom_createLinearRing_r(m_ctx, seq);
+        GEOSGeometry* poly = GEOSGeom_createPolygon_r(m_ctx, shell, nullptr, 0);
+        GEOSGeometry* point = GEOSGeom_createPointFromXY_r(m_ctx, x, y);
+        const char inside = GEOSContains_r(m_ctx, poly, point);
+        GEOSGeom_destroy_r(m_ctx, point);
+        GEOSGeom_destroy_r(m_ctx, poly);
+        return inside == 1;
+    }
+
   private:
     GEOSContextHandle_t m_ctx;
 };
@@ -139,5 +152,9 @@ double worst_area_change_by_geos(const PlanarMap& before, const PlanarMap& after
     return worst;
 }
 double geos_ring_area(const Polyline& ring) { return Geos().polygon_area(ring); }
+
+bool geos_ring_contains(const Polyline& ring, const client::map::Point2& p) {
+    return Geos().polygon_contains(ring, p.x, p.y);
+}
 
 }  // namespace fovea::test

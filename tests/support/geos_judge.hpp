@@ -34,5 +34,7 @@ double worst_area_change_by_geos(const PlanarMap& before, const PlanarMap& after
                                  double min_area = 0);
 /// GEOS's area of a closed ring.
 double geos_ring_area(const Polyline& ring);
+/// Whether GEOS finds `p` strictly inside the polygon of a closed ring.
+bool geos_ring_contains(const Polyline& ring, const client::map::Point2& p);
 
 }  // namespace fovea::test
