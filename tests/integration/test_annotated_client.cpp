@@ -64,10 +64,21 @@ TEST(AnnotatedClient, FramesAndSlicesCarryTheirContextAgainstARealServer) {
                                " --until rate=8 --window 120 --level 60 --slices --quiet";
     ASSERT_EQ(run_client(common + " --out " + (tmp / "plain").string(), tmp / "err1"), 0)
         << slurp(tmp / "err1");
-    ASSERT_EQ(
-        run_client(common + " --annotate --every 5ms --out " + (tmp / "a").string(), tmp / "err2"),
-        0)
+    ASSERT_EQ(run_client(common + " --annotate --every 5ms --out " + (tmp / "a").string() +
+                             " --record " + (tmp / "a.fvs").string(),
+                         tmp / "err2"),
+              0)
         << slurp(tmp / "err2");
+    // A replay annotates alike: the figures line counts the recorded bytes.
+    ASSERT_EQ(run_client("replay " + (tmp / "a.fvs").string() +
+                             " --view anterior --size 256 --window 120 --level 60 --slices"
+                             " --annotate --every 5ms --out " +
+                             (tmp / "r").string(),
+                         tmp / "err3"),
+              0)
+        << slurp(tmp / "err3");
+    for (const char* f : {"final.png", "slice_axial_final.png", "slice_sagittal_final.png"})
+        EXPECT_EQ(slurp(tmp / "a" / f), slurp(tmp / "r" / f)) << f;
 
     const client::Image plain = client::read_image(tmp / "plain" / "final.png");
     const client::Image annotated = client::read_image(tmp / "a" / "final.png");
