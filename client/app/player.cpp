@@ -234,21 +234,29 @@ void Player::annotate_frame(Image& image) const {
     annotate(image, a);
 }
 
-void Player::write_slices(const std::string& name) {
-    // frame_00001 → slice_axial_00001; final → slice_axial_final.
-    const std::string suffix = name.rfind("frame_", 0) == 0 ? name.substr(6) : name;
+HeldSlice Player::slice_now(SlicePlane plane) const {
+    FOVEA_CHECK(m_store.is_open());
     const WaveletHeader& h = m_store.header();
     const proto::Opened& opened = m_store.opened();
     const TfRange range = m_options.tf_range.value_or(TfRange{opened.value_min, opened.value_max});
     const Position3 through{static_cast<std::int64_t>(std::floor(m_fovea[0])),
                             static_cast<std::int64_t>(std::floor(m_fovea[1])),
                             static_cast<std::int64_t>(std::floor(m_fovea[2]))};
+    HeldSlice held;
+    held.sampling = slice_sampling(h.layout.dims(), h.spacing, h.affine, plane,
+                                   m_options.slice_convention, through);
+    held.image = m_store.visit([&](auto, const auto&, const auto& octree) {
+        return render_slice(octree, held.sampling, range);
+    });
+    return held;
+}
+
+void Player::write_slices(const std::string& name) {
+    // frame_00001 → slice_axial_00001; final → slice_axial_final.
+    const std::string suffix = name.rfind("frame_", 0) == 0 ? name.substr(6) : name;
     for (const SlicePlane plane : {SlicePlane::axial, SlicePlane::coronal, SlicePlane::sagittal}) {
-        const SliceSampling sampling = slice_sampling(h.layout.dims(), h.spacing, h.affine, plane,
-                                                      m_options.slice_convention, through);
-        const SliceImage slice = m_store.visit([&](auto, const auto&, const auto& octree) {
-            return render_slice(octree, sampling, range);
-        });
+        const HeldSlice held = slice_now(plane);
+        const SliceImage& slice = held.image;
         std::vector<std::uint8_t> rgb(3 * slice.gray.size());
         if (m_options.annotate) {
             // Through a float picture, whose 8-bit rounding gives each gray level back.
@@ -258,9 +266,13 @@ void Player::write_slices(const std::string& name) {
                     float(slice.gray[i]) / 255.f;
             }
             Annotations a;
-            a.pixel_mm = sampling.pixel_mm(h.spacing);
+            a.pixel_mm = held.sampling.pixel_mm(m_store.header().spacing);
             a.letters = edge_letters(plane, m_options.slice_convention);
-            a.crosshair = sampling.pixel_of({m_fovea[0], m_fovea[1], m_fovea[2]});
+            // The fovea is a voxel's centre: where the slice shows that voxel.
+            a.crosshair =
+                held.sampling.pixel_of({static_cast<std::int64_t>(std::floor(m_fovea[0])),
+                                        static_cast<std::int64_t>(std::floor(m_fovea[1])),
+                                        static_cast<std::int64_t>(std::floor(m_fovea[2]))});
             annotate(picture, a);
             rgb = to_rgb8(picture);
         } else {

@@ -93,11 +93,12 @@ Position3 SliceSampling::voxel(int c, int r) const {
     return v;
 }
 
-std::array<double, 2> SliceSampling::pixel_of(const Vec3& g) const {
-    const double nr = double(dims[axes.right_axis]), nu = double(dims[axes.up_axis]);
-    const double i = axes.right_reversed ? nr - g[axes.right_axis] : g[axes.right_axis];
-    const double k = axes.up_reversed ? g[axes.up_axis] : nu - g[axes.up_axis];
-    return {i * double(width) / nr, k * double(height) / nu};
+std::array<double, 2> SliceSampling::pixel_of(const Position3& v) const {
+    const std::int64_t nr = dims[axes.right_axis], nu = dims[axes.up_axis];
+    const std::int64_t i = axes.right_reversed ? nr - 1 - v[axes.right_axis] : v[axes.right_axis];
+    const std::int64_t k = axes.up_reversed ? v[axes.up_axis] : nu - 1 - v[axes.up_axis];
+    return {(double(i) + 0.5) * double(width) / double(nr),
+            (double(k) + 0.5) * double(height) / double(nu)};
 }
 
 double SliceSampling::pixel_mm(const Vec3& spacing) const {

@@ -70,10 +70,10 @@ struct SliceSampling {
     int width = 0, height = 0;
     /// The voxel pixel (c, r) shows.
     common::Position3 voxel(int c, int r) const;
-    /// Pixel-space (x, y) of a grid point g (voxel i spans [i, i + 1), so a voxel's centre is
-    /// i + ½; pixel (c, r) spans [c, c + 1) × [r, r + 1)): the inverse of voxel() in the
-    /// slice's plane. The slice's own axis is ignored.
-    std::array<double, 2> pixel_of(const common::Vec3& g) const;
+    /// Where the centre of voxel `v`'s in-plane position lies on the slice, in continuous pixel
+    /// coordinates ((0, 0) the top-left corner): voxel() of the pixel holding it gives back
+    /// v's in-plane indices.
+    std::array<double, 2> pixel_of(const common::Position3& v) const;
     /// Side of a pixel in mm along the slice's right and up (square up to the rounding of the
     /// stretched side), from the voxel spacing.
     double pixel_mm(const common::Vec3& spacing) const;

@@ -269,7 +269,7 @@ TEST(Annotations, TheFiguresLineSaysRateNodesAndBytes) {
               "held");
 }
 
-TEST(SliceSampling, PixelOfIsTheInverseOfVoxel) {
+TEST(SliceSampling, PixelOfIsTheInverseOfVoxelAndPixelsHaveTheFinestSpacing) {
     common::Affine affine;
     affine.m = {-1, 0, 0, 60, 0, 1.2, 0, -70, 0, 0, 2.5, -20};
     const common::Dims3 dims{40, 30, 20};
@@ -281,7 +281,7 @@ TEST(SliceSampling, PixelOfIsTheInverseOfVoxel) {
             for (int r = 0; r < s.height; ++r) {
                 for (int col = 0; col < s.width; ++col) {
                     const common::Position3 v = s.voxel(col, r);
-                    const auto xy = s.pixel_of({v[0] + 0.5, v[1] + 0.5, v[2] + 0.5});
+                    const auto xy = s.pixel_of(v);
                     // The voxel's centre falls in a pixel that shows that voxel.
                     EXPECT_EQ(s.voxel(int(std::floor(xy[0])), int(std::floor(xy[1]))), v)
                         << to_string(plane) << " " << col << "," << r;
