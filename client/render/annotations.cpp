@@ -26,6 +26,7 @@ struct ContextDeleter {
 };
 
 constexpr std::array<float, 3> white{1, 1, 1}, black{0, 0, 0};
+constexpr double letter_scale = 1.4;
 constexpr double letter_rgb[3] = {1.0, 0.92, 0.47}, label_rgb[3] = {1, 1, 1};
 
 void put(Image& image, int x, int y, const std::array<float, 3>& c) {
@@ -119,6 +120,8 @@ class TextOverlay {
         cairo_show_text(cr, text.c_str());
     }
 
+    void font_size(double px) { cairo_set_font_size(m_cr.get(), px); }
+
     double line_height() const {
         cairo_font_extents_t fe;
         cairo_font_extents(m_cr.get(), &fe);
@@ -209,17 +212,21 @@ void annotate(Image& image, const Annotations& a) {
         top_clear = l.margin + line + 2 * pad + 2;
     }
     if (a.letters) {
+        // Larger than the labels: the letters are what a reader looks for first.
+        text.font_size(letter_scale * l.font_px);
+        const double letter_line = text.line_height();
         const auto put_letter = [&](char c, double cx, double cy) {
             const std::string s(1, c);
             const auto [w, h] = text.extent(s);
-            text.outlined(s, cx - 0.5 * w, cy - 0.5 * line, letter_rgb);
+            text.outlined(s, cx - 0.5 * w, cy - 0.5 * letter_line, letter_rgb);
         };
         const double w = image.width, h = image.height;
-        const double half = 0.5 * line + l.margin;
+        const double half = 0.5 * letter_line + l.margin;
         put_letter(a.letters->right, w - half, 0.5 * h);
         put_letter(a.letters->left, half, 0.5 * h);
-        put_letter(a.letters->top, 0.5 * w, top_clear + 0.5 * line);
+        put_letter(a.letters->top, 0.5 * w, top_clear + 0.5 * letter_line);
         put_letter(a.letters->bottom, 0.5 * w, h - half);
+        text.font_size(l.font_px);
     }
     std::optional<ScaleBar> bar;
     if (a.pixel_mm > 0) {

@@ -114,7 +114,7 @@ TEST(AnnotatedClient, FramesAndSlicesCarryTheirContextAgainstARealServer) {
     const int f = l.font_px, arm = client::crosshair_arm(l) + 2;
     const auto drawn = [&](int x, int y) {
         const bool top_band = y < l.margin + 6 * f;  // figures line and the top letter
-        const bool side_letters = std::abs(y - h / 2) <= f && (x < 3 * f || x >= w - 3 * f);
+        const bool side_letters = std::abs(y - h / 2) <= 2 * f && (x < 3 * f || x >= w - 3 * f);
         const bool bottom_letter = y >= h - 3 * f && std::abs(x - w / 2) <= f;
         const bool scale = x <= l.scale_bar.x + l.scale_bar.width + 1 && y >= l.scale_bar.y - 2 * f;
         const bool colour_bar = x >= l.colour_bar.x - 12 * f && y >= l.colour_bar.y - 3 * f;
