@@ -137,7 +137,7 @@ std::string draw_map(const geo::MapData& data, const MapCommandOptions& o, doubl
             std::vector<std::optional<std::string>> values;
             for (const auto& region : m->regions)
                 values.push_back(feature_value(data.features.at(region.feature), o.fill));
-            s.region_colors = map::fills_by_value(values);
+            s.region_colors = map::fills_by_value(*m, values);
         }
         if (!o.names.empty()) {
             std::vector<std::string> texts;

@@ -29,21 +29,21 @@ std::vector<Point2> ring(const PlanarMap& map, const Region& region) {
 
 }  // namespace
 
-std::optional<Point2> interior_point(const PlanarMap& map, const Region& region) {
+std::vector<Point2> interior_points(const PlanarMap& map, const Region& region) {
     const std::vector<Point2> r = ring(map, region);
-    if (r.size() < 3) return std::nullopt;
+    if (r.size() < 3) return {};
     double y_min = r[0].y, y_max = r[0].y;
     for (const Point2& p : r) {
         y_min = std::min(y_min, p.y);
         y_max = std::max(y_max, p.y);
     }
-    if (!(y_max > y_min)) return std::nullopt;
-    std::optional<Point2> best;
-    double best_width = 0;
-    // Scan lines at odd sixteenths of the height, the middle first: a convex region's label
-    // sits at its middle, a crooked one's where it is widest.
-    for (const int k : {8, 7, 9, 5, 11, 3, 13, 1, 15}) {
-        const double y = y_min + (y_max - y_min) * k / 16.0;
+    if (!(y_max > y_min)) return {};
+    // On each of 31 scan lines (thirty-seconds of the height) the middle of its widest inside
+    // span, widest first: a convex region's first point is at its middle, a crooked one's
+    // where it is widest, and the others are places to fall back on.
+    std::vector<std::pair<double, Point2>> found;
+    for (int k = 1; k < 32; ++k) {
+        const double y = y_min + (y_max - y_min) * k / 32.0;
         std::vector<double> xs;
         for (std::size_t i = 0; i < r.size(); ++i) {
             const Point2& a = r[i];
@@ -52,6 +52,8 @@ std::optional<Point2> interior_point(const PlanarMap& map, const Region& region)
             if ((a.y > y) != (b.y > y)) xs.push_back(a.x + (y - a.y) * (b.x - a.x) / (b.y - a.y));
         }
         std::sort(xs.begin(), xs.end());
+        double best_width = 0;
+        Point2 best;
         for (std::size_t i = 0; i + 1 < xs.size(); i += 2) {
             const double w = xs[i + 1] - xs[i];
             if (w > best_width) {
@@ -59,8 +61,20 @@ std::optional<Point2> interior_point(const PlanarMap& map, const Region& region)
                 best = Point2{0.5 * (xs[i] + xs[i + 1]), y};
             }
         }
+        // Prefer the middle height among equally wide spans: weigh by closeness to it.
+        if (best_width > 0) found.push_back({best_width * (1 - std::abs(k - 16) / 64.0), best});
     }
-    return best;
+    std::stable_sort(found.begin(), found.end(),
+                     [](const auto& a, const auto& b) { return a.first > b.first; });
+    std::vector<Point2> out;
+    for (const auto& [w, p] : found) out.push_back(p);
+    return out;
+}
+
+std::optional<Point2> interior_point(const PlanarMap& map, const Region& region) {
+    const auto points = interior_points(map, region);
+    if (points.empty()) return std::nullopt;
+    return points.front();
 }
 
 std::vector<MapLabel> place_labels(const PlanarMap& map, const std::vector<std::string>& texts,
@@ -83,19 +97,21 @@ std::vector<MapLabel> place_labels(const PlanarMap& map, const std::vector<std::
     });
     std::vector<MapLabel> placed;
     for (const auto& [area, i] : order) {
-        const auto anchor = interior_point(map, map.regions[i]);
-        if (!anchor) continue;
         const auto [w, h] = measure(texts[i]);
-        const LabelBox box{anchor->x - 0.5 * w - margin_px, anchor->y - 0.5 * h - margin_px,
-                           anchor->x + 0.5 * w + margin_px, anchor->y + 0.5 * h + margin_px};
-        if (box.x0 < 0 || box.y0 < 0 || box.x1 > size_px || box.y1 > size_px) continue;
-        if (std::any_of(reserved.begin(), reserved.end(),
-                        [&](const LabelBox& r) { return r.overlaps(box); }))
-            continue;
-        if (std::any_of(placed.begin(), placed.end(),
-                        [&](const MapLabel& l) { return l.box.overlaps(box); }))
-            continue;
-        placed.push_back({texts[i], *anchor, box, i});
+        // The best interior point whose box is free.
+        for (const Point2& anchor : interior_points(map, map.regions[i])) {
+            const LabelBox box{anchor.x - 0.5 * w - margin_px, anchor.y - 0.5 * h - margin_px,
+                               anchor.x + 0.5 * w + margin_px, anchor.y + 0.5 * h + margin_px};
+            if (box.x0 < 0 || box.y0 < 0 || box.x1 > size_px || box.y1 > size_px) continue;
+            if (std::any_of(reserved.begin(), reserved.end(),
+                            [&](const LabelBox& r) { return r.overlaps(box); }))
+                continue;
+            if (std::any_of(placed.begin(), placed.end(),
+                            [&](const MapLabel& l) { return l.box.overlaps(box); }))
+                continue;
+            placed.push_back({texts[i], anchor, box, i});
+            break;
+        }
     }
     return placed;
 }
@@ -120,15 +136,45 @@ std::array<double, 3> palette_color(std::size_t index) {
 }
 
 std::vector<std::optional<std::array<double, 3>>> fills_by_value(
-    const std::vector<std::optional<std::string>>& values) {
-    std::set<std::string> distinct;
+    const PlanarMap& map, const std::vector<std::optional<std::string>>& values) {
+    FOVEA_CHECK(values.size() == map.regions.size());
+    std::map<std::string, std::size_t> rank;  // sorted distinct values → 0, 1, …
     for (const auto& v : values)
-        if (v) distinct.insert(*v);
-    std::map<std::string, std::size_t> rank;
-    for (const auto& v : distinct) rank.emplace(v, rank.size());
+        if (v) rank.emplace(*v, 0);
+    std::size_t next = 0;
+    for (auto& [value, r] : rank) r = next++;
+    // Values that border each other: their regions share a line.
+    std::vector<std::vector<std::size_t>> users(map.lines.size());
+    for (std::size_t i = 0; i < map.regions.size(); ++i) {
+        if (!values[i]) continue;
+        for (const LineRef& ref : map.regions[i].boundary) {
+            FOVEA_CHECK(ref.line < map.lines.size());
+            users[ref.line].push_back(rank.at(*values[i]));
+        }
+    }
+    std::vector<std::set<std::size_t>> borders(rank.size());
+    for (const auto& u : users)
+        for (const std::size_t a : u)
+            for (const std::size_t b : u)
+                if (a != b) borders[a].insert(b);
+    constexpr std::size_t palette_size = 12;
+    std::vector<std::size_t> colour(rank.size(), 0), used(palette_size, 0);
+    for (std::size_t v = 0; v < rank.size(); ++v) {
+        std::array<bool, palette_size> taken{};
+        for (const std::size_t n : borders[v])
+            if (n < v) taken[colour[n]] = true;
+        std::size_t best = palette_size;
+        for (std::size_t k = 0; k < palette_size; ++k)
+            if (!taken[k] && (best == palette_size || used[k] < used[best])) best = k;
+        // Twelve bordering values take every colour: the least used one, a neighbour's too.
+        if (best == palette_size)
+            best = std::size_t(std::min_element(used.begin(), used.end()) - used.begin());
+        colour[v] = best;
+        ++used[best];
+    }
     std::vector<std::optional<std::array<double, 3>>> out(values.size());
     for (std::size_t i = 0; i < values.size(); ++i)
-        if (values[i]) out[i] = palette_color(rank.at(*values[i]));
+        if (values[i]) out[i] = palette_color(colour[rank.at(*values[i])]);
     return out;
 }
 

@@ -34,15 +34,18 @@ struct MapLabel {
 /// Width and height (pixels) of a text as drawn.
 using MeasureText = std::function<std::array<double, 2>(const std::string&)>;
 
-/// A point inside `region` (even-odd over its boundary walk), as far as a few horizontal scan
-/// lines can tell from its edges: the middle of the widest inside span; none for a region too
-/// thin to hold one.
+/// Points inside `region` (even-odd over its boundary walk), best first: on each of 31
+/// horizontal scan lines the middle of its widest inside span, the widest (favouring the
+/// middle height) first; empty for a region too thin to hold one.
+std::vector<Point2> interior_points(const PlanarMap& map, const Region& region);
+/// The first of interior_points, if any.
 std::optional<Point2> interior_point(const PlanarMap& map, const Region& region);
 
 /// Names for regions (`texts` parallel to map.regions; empty text: unnamed), placed greedily by
 /// region area, largest first: one label per distinct (feature, text), on its largest ring,
-/// centred on interior_point; a label whose box leaves the size_px² picture or meets a box
-/// already placed or a `reserved` box (a legend, a marker) is skipped.
+/// centred on the first of its interior_points whose box stays inside the size_px² picture
+/// and meets no box already placed and no `reserved` box (a legend, a marker); a name with no
+/// such point is skipped.
 std::vector<MapLabel> place_labels(const PlanarMap& map, const std::vector<std::string>& texts,
                                    const MeasureText& measure, int size_px,
                                    const std::vector<LabelBox>& reserved = {},
@@ -52,10 +55,13 @@ std::vector<MapLabel> place_labels(const PlanarMap& map, const std::vector<std::
 std::array<double, 3> palette_color(std::size_t index);
 
 /// Fills for regions by a property's value (`values` parallel to map.regions; none: the feature
-/// lacks it, unfilled): the distinct values sorted, the k-th gets palette_color(k), so the same
-/// data give the same colours whatever order they streamed in.
+/// lacks it, unfilled). Each distinct value one palette colour, chosen value by value in sorted
+/// order: a colour no value of a bordering region (one sharing a line) has yet, the least used
+/// so far among those (ties: the first). So neighbours differ wherever 12 colours allow (always
+/// when no value borders 12 others), values spread over the palette, and the same data give
+/// the same colours whatever order the regions came in.
 std::vector<std::optional<std::array<double, 3>>> fills_by_value(
-    const std::vector<std::optional<std::string>>& values);
+    const PlanarMap& map, const std::vector<std::optional<std::string>>& values);
 
 /// The fisheye's scale at a few image radii: how many km a bar of `bar_px` pixels laid along a
 /// radius covers from there (exact: through the inverse distortion and the azimuthal

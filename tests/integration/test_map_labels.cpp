@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "client/io/image_io.hpp"
@@ -81,12 +82,22 @@ TEST(MapLabels, TheLargerRegionWinsAndNoLabelLeavesThePicture) {
     std::vector<std::string> texts;
     for (const auto& r : m.regions) texts.push_back(r.name);
     const auto labels = place_labels(m, texts, cairo_measure(12), 256);
-    ASSERT_EQ(labels.size(), 1u);
+    // Big first, at its middle; the small square's name only where it misses Big's; the long
+    // name at the edge nowhere.
+    ASSERT_GE(labels.size(), 1u);
     EXPECT_EQ(labels[0].text, "Big");
+    EXPECT_NEAR(labels[0].anchor.x, 110, 1e-9);
+    EXPECT_NEAR(labels[0].anchor.y, 110, 1e-9);
+    for (const auto& l : labels) EXPECT_NE(l.text, "Edge name that is far too long");
+    EXPECT_LE(labels.size(), 2u);
     expect_well_placed(m, labels, 256);
-    // A reserved box (a legend) where Big's label would go pushes it out.
-    const auto reserved = place_labels(m, texts, cairo_measure(12), 256, {{100, 100, 120, 120}});
-    for (const auto& l : reserved) EXPECT_NE(l.text, "Big");
+    // A reserved box (a legend, the fovea marker) where Big's label would go moves it.
+    const LabelBox marker{100, 100, 120, 120};
+    const auto moved = place_labels(m, texts, cairo_measure(12), 256, {marker});
+    ASSERT_GE(moved.size(), 1u);
+    EXPECT_EQ(moved[0].text, "Big");
+    for (const auto& l : moved) EXPECT_FALSE(l.box.overlaps(marker)) << l.text;
+    expect_well_placed(m, moved, 256);
 }
 
 TEST(MapLabels, AConcaveRegionIsLabelledInsideIt) {
@@ -127,19 +138,57 @@ TEST(MapLabels, UsStatesThroughTheFisheyeNeverOverlapAndSitInside) {
 }
 
 TEST(MapFills, EachValueItsPaletteColourWhateverTheOrder) {
+    // Five squares apart from each other: the values in sorted order take the palette in turn.
+    PlanarMap m;
+    for (int i = 0; i < 5; ++i) add_square(m, 10 + 40 * i, 10, 30, "r", std::uint32_t(i));
     const std::vector<std::optional<std::string>> values = {"b", "a", std::nullopt, "c", "a"};
-    const auto fills = fills_by_value(values);
+    const auto fills = fills_by_value(m, values);
     ASSERT_EQ(fills.size(), 5u);
     EXPECT_EQ(fills[1], palette_color(0));  // sorted: a, b, c
     EXPECT_EQ(fills[0], palette_color(1));
     EXPECT_EQ(fills[3], palette_color(2));
     EXPECT_EQ(fills[4], fills[1]);
     EXPECT_FALSE(fills[2]);
-    EXPECT_NE(palette_color(0), palette_color(1));
-    const auto reversed = fills_by_value({"a", "c", std::nullopt, "a", "b"});
-    EXPECT_EQ(reversed[4], fills[0]) << "b keeps its colour in another order";
+    const auto reordered = fills_by_value(m, {"a", "c", std::nullopt, "a", "b"});
+    EXPECT_EQ(reordered[4], fills[0]) << "b keeps its colour in another order";
     for (std::size_t i = 0; i < 12; ++i)
         for (std::size_t j = 0; j < i; ++j) EXPECT_NE(palette_color(i), palette_color(j));
+}
+
+TEST(MapFills, BorderingStatesGetDifferentColoursInAnyRegionOrder) {
+    const common::geo::MapData states = common::geo::read_map(require_dataset("states-10m.json"));
+    const Fisheye fisheye({-98, 39}, 3, 1500, 512);
+    PlanarMap view = fisheye_view(states, FeatureFilter::parse("", ""), fisheye);
+    const auto values_of = [&](const PlanarMap& m) {
+        std::vector<std::optional<std::string>> v;
+        for (const auto& r : m.regions)
+            v.push_back(states.features.at(r.feature).properties.at("name"));
+        return v;
+    };
+    const auto fills = fills_by_value(view, values_of(view));
+    // Regions that share a line (a border stored once) and name different states.
+    std::map<std::uint32_t, std::vector<std::size_t>> users;
+    for (std::size_t i = 0; i < view.regions.size(); ++i)
+        for (const auto& ref : view.regions[i].boundary) users[ref.line].push_back(i);
+    int borders = 0;
+    const auto values = values_of(view);
+    for (const auto& [line, rs] : users) {
+        for (const std::size_t a : rs) {
+            for (const std::size_t b : rs) {
+                if (a == b || values[a] == values[b]) continue;
+                EXPECT_NE(fills[a], fills[b]) << *values[a] << " and " << *values[b];
+                ++borders;
+            }
+        }
+    }
+    EXPECT_GT(borders, 40);
+    std::map<std::string, std::array<double, 3>> colour;
+    for (std::size_t i = 0; i < values.size(); ++i) colour[*values[i]] = *fills[i];
+    std::reverse(view.regions.begin(), view.regions.end());
+    const auto reversed = fills_by_value(view, values_of(view));
+    const auto reversed_values = values_of(view);
+    for (std::size_t i = 0; i < reversed.size(); ++i)
+        EXPECT_EQ(*reversed[i], colour.at(*reversed_values[i])) << *reversed_values[i];
 }
 
 TEST(MapFills, ThePixelsInsideARegionAreItsColour) {
@@ -148,7 +197,7 @@ TEST(MapFills, ThePixelsInsideARegionAreItsColour) {
     add_square(m, 120, 20, 80, "two", 1);
     DrawStyle style;
     style.size_px = 220;
-    style.region_colors = fills_by_value({"x", "y"});
+    style.region_colors = fills_by_value(m, {"x", "y"});
     const auto rgba = render_rgba(m, style);
     const auto at = [&](int x, int y) {
         const std::size_t i = 4 * (std::size_t(y) * 220 + x);
