@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <stdexcept>
 #include <vector>
 
 #include "common/util/errors.hpp"
@@ -74,7 +75,7 @@ class TextOverlay {
           m_cr(cairo_create(m_surface.get())) {
         if (cairo_surface_status(m_surface.get()) != CAIRO_STATUS_SUCCESS ||
             cairo_status(m_cr.get()) != CAIRO_STATUS_SUCCESS) {
-            throw common::UsageError("annotations: Cairo cannot make a " + std::to_string(width) +
+            throw std::runtime_error("annotations: Cairo cannot make a " + std::to_string(width) +
                                      " x " + std::to_string(height) + " overlay");
         }
         cairo_select_font_face(m_cr.get(), "sans-serif", CAIRO_FONT_SLANT_NORMAL,
