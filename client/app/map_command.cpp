@@ -119,9 +119,10 @@ std::string draw_map(const geo::MapData& data, const MapCommandOptions& o, doubl
     if (o.annotate) {
         // The fisheye magnifies the centre d + 1 times and shrinks the rim as much: one bar,
         // and the ground it covers at the fovea, half way out and at the edge.
-        const double bar = std::max(10.0, std::round(o.size_px / 10.0));
+        // (A tiny picture's bar is at most its radius, so every tick starts inside the circle.)
         const double r = fisheye.radius_px();
-        const auto ticks = map::fisheye_scale(fisheye, bar, {0, 0.5 * r - 0.5 * bar, r - bar});
+        const double bar = std::min(r, std::max(10.0, std::round(o.size_px / 10.0)));
+        const auto ticks = map::fisheye_scale(fisheye, bar, {0, 0.5 * (r - bar), r - bar});
         style.legend = map::DrawStyle::Legend{
             bar,
             {"bar = " + km_text(ticks[0].km) + " at the fovea",
