@@ -267,7 +267,7 @@ void Player::write_slices(const std::string& name) {
             }
             Annotations a;
             a.pixel_mm = held.sampling.pixel_mm(m_store.header().spacing);
-            a.letters = edge_letters(plane, m_options.slice_convention);
+            a.letters = edge_letters(held.sampling.axes, m_store.header().affine);
             // The fovea is a voxel's centre: where the slice shows that voxel.
             a.crosshair =
                 held.sampling.pixel_of({static_cast<std::int64_t>(std::floor(m_fovea[0])),

@@ -21,9 +21,13 @@ EdgeLetters edge_letters(const Vec3& right, const Vec3& up) {
 
 EdgeLetters edge_letters(const WorldView& view) { return edge_letters(view.right(), view.up); }
 
-EdgeLetters edge_letters(SlicePlane plane, SliceConvention convention) {
-    const SliceScreen s = slice_screen(plane, convention);
-    return edge_letters(s.right, s.up);
+EdgeLetters edge_letters(const SliceAxes& axes, const common::Affine& affine) {
+    const auto column = [&](int axis, bool reversed) {
+        const double sign = reversed ? -1 : 1;
+        return Vec3{sign * affine.m[axis], sign * affine.m[4 + axis], sign * affine.m[8 + axis]};
+    };
+    return edge_letters(column(axes.right_axis, axes.right_reversed),
+                        column(axes.up_axis, axes.up_reversed));
 }
 
 }  // namespace fovea::client

@@ -23,8 +23,11 @@ struct EdgeLetters {
 EdgeLetters edge_letters(const common::Vec3& right, const common::Vec3& up);
 /// The letters of a 3-D view (its right() and up).
 EdgeLetters edge_letters(const WorldView& view);
-/// The letters of a slice picture (slice_screen: axial R/L and A/P, coronal R/L and S/I,
-/// sagittal A/P and S/I, R/L per the convention).
-EdgeLetters edge_letters(SlicePlane plane, SliceConvention convention);
+/// The letters of a slice picture as drawn: its right and up run along index axes (SliceAxes,
+/// the nearest ones to slice_screen's directions), so the letters are those of the affine's
+/// columns for them — axial R/L and A/P, coronal R/L and S/I, sagittal A/P and S/I (R/L per
+/// the convention) for any affine near a permutation, what the picture really shows for an
+/// oblique one. fovea-view's slice panes letter their edges the same way.
+EdgeLetters edge_letters(const SliceAxes& axes, const common::Affine& affine);
 
 }  // namespace fovea::client

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
 #include "client/render/annotations.hpp"
 #include "client/render/orientation.hpp"
@@ -52,21 +53,42 @@ TEST(Orientation, ObliqueViewsTakeTheNearestAxis) {
     EXPECT_EQ(letters_of("az=-90,el=0,roll=90").top, 'L');
 }
 
+EdgeLetters slice_letters(const common::Affine& a, SlicePlane plane, SliceConvention c) {
+    return edge_letters(slice_axes(a, plane, c), a);
+}
+
 TEST(Orientation, SlicesFollowTheConvention) {
     using enum SlicePlane;
-    EXPECT_EQ(edge_letters(axial, SliceConvention::radiological),
-              (EdgeLetters{'L', 'R', 'A', 'P'}));
-    EXPECT_EQ(edge_letters(axial, SliceConvention::neurological),
-              (EdgeLetters{'R', 'L', 'A', 'P'}));
-    EXPECT_EQ(edge_letters(coronal, SliceConvention::radiological),
-              (EdgeLetters{'L', 'R', 'S', 'I'}));
-    EXPECT_EQ(edge_letters(coronal, SliceConvention::neurological),
-              (EdgeLetters{'R', 'L', 'S', 'I'}));
-    // Anterior on the left of a sagittal slice either way.
-    EXPECT_EQ(edge_letters(sagittal, SliceConvention::radiological),
-              (EdgeLetters{'P', 'A', 'S', 'I'}));
-    EXPECT_EQ(edge_letters(sagittal, SliceConvention::neurological),
-              (EdgeLetters{'P', 'A', 'S', 'I'}));
+    const common::Affine identity;
+    // Index x stored reversed (a flipped template) and a sagittally stored file (index x runs
+    // superior, y anterior, z left) show the same letters as the identity.
+    common::Affine flipped, stored_sagittally;
+    flipped.m = {-1, 0, 0, 90, 0, 1, 0, 0, 0, 0, 1, 0};
+    stored_sagittally.m = {0, 0, -1, 0, 0, 1, 0, 0, 1, 0, 0, 0};
+    for (const common::Affine& a : {identity, flipped, stored_sagittally}) {
+        EXPECT_EQ(slice_letters(a, axial, SliceConvention::radiological),
+                  (EdgeLetters{'L', 'R', 'A', 'P'}));
+        EXPECT_EQ(slice_letters(a, axial, SliceConvention::neurological),
+                  (EdgeLetters{'R', 'L', 'A', 'P'}));
+        EXPECT_EQ(slice_letters(a, coronal, SliceConvention::radiological),
+                  (EdgeLetters{'L', 'R', 'S', 'I'}));
+        EXPECT_EQ(slice_letters(a, coronal, SliceConvention::neurological),
+                  (EdgeLetters{'R', 'L', 'S', 'I'}));
+        // Anterior on the left of a sagittal slice either way.
+        EXPECT_EQ(slice_letters(a, sagittal, SliceConvention::radiological),
+                  (EdgeLetters{'P', 'A', 'S', 'I'}));
+        EXPECT_EQ(slice_letters(a, sagittal, SliceConvention::neurological),
+                  (EdgeLetters{'P', 'A', 'S', 'I'}));
+    }
+    // Turned 60° about z: index x runs mostly anterior, index y mostly left; the slice takes
+    // them for up and right, and its letters say what they show.
+    const double c = std::cos(std::numbers::pi / 3), s = std::sin(std::numbers::pi / 3);
+    common::Affine turned;
+    turned.m = {c, -s, 0, 0, s, c, 0, 0, 0, 0, 1, 0};
+    const SliceAxes axes = slice_axes(turned, axial, SliceConvention::radiological);
+    EXPECT_EQ(axes.up_axis, 0);
+    EXPECT_EQ(axes.right_axis, 1);
+    EXPECT_EQ(edge_letters(axes, turned), (EdgeLetters{'L', 'R', 'A', 'P'}));
 }
 
 class ColourBar : public ::testing::TestWithParam<TfRange> {};
