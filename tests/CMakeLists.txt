@@ -74,6 +74,7 @@ fovea_add_test(test_oblique_real  client/test_oblique_real.cpp  LABELS integrati
 fovea_add_test(test_super_voxel_octree client/test_super_voxel_octree.cpp LABELS unit
                LIBS fovea::client)
 fovea_add_test(test_slices        client/test_slices.cpp        LABELS unit LIBS fovea::client)
+fovea_add_test(test_annotations   client/test_annotations.cpp   LABELS unit LIBS fovea::client)
 fovea_add_test(test_transfer_function client/test_transfer_function.cpp LABELS unit
                LIBS fovea::client nlohmann_json::nlohmann_json)
 fovea_add_test(test_image_io      client/test_image_io.cpp      LABELS unit
@@ -111,6 +112,11 @@ fovea_add_test(test_map_pipeline  integration/test_map_pipeline.cpp LABELS integ
 target_compile_definitions(test_map_pipeline PRIVATE
   FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
 add_dependencies(test_map_pipeline fovea-server fovea-client)
+fovea_add_test(test_map_labels    integration/test_map_labels.cpp LABELS integration
+               LIBS fovea::client nlohmann_json::nlohmann_json ${GEOGRAPHICLIB_LIBRARY})
+target_compile_definitions(test_map_labels PRIVATE
+  FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
+add_dependencies(test_map_labels fovea-server fovea-client)
 
 # A fake server written from PROTOCOL.md against the real fovea-client; whole-world and
 # antimeridian maps from the real fovea-server.
@@ -133,6 +139,12 @@ fovea_add_test(test_headless_client integration/test_headless_client.cpp LABELS 
 target_compile_definitions(test_headless_client PRIVATE
   FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
 add_dependencies(test_headless_client fovea-server fovea-client)
+
+fovea_add_test(test_annotated_client integration/test_annotated_client.cpp LABELS integration
+               LIBS fovea::client)
+target_compile_definitions(test_annotated_client PRIVATE
+  FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
+add_dependencies(test_annotated_client fovea-server fovea-client)
 
 # fovea-view under an Xvfb the test starts itself (only when fovea-view is built).
 if(TARGET fovea-view)

@@ -228,6 +228,8 @@ PlayerOptions resolve(CommonOptions& o) {
         throw UsageError("--size must be 0..16384 (0: one pixel per smallest voxel spacing)");
     check_transfer_function_spec(p.tf);  // before connecting, like every other option
     p.tf_range = o.tf_range.resolve();
+    p.window = o.tf_range.window;
+    p.level = o.tf_range.level;
     p.slice_convention =
         o.neurological ? SliceConvention::neurological : SliceConvention::radiological;
     return p;
@@ -565,6 +567,10 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
                  "(slice_axial_00001.png …; patient's right on the left unless --neurological)");
     app.add_flag("--neurological", o.neurological,
                  "slices with the patient's right on the right (default: radiological)");
+    app.add_flag("--annotate", o.player.annotate,
+                 "draw context on every picture: a colour bar of the transfer function, a scale "
+                 "bar in mm, orientation letters, the fovea crosshair and the rate, nodes and "
+                 "bytes held (slices: letters, scale bar, crosshair)");
     bool quiet = false, force_progress = false;
     app.add_flag("--quiet", quiet, "no progress line (shown on a terminal by default)");
     app.add_flag("--progress", force_progress,
@@ -602,6 +608,11 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     map_cmd->add_option("--layers", map_options.layers, "layers to keep, comma-separated");
     map_cmd->add_option("--where", map_options.where,
                         "features to keep: KEY=V, KEY^=PREFIX or KEY!=V, comma-separated");
+    map_cmd->add_option("--fill", map_options.fill,
+                        "fill regions by a property's value (id, layer, a feature property such "
+                        "as name; region: one colour per region)");
+    map_cmd->add_option("--names", map_options.names,
+                        "write a property's value (e.g. name) inside each region that has room");
     map_cmd
         ->add_option("--extent-km", map_options.extent_km,
                      "ground radius shown in the window's circle (default 150)")
@@ -613,9 +624,11 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     replay_cmd->footer(
         "It also takes fovea-client's picture options, before or after `replay`: --out, "
         "--view, --size, --tf, --window/--level, --tf-range, --renderer, --emphasis, "
-        "--post-filter, --background, --every, --format, --turntable (see fovea-client --help).");
+        "--post-filter, --background, --every, --format, --turntable, --slices, --annotate (see "
+        "fovea-client --help).");
     map_cmd->footer(
-        "It also takes --server, --dataset, --fovea LON,LAT (degrees), --size, --out and the "
+        "It also takes --server, --dataset, --fovea LON,LAT (degrees), --size, --out, --annotate "
+        "(the fovea marked, the fisheye's scale) and the "
         "access options (--tls, --ca, --token-file) of fovea-client (see fovea-client --help).");
     try {
         app.parse(argc, argv);
@@ -645,6 +658,7 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
             map_options.lat = pos[1];
             map_options.size_px = o.player.render.size > 0 ? o.player.render.size : 512;
             map_options.out_dir = o.player.out_dir;
+            map_options.annotate = o.player.annotate;
             return run_map_command(map_options, out);
         }
         PlayerOptions options = resolve(o);

@@ -50,23 +50,21 @@ std::pair<int, bool> nearest_axis(const common::Affine& a, const Vec3& w, int sk
 
 }  // namespace
 
-SliceAxes slice_axes(const common::Affine& affine, SlicePlane plane, SliceConvention convention) {
+SliceScreen slice_screen(SlicePlane plane, SliceConvention convention) {
     const double lr = convention == SliceConvention::radiological ? -1 : 1;
-    Vec3 right{}, up{};
     switch (plane) {
         case SlicePlane::axial:
-            right = {lr, 0, 0};
-            up = {0, 1, 0};
-            break;
+            return {{lr, 0, 0}, {0, 1, 0}};
         case SlicePlane::coronal:
-            right = {lr, 0, 0};
-            up = {0, 0, 1};
-            break;
+            return {{lr, 0, 0}, {0, 0, 1}};
         case SlicePlane::sagittal:
-            right = {0, -1, 0};
-            up = {0, 0, 1};
-            break;
+            return {{0, -1, 0}, {0, 0, 1}};
     }
+    return {};
+}
+
+SliceAxes slice_axes(const common::Affine& affine, SlicePlane plane, SliceConvention convention) {
+    const auto [right, up] = slice_screen(plane, convention);
     // The up axis first among all three, then right among the other two: each screen direction
     // gets its own index axis even under an oblique affine.
     SliceAxes axes;
@@ -101,6 +99,10 @@ std::array<double, 2> SliceSampling::pixel_of(const Position3& v) const {
     const std::int64_t k = axes.up_reversed ? v[axes.up_axis] : nu - 1 - v[axes.up_axis];
     return {(double(i) + 0.5) * double(width) / double(nr),
             (double(k) + 0.5) * double(height) / double(nu)};
+}
+
+double SliceSampling::pixel_mm(const Vec3& spacing) const {
+    return double(dims[axes.right_axis]) * spacing[axes.right_axis] / double(width);
 }
 
 SliceSampling slice_sampling(const Dims3& dims, const Vec3& spacing, const common::Affine& affine,
