@@ -71,6 +71,8 @@ fovea_add_test(test_super_voxel_octree client/test_super_voxel_octree.cpp LABELS
 fovea_add_test(test_slices        client/test_slices.cpp        LABELS unit LIBS fovea::client)
 fovea_add_test(test_transfer_function client/test_transfer_function.cpp LABELS unit
                LIBS fovea::client nlohmann_json::nlohmann_json)
+fovea_add_test(test_tf_colorspace client/test_tf_colorspace.cpp LABELS unit
+               LIBS fovea::client nlohmann_json::nlohmann_json)
 fovea_add_test(test_image_io      client/test_image_io.cpp      LABELS unit
                LIBS fovea::client OpenImageIO::OpenImageIO)
 

@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <charconv>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <iterator>
 #include <limits>
@@ -138,6 +138,170 @@ float to_sigma(double alpha, double opacity_unit) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Colour spaces, as vtkMath and vtkColorTransferFunction compute them (VTK's own constants and
+// branch thresholds, so that a ParaView preset gives ParaView's colours between its points).
+
+using Rgb = std::array<double, 3>;
+constexpr double pi = 3.14159265358979323846;
+
+Rgb rgb_to_hsv(const Rgb& c) {
+    // vtkMath::RGBToHSV: hue in [0, 1), hue 0 for greys.
+    const double r = c[0], g = c[1], b = c[2];
+    double cmax = r, cmin = r;
+    if (g > cmax) {
+        cmax = g;
+    } else if (g < cmin) {
+        cmin = g;
+    }
+    if (b > cmax) {
+        cmax = b;
+    } else if (b < cmin) {
+        cmin = b;
+    }
+    const double v = cmax;
+    const double s = v > 0 ? (cmax - cmin) / cmax : 0;
+    double h = 0;
+    if (s > 0) {
+        if (r == cmax) {
+            h = (1.0 / 6.0) * (g - b) / (cmax - cmin);
+        } else if (g == cmax) {
+            h = 1.0 / 3.0 + (1.0 / 6.0) * (b - r) / (cmax - cmin);
+        } else {
+            h = 2.0 / 3.0 + (1.0 / 6.0) * (r - g) / (cmax - cmin);
+        }
+        if (h < 0) h += 1;
+    }
+    return {h, s, v};
+}
+
+Rgb hsv_to_rgb(const Rgb& c) {
+    const double h = c[0], s = c[1], v = c[2];
+    constexpr double third = 1.0 / 3.0, sixth = 1.0 / 6.0, two_thirds = 2.0 / 3.0,
+                     five_sixths = 5.0 / 6.0;
+    double r, g, b;
+    if (h > sixth && h <= third) {
+        g = 1, r = (third - h) / sixth, b = 0;
+    } else if (h > third && h <= 0.5) {
+        g = 1, b = (h - third) / sixth, r = 0;
+    } else if (h > 0.5 && h <= two_thirds) {
+        b = 1, g = (two_thirds - h) / sixth, r = 0;
+    } else if (h > two_thirds && h <= five_sixths) {
+        b = 1, r = (h - two_thirds) / sixth, g = 0;
+    } else if (h > five_sixths && h <= 1) {
+        r = 1, b = (1 - h) / sixth, g = 0;
+    } else {
+        r = 1, g = h / sixth, b = 0;
+    }
+    return {(s * r + (1 - s)) * v, (s * g + (1 - s)) * v, (s * b + (1 - s)) * v};
+}
+
+// VTK's reference white (observer 2°, illuminant D65) and sRGB matrices, rounded as VTK has them.
+constexpr double white_x = 0.9505, white_y = 1.000, white_z = 1.089;
+
+Rgb rgb_to_lab(const Rgb& c) {
+    auto linear = [](double v) {
+        return v > 0.04045 ? std::pow((v + 0.055) / 1.055, 2.4) : v / 12.92;
+    };
+    const double r = linear(c[0]), g = linear(c[1]), b = linear(c[2]);
+    const double x = r * 0.4124 + g * 0.3576 + b * 0.1805;
+    const double y = r * 0.2126 + g * 0.7152 + b * 0.0722;
+    const double z = r * 0.0193 + g * 0.1192 + b * 0.9505;
+    auto f = [](double t) {
+        return t > 0.008856 ? std::pow(t, 1.0 / 3.0) : 7.787 * t + 16.0 / 116.0;
+    };
+    const double fx = f(x / white_x), fy = f(y / white_y), fz = f(z / white_z);
+    return {116 * fy - 16, 500 * (fx - fy), 200 * (fy - fz)};
+}
+
+Rgb lab_to_rgb(const Rgb& lab) {
+    const double fy = (lab[0] + 16) / 116;
+    const double fx = lab[1] / 500 + fy;
+    const double fz = fy - lab[2] / 200;
+    auto finv = [](double t) {
+        const double cube = std::pow(t, 3);
+        return cube > 0.008856 ? cube : (t - 16.0 / 116.0) / 7.787;
+    };
+    const double x = white_x * finv(fx), y = white_y * finv(fy), z = white_z * finv(fz);
+    Rgb c = {x * 3.2406 + y * -1.5372 + z * -0.4986, x * -0.9689 + y * 1.8758 + z * 0.0415,
+             x * 0.0557 + y * -0.2040 + z * 1.0570};
+    for (double& v : c) v = v > 0.0031308 ? 1.055 * std::pow(v, 1 / 2.4) - 0.055 : 12.92 * v;
+    // Out of gamut: VTK scales the brightest channel down to 1 (keeping the hue) and clips
+    // negatives.
+    const double top = std::max({c[0], c[1], c[2]});
+    if (top > 1) {
+        for (double& v : c) v /= top;
+    }
+    for (double& v : c) v = std::max(v, 0.0);
+    return c;
+}
+
+// Moreland's Msh: CIELAB in polar form (magnitude, saturation angle, hue angle).
+Rgb lab_to_msh(const Rgb& lab) {
+    const double m = std::sqrt(lab[0] * lab[0] + lab[1] * lab[1] + lab[2] * lab[2]);
+    const double s = m > 0.001 ? std::acos(lab[0] / m) : 0;
+    const double h = s > 0.001 ? std::atan2(lab[2], lab[1]) : 0;
+    return {m, s, h};
+}
+
+Rgb msh_to_lab(const Rgb& msh) {
+    return {msh[0] * std::cos(msh[1]), msh[0] * std::sin(msh[1]) * std::cos(msh[2]),
+            msh[0] * std::sin(msh[1]) * std::sin(msh[2])};
+}
+
+/// a1 − a2 folded into [−π, π] (vtkColorTransferFunctionSignedAngleDiff).
+double signed_angle_diff(double a1, double a2) {
+    double d = a1 - a2;
+    if (d >= 0) {
+        while (d >= 2 * pi) d -= 2 * pi;
+        if (d > pi) d = 2 * pi - d;
+    } else {
+        while (d <= -2 * pi) d += 2 * pi;
+        if (d < -pi) d = d + 2 * pi;
+    }
+    return d;
+}
+
+/// A hue for an unsaturated end that keeps the perceived change between it and the saturated
+/// end `msh` nearly constant (Moreland 2009, as vtkColorTransferFunctionAdjustHue).
+double adjust_hue(const Rgb& msh, double unsaturated_m) {
+    if (msh[0] >= unsaturated_m - 0.1) return msh[2];
+    const double spin = msh[1] * std::sqrt(unsaturated_m * unsaturated_m - msh[0] * msh[0]) /
+                        (msh[0] * std::sin(msh[1]));
+    // Spin away from 0 except in the purple hues.
+    return msh[2] > -0.3 * pi ? msh[2] + spin : msh[2] - spin;
+}
+
+Rgb diverging(double s, const Rgb& rgb1, const Rgb& rgb2) {
+    Rgb msh1 = lab_to_msh(rgb_to_lab(rgb1));
+    Rgb msh2 = lab_to_msh(rgb_to_lab(rgb2));
+    // Two distinct saturated ends: white (at least M 88) in the middle, each half its own blend.
+    if (msh1[1] > 0.05 && msh2[1] > 0.05 &&
+        std::abs(signed_angle_diff(msh1[2], msh2[2])) > 0.33 * pi) {
+        const double mid = std::max({msh1[0], msh2[0], 88.0});
+        if (s < 0.5) {
+            msh2 = {mid, 0, 0};
+            s = 2 * s;
+        } else {
+            msh1 = {mid, 0, 0};
+            s = 2 * s - 1;
+        }
+    }
+    // An unsaturated end has no meaningful hue: give it one that suits the saturated end.
+    if (msh1[1] < 0.05 && msh2[1] > 0.05) {
+        msh1[2] = adjust_hue(msh2, msh1[0]);
+    } else if (msh2[1] < 0.05 && msh1[1] > 0.05) {
+        msh2[2] = adjust_hue(msh1, msh2[0]);
+    }
+    const Rgb msh = {(1 - s) * msh1[0] + s * msh2[0], (1 - s) * msh1[1] + s * msh2[1],
+                     msh1[2] + s * signed_angle_diff(msh2[2], msh1[2])};
+    return lab_to_rgb(msh_to_lab(msh));
+}
+
+Rgb lerp(const Rgb& a, const Rgb& b, double s) {
+    return {(1 - s) * a[0] + s * b[0], (1 - s) * a[1] + s * b[1], (1 - s) * a[2] + s * b[2]};
+}
+
+// ---------------------------------------------------------------------------------------------
 // ParaView preset files.
 
 [[noreturn]] void bad_file(const std::filesystem::path& path, std::string_view key,
@@ -265,9 +429,63 @@ TransferFunction TransferFunction::from_paraview_file(const std::filesystem::pat
         bad_file(path, "RGBPoints",
                  "is missing (a ParaView colour map needs RGBPoints [x, r, g, b, ...])");
     }
-    // ColorSpace (Diverging, Lab, HSV, ...) is read by ParaView to interpolate between the
-    // points; here colours are always interpolated in linear RGB, which agrees at the points
-    // and differs slightly between them.
+    ColorInterpolation interpolation;
+    if (preset.contains("ColorSpace")) {
+        const auto& space = preset["ColorSpace"];
+        if (!space.is_string()) bad_file(path, "ColorSpace", "is not a string");
+        const std::string name = space.get<std::string>();
+        // ParaView's own names; its ColorMaps.json also spells Lab "CIELAB" once.
+        if (name == "RGB") {
+            interpolation.space = ColorSpace::rgb;
+        } else if (name == "HSV") {
+            interpolation.space = ColorSpace::hsv;
+        } else if (name == "Lab" || name == "CIELAB") {
+            interpolation.space = ColorSpace::lab;
+        } else if (name == "Diverging") {
+            interpolation.space = ColorSpace::diverging;
+        } else if (name == "Step") {
+            interpolation.space = ColorSpace::step;
+        } else if (name == "Lab/CIEDE2000") {
+            // Its colours follow a shortest path searched on a CIEDE2000 grid: not done here.
+            bad_file(path, "ColorSpace",
+                     "\"Lab/CIEDE2000\" is not supported (supported: RGB, HSV, Lab, CIELAB, "
+                     "Diverging, Step)");
+        } else {
+            bad_file(path, "ColorSpace",
+                     "\"" + name +
+                         "\" is not a known colour space (RGB, HSV, Lab, CIELAB, Diverging, Step)");
+        }
+    }
+    if (preset.contains("HSVWrap")) {
+        const auto& wrap = preset["HSVWrap"];
+        // ParaView writes it as 0/1; a JSON boolean means the same.
+        if (wrap.is_boolean()) {
+            interpolation.hsv_wrap = wrap.get<bool>();
+        } else if (wrap.is_number_integer() && (wrap.get<int>() == 0 || wrap.get<int>() == 1)) {
+            interpolation.hsv_wrap = wrap.get<int>() == 1;
+        } else {
+            bad_file(path, "HSVWrap", "must be 0, 1, true or false");
+        }
+    }
+    if (preset.contains("NanColor")) {
+        const auto& nan = preset["NanColor"];
+        if (!nan.is_array() || nan.size() < 3) {
+            bad_file(path, "NanColor", "must be an array [r, g, b] of numbers in [0, 1]");
+        }
+        std::array<double, 3> c{};
+        for (std::size_t i = 0; i < 3; ++i) {
+            if (!nan[i].is_number()) {
+                bad_file(path, "NanColor", "element " + std::to_string(i) + " is not a number");
+            }
+            c[i] = nan[i].get<double>();
+            if (!(c[i] >= 0 && c[i] <= 1)) {
+                bad_file(path, "NanColor",
+                         "element " + std::to_string(i) + " = " + number_text(c[i]) +
+                             " is outside [0, 1]");
+            }
+        }
+        interpolation.nan_color = c;
+    }
     const auto rgb = read_quads(path, preset, "RGBPoints", "(x, r, g, b)");
     std::vector<ColorPoint> colors;
     for (std::size_t i = 0; i < rgb.size(); i += 4) {
@@ -298,7 +516,8 @@ TransferFunction TransferFunction::from_paraview_file(const std::filesystem::pat
         if (!preset["Name"].is_string()) bad_file(path, "Name", "is not a string");
         name = preset["Name"].get<std::string>();
     }
-    return TransferFunction(std::move(name), std::move(colors), std::move(opacities), opacity_unit);
+    return TransferFunction(std::move(name), std::move(colors), std::move(opacities), opacity_unit,
+                            interpolation);
 }
 
 namespace {
@@ -339,8 +558,9 @@ std::optional<TfRange> tf_range_from_options(const std::optional<double>& window
                                              const std::optional<double>& level,
                                              const std::string& tf_range) {
     if (window.has_value() != level.has_value()) {
-        throw UsageError("--window and --level go together (the width and centre of the range "
-                         "the transfer function spans)");
+        throw UsageError(
+            "--window and --level go together (the width and centre of the range "
+            "the transfer function spans)");
     }
     if (window && !tf_range.empty()) {
         throw UsageError("--tf-range and --window/--level both set the range: give one");
@@ -359,12 +579,22 @@ TransferFunction TransferFunction::rescaled(double lo, double hi) const {
     for (auto& c : colors) c.x = map(c.x);
     std::vector<OpacityPoint> opacities = m_opacities;
     for (auto& o : opacities) o.x = map(o.x);
-    return TransferFunction(m_name, std::move(colors), std::move(opacities), m_opacity_unit);
+    TransferFunction out(m_name, std::move(colors), std::move(opacities), m_opacity_unit,
+                         m_interpolation);
+    out.m_labels = m_labels;
+    return out;
 }
 
 TransferFunction TransferFunction::from_spec(const std::string& spec, double value_min,
                                              double value_max, double opacity_unit,
                                              const std::optional<TfRange>& range) {
+    if (spec.rfind(labels_spec_prefix, 0) == 0) {
+        const std::string what = spec.substr(labels_spec_prefix.size());
+        if (what.empty()) throw UsageError("--labels: expected a label file or 'distinct'");
+        return from_labels(
+            what == "distinct" ? LabelTable::distinct() : LabelTable::from_file(what),
+            opacity_unit);
+    }
     const double lo = range ? range->lo : value_min;
     const double hi = range ? range->hi : value_max;
     const auto names = preset_names();
@@ -386,11 +616,13 @@ void check_transfer_function_spec(const std::string& spec) {
 }
 
 TransferFunction::TransferFunction(std::string name, std::vector<ColorPoint> colors,
-                                   std::vector<OpacityPoint> opacities, double opacity_unit)
+                                   std::vector<OpacityPoint> opacities, double opacity_unit,
+                                   ColorInterpolation interpolation)
     : m_name(std::move(name)),
       m_colors(std::move(colors)),
       m_opacities(std::move(opacities)),
-      m_opacity_unit(opacity_unit) {
+      m_opacity_unit(opacity_unit),
+      m_interpolation(interpolation) {
     const std::string who = "transfer function '" + m_name + "': ";
     if (!(opacity_unit > 0) || !std::isfinite(opacity_unit)) {
         throw UsageError(who + "opacity unit " + number_text(opacity_unit) +
@@ -418,26 +650,330 @@ double TransferFunction::opacity(double value) const {
     return piecewise_segment(s, p0.alpha, p1.alpha, p0.midpoint, p0.sharpness);
 }
 
+std::array<double, 3> TransferFunction::blend(std::size_t k, double s) const {
+    const auto& c0 = m_colors[k - 1];
+    const auto& c1 = m_colors[k];
+    const Rgb a = {c0.r, c0.g, c0.b}, b = {c1.r, c1.g, c1.b};
+    switch (m_interpolation.space) {
+        case ColorSpace::rgb:
+            // This form of the blend is exact at both ends, so a control point's colour comes
+            // back as written.
+            return lerp(a, b, s);
+        case ColorSpace::step:
+            return b;
+        case ColorSpace::hsv: {
+            Rgb h0 = rgb_to_hsv(a), h1 = rgb_to_hsv(b);
+            if (m_interpolation.hsv_wrap && std::abs(h0[0] - h1[0]) > 0.5) {
+                (h0[0] > h1[0] ? h0[0] : h1[0]) -= 1;
+            }
+            Rgb h = lerp(h0, h1, s);
+            if (h[0] < 0) h[0] += 1;
+            return hsv_to_rgb(h);
+        }
+        case ColorSpace::lab:
+            return lab_to_rgb(lerp(rgb_to_lab(a), rgb_to_lab(b), s));
+        case ColorSpace::diverging:
+            return diverging(s, a, b);
+    }
+    return a;
+}
+
 TfSample TransferFunction::evaluate(double value) const {
+    if (m_labels) return m_labels->sample(value, m_opacity_unit);
     TfSample out;
+    if (std::isnan(value) && m_interpolation.nan_color) {
+        const auto& c = *m_interpolation.nan_color;
+        out.r = static_cast<float>(c[0]);
+        out.g = static_cast<float>(c[1]);
+        out.b = static_cast<float>(c[2]);
+        out.sigma = to_sigma(opacity(value), m_opacity_unit);
+        return out;
+    }
     const std::size_t k = first_not_before(m_colors, value);
-    if (k == 0 || k == m_colors.size()) {
-        const auto& c = k == 0 ? m_colors.front() : m_colors.back();
+    // A value exactly on a point takes the point's colour as written. VTK blends the segment
+    // that ends there at s = 1 instead, which in HSV, Lab and Diverging is the colour's round
+    // trip through that space: off by up to about 1e-5, as VTK's rounded sRGB matrices are not
+    // exact inverses.
+    if (k == 0 || k == m_colors.size() || m_colors[k].x == value) {
+        const auto& c = k == m_colors.size() ? m_colors.back() : m_colors[k];
         out.r = static_cast<float>(c.r);
         out.g = static_cast<float>(c.g);
         out.b = static_cast<float>(c.b);
     } else {
-        const auto& c0 = m_colors[k - 1];
-        const auto& c1 = m_colors[k];
-        const double s = (value - c0.x) / (c1.x - c0.x);
-        // This form of the blend is exact at both ends, so a control point's colour comes
-        // back as written.
-        out.r = static_cast<float>((1 - s) * c0.r + s * c1.r);
-        out.g = static_cast<float>((1 - s) * c0.g + s * c1.g);
-        out.b = static_cast<float>((1 - s) * c0.b + s * c1.b);
+        const double s = (value - m_colors[k - 1].x) / (m_colors[k].x - m_colors[k - 1].x);
+        const auto c = blend(k, s);
+        out.r = static_cast<float>(c[0]);
+        out.g = static_cast<float>(c[1]);
+        out.b = static_cast<float>(c[2]);
     }
     out.sigma = to_sigma(opacity(value), m_opacity_unit);
     return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Colour spaces, window presets, labels.
+
+std::string_view color_space_name(ColorSpace space) {
+    switch (space) {
+        case ColorSpace::rgb:
+            return "RGB";
+        case ColorSpace::hsv:
+            return "HSV";
+        case ColorSpace::lab:
+            return "Lab";
+        case ColorSpace::diverging:
+            return "Diverging";
+        case ColorSpace::step:
+            return "Step";
+    }
+    return "RGB";
+}
+
+const std::vector<WindowPreset>& window_presets() {
+    // 3D Slicer's CT window/level presets, Modules/Loadable/Volumes/Resources/
+    // VolumeDisplayPresets.json (CT-Brain, CT-Bone, CT-Lung, CT-Abdomen), in Hounsfield units.
+    static const std::vector<WindowPreset> table = {
+        {"ct-brain", 100, 50},
+        {"ct-bone", 1000, 400},
+        {"ct-lung", 1400, -500},
+        {"ct-abdomen", 350, 40},
+    };
+    return table;
+}
+
+std::string window_preset_list() {
+    std::string list;
+    for (const auto& p : window_presets()) {
+        if (!list.empty()) list += ", ";
+        list += std::string(p.name) + " (W " + format_number(p.window) + ", L " +
+                format_number(p.level) + ")";
+    }
+    return list;
+}
+
+TfRange window_preset_range(std::string_view name) {
+    for (const auto& p : window_presets()) {
+        if (p.name == name) return window_level_range(p.window, p.level);
+    }
+    throw UsageError("--window-preset '" + std::string(name) +
+                     "': unknown (known: " + window_preset_list() + ")");
+}
+
+namespace {
+
+/// Splits a label-file line into fields: blanks separate, "double quotes" hold one field
+/// (ITK-SNAP's names), `#` outside quotes ends the line. False for an unclosed quote.
+bool split_fields(std::string_view line, std::vector<std::string>& fields, bool& quoted) {
+    fields.clear();
+    quoted = false;
+    std::size_t i = 0;
+    while (i < line.size()) {
+        const char c = line[i];
+        if (c == ' ' || c == '\t' || c == '\r') {
+            ++i;
+        } else if (c == '#') {
+            break;
+        } else if (c == '"') {
+            const auto end = line.find('"', i + 1);
+            if (end == std::string_view::npos) return false;
+            fields.emplace_back(line.substr(i + 1, end - i - 1));
+            quoted = true;
+            i = end + 1;
+        } else {
+            std::size_t j = i;
+            while (j < line.size() && line[j] != ' ' && line[j] != '\t' && line[j] != '\r' &&
+                   line[j] != '#') {
+                ++j;
+            }
+            fields.emplace_back(line.substr(i, j - i));
+            i = j;
+        }
+    }
+    return true;
+}
+
+template <class T>
+bool parse_number(const std::string& text, T& v) {
+    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+    return ec == std::errc() && end == text.data() + text.size();
+}
+
+}  // namespace
+
+LabelTable LabelTable::from_file(const std::filesystem::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw FormatError(path.string() + ": cannot open the label file");
+    enum class Kind { unknown, freesurfer, itksnap } kind = Kind::unknown;
+    LabelTable table;
+    std::string line;
+    std::vector<std::string> f;
+    std::size_t number = 0;
+    // Label values beyond this would make a baked table of absurd size; both formats use far
+    // smaller ones (FreeSurfer's largest is 14175).
+    constexpr std::int64_t max_label = std::int64_t{1} << 24;
+    while (std::getline(in, line)) {
+        ++number;
+        const std::string where = path.string() + ":" + std::to_string(number) + ": ";
+        bool quoted = false;
+        if (!split_fields(line, f, quoted)) throw FormatError(where + "unclosed quote");
+        if (f.empty()) continue;
+        if (kind == Kind::unknown) {
+            // ITK-SNAP's lines are seven numbers and a quoted name; FreeSurfer's a value and
+            // a bare name, then the colour.
+            double probe = 0;
+            kind = quoted || (f.size() == 8 && parse_number(f[1], probe)) ? Kind::itksnap
+                                                                          : Kind::freesurfer;
+            table.m_kind =
+                kind == Kind::itksnap ? "ITK-SNAP label description" : "FreeSurfer colour table";
+        }
+        Entry e;
+        int rgb[3] = {0, 0, 0};
+        auto channel = [&](const std::string& text, const char* what, int& v) {
+            if (!parse_number(text, v) || v < 0 || v > 255) {
+                throw FormatError(where + what + " '" + text + "' is not an integer in 0..255");
+            }
+        };
+        if (kind == Kind::freesurfer) {
+            if (f.size() != 6) {
+                throw FormatError(where +
+                                  "expected 'value name R G B A' (6 fields, as in "
+                                  "FreeSurferColorLUT.txt), found " +
+                                  std::to_string(f.size()));
+            }
+            if (!parse_number(f[0], e.value)) {
+                throw FormatError(where + "label value '" + f[0] + "' is not an integer");
+            }
+            e.name = f[1];
+            channel(f[2], "R", rgb[0]);
+            channel(f[3], "G", rgb[1]);
+            channel(f[4], "B", rgb[2]);
+            int transparency = 0;
+            channel(f[5], "A", transparency);
+            // FreeSurfer's fourth channel is a transparency (its colortab stores 255 − A as
+            // alpha): the shipped table has 0, opaque, everywhere.
+            e.alpha = 1 - transparency / 255.0;
+        } else {
+            if (f.size() != 8 || !quoted) {
+                throw FormatError(where +
+                                  "expected 'IDX R G B A VIS MSH \"LABEL\"' (8 fields, "
+                                  "as ITK-SNAP writes them), found " +
+                                  std::to_string(f.size()));
+            }
+            if (!parse_number(f[0], e.value)) {
+                throw FormatError(where + "label index '" + f[0] + "' is not an integer");
+            }
+            channel(f[1], "R", rgb[0]);
+            channel(f[2], "G", rgb[1]);
+            channel(f[3], "B", rgb[2]);
+            double alpha = 0;
+            if (!parse_number(f[4], alpha) || !(alpha >= 0 && alpha <= 1)) {
+                throw FormatError(where + "A '" + f[4] + "' is not a number in [0, 1]");
+            }
+            int visible = 0, mesh = 0;
+            if (!parse_number(f[5], visible) || (visible != 0 && visible != 1)) {
+                throw FormatError(where + "VIS '" + f[5] + "' is not 0 or 1");
+            }
+            if (!parse_number(f[6], mesh) || (mesh != 0 && mesh != 1)) {
+                throw FormatError(where + "MSH '" + f[6] + "' is not 0 or 1");
+            }
+            e.alpha = visible ? alpha : 0;
+            e.name = f[7];
+        }
+        if (e.value < -max_label || e.value > max_label) {
+            throw FormatError(where + "label value " + std::to_string(e.value) + " is outside ±" +
+                              std::to_string(max_label));
+        }
+        e.r = rgb[0] / 255.0;
+        e.g = rgb[1] / 255.0;
+        e.b = rgb[2] / 255.0;
+        table.m_entries.push_back(std::move(e));
+        // A line number for the duplicate check below.
+        table.m_lines.push_back(number);
+    }
+    if (in.bad()) throw FormatError(path.string() + ": cannot read the label file");
+    if (table.m_entries.empty()) {
+        throw FormatError(path.string() +
+                          ": no label lines (expected a FreeSurfer colour table "
+                          "or an ITK-SNAP label description)");
+    }
+    std::vector<std::size_t> order(table.m_entries.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+        return table.m_entries[a].value < table.m_entries[b].value;
+    });
+    std::vector<Entry> sorted;
+    sorted.reserve(order.size());
+    for (std::size_t i = 0; i < order.size(); ++i) {
+        if (i > 0 && table.m_entries[order[i]].value == table.m_entries[order[i - 1]].value) {
+            throw FormatError(path.string() + ":" + std::to_string(table.m_lines[order[i]]) +
+                              ": label value " + std::to_string(table.m_entries[order[i]].value) +
+                              " was already given on line " +
+                              std::to_string(table.m_lines[order[i - 1]]));
+        }
+        sorted.push_back(table.m_entries[order[i]]);
+    }
+    table.m_entries = std::move(sorted);
+    table.m_lines.clear();
+    return table;
+}
+
+LabelTable LabelTable::distinct() {
+    LabelTable table;
+    table.m_distinct = true;
+    table.m_kind = "distinct colours";
+    return table;
+}
+
+std::optional<LabelTable::Entry> LabelTable::entry(std::int64_t value) const {
+    if (value == 0) return std::nullopt;
+    if (m_distinct) {
+        // Golden-ratio hue steps spread any run of consecutive values round the circle; three
+        // brightnesses in turn separate values whose hues land close.
+        const double phi = 0.6180339887498949;
+        const double turns = static_cast<double>(value) * phi;
+        const double hue = turns - std::floor(turns);
+        const std::int64_t band = ((value % 3) + 3) % 3;
+        const Rgb c = hsv_to_rgb({hue, 0.75, 1.0 - 0.2 * static_cast<double>(band)});
+        return Entry{value, "", c[0], c[1], c[2], 1};
+    }
+    const auto it = std::lower_bound(m_entries.begin(), m_entries.end(), value,
+                                     [](const Entry& e, std::int64_t v) { return e.value < v; });
+    if (it == m_entries.end() || it->value != value) return std::nullopt;
+    return *it;
+}
+
+TfSample LabelTable::sample(double value, double opacity_unit) const {
+    TfSample out;
+    // Values far outside any label (and NaN) take the unknown colour; 2^53 keeps the cast exact.
+    const double rounded = std::round(value);
+    if (!(std::abs(rounded) < 9007199254740992.0)) {
+        out.r = out.g = out.b = static_cast<float>(unknown_color[0]);
+        out.sigma = to_sigma(unknown_alpha, opacity_unit);
+        return out;
+    }
+    const auto label = static_cast<std::int64_t>(rounded);
+    if (label == 0) return out;  // unlabelled: transparent
+    if (const auto e = entry(label)) {
+        out.r = static_cast<float>(e->r);
+        out.g = static_cast<float>(e->g);
+        out.b = static_cast<float>(e->b);
+        out.sigma = to_sigma(e->alpha, opacity_unit);
+        return out;
+    }
+    out.r = static_cast<float>(unknown_color[0]);
+    out.g = static_cast<float>(unknown_color[1]);
+    out.b = static_cast<float>(unknown_color[2]);
+    out.sigma = to_sigma(unknown_alpha, opacity_unit);
+    return out;
+}
+
+TransferFunction TransferFunction::from_labels(LabelTable labels, double opacity_unit) {
+    // The points only satisfy the invariants (and give a colour bar its ends); evaluate() goes
+    // to the table.
+    TransferFunction tf("labels (" + labels.kind() + ")", {{0, 0, 0, 0}, {1, 1, 1, 1}},
+                        {{0, 0, 0.5, 0}, {1, 1, 0.5, 0}}, opacity_unit);
+    tf.m_labels = std::make_shared<const LabelTable>(std::move(labels));
+    return tf;
 }
 
 // ---------------------------------------------------------------------------------------------
