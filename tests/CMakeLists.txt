@@ -73,6 +73,11 @@ fovea_add_test(test_transfer_function client/test_transfer_function.cpp LABELS u
                LIBS fovea::client nlohmann_json::nlohmann_json)
 fovea_add_test(test_tf_colorspace client/test_tf_colorspace.cpp LABELS unit
                LIBS fovea::client nlohmann_json::nlohmann_json)
+fovea_add_test(test_labels        client/test_labels.cpp        LABELS unit LIBS fovea::client)
+fovea_add_test(test_labels_real   client/test_labels_real.cpp   LABELS integration
+               LIBS fovea::client)
+fovea_add_test(test_tf_options    client/test_tf_options.cpp    LABELS unit
+               LIBS fovea::client CLI11::CLI11)
 fovea_add_test(test_image_io      client/test_image_io.cpp      LABELS unit
                LIBS fovea::client OpenImageIO::OpenImageIO)
 
@@ -130,6 +135,12 @@ fovea_add_test(test_headless_client integration/test_headless_client.cpp LABELS 
 target_compile_definitions(test_headless_client PRIVATE
   FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
 add_dependencies(test_headless_client fovea-server fovea-client)
+
+fovea_add_test(test_labels_client integration/test_labels_client.cpp LABELS integration
+               LIBS fovea::client)
+target_compile_definitions(test_labels_client PRIVATE
+  FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
+add_dependencies(test_labels_client fovea-server fovea-client)
 
 # fovea-view under an Xvfb the test starts itself (only when fovea-view is built).
 if(TARGET fovea-view)

@@ -226,6 +226,7 @@ PlayerOptions resolve(CommonOptions& o) {
     }
     if (p.render.size < 0 || p.render.size > 16384)
         throw UsageError("--size must be 0..16384 (0: one pixel per smallest voxel spacing)");
+    p.tf = o.tf_range.tf_spec(p.tf);     // --labels
     check_transfer_function_spec(p.tf);  // before connecting, like every other option
     p.tf_range = o.tf_range.resolve();
     p.slice_convention =
@@ -612,7 +613,8 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     // where a user looks first.
     replay_cmd->footer(
         "It also takes fovea-client's picture options, before or after `replay`: --out, "
-        "--view, --size, --tf, --window/--level, --tf-range, --renderer, --emphasis, "
+        "--view, --size, --tf, --window/--level, --window-preset, --tf-range, --labels, "
+        "--renderer, --emphasis, "
         "--post-filter, --background, --every, --format, --turntable (see fovea-client --help).");
     map_cmd->footer(
         "It also takes --server, --dataset, --fovea LON,LAT (degrees), --size, --out and the "

@@ -100,9 +100,10 @@ void Player::bake_tf() {
     const Vec3& s = m.spacing;
     const double unit =
         m_options.opacity_unit > 0 ? m_options.opacity_unit : std::min({s[0], s[1], s[2]});
-    const auto tf =
-        TransferFunction::from_spec(m_options.tf, m.value_min, m.value_max, unit, m_options.tf_range);
-    m_tf.emplace(tf, m.value_min, m.value_max, m.type != ScalarType::f32);
+    const auto tf = TransferFunction::from_spec(m_options.tf, m.value_min, m.value_max, unit,
+                                                m_options.tf_range);
+    // Labels are integers whatever the data type: one table entry each, never a bin of several.
+    m_tf.emplace(tf, m.value_min, m.value_max, m.type != ScalarType::f32 || tf.labels());
     m_changed = true;
 }
 

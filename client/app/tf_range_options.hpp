@@ -1,12 +1,15 @@
 #pragma once
-// The transfer-function range flags both volume front ends share (issue 12): --window W
-// --level L, or --tf-range LO,HI; tf_range_from_options (client/render) checks them together.
+// The transfer-function flags both volume front ends share (issue 12): --window W --level L,
+// --window-preset NAME (3D Slicer's CT windows) or --tf-range LO,HI for the range, and
+// --labels FILE|distinct for label volumes; tf_range_from_options (client/render) checks the
+// range flags together.
 
 #include <CLI/CLI.hpp>
 #include <optional>
 #include <string>
 
 #include "client/render/transfer_function.hpp"
+#include "common/util/errors.hpp"
 
 namespace fovea::client {
 
@@ -14,22 +17,72 @@ namespace fovea::client {
 struct TfRangeArgs {
     std::optional<double> window, level;
     std::string tf_range;
+    std::string window_preset;  ///< empty: none
+    std::string labels;         ///< a label file, "distinct", or empty: not a label volume
 
-    /// Throws common::UsageError naming the flag (see tf_range_from_options).
+    /// The range asked for (none: the data's). Throws common::UsageError naming the flag for
+    /// a bad value or flags that contradict each other (see tf_range_from_options).
     std::optional<TfRange> resolve() const {
+        if (!window_preset.empty()) {
+            if (window || level || !tf_range.empty()) {
+                throw common::UsageError(
+                    "--window-preset sets the window itself: give it "
+                    "without --window/--level and --tf-range");
+            }
+            return window_preset_range(window_preset);
+        }
         return tf_range_from_options(window, level, tf_range);
+    }
+    /// The transfer function to use: `tf` (a preset or ParaView file), or with --labels the
+    /// label spec ("labels:FILE" / "labels:distinct", see TransferFunction::from_spec).
+    /// Throws common::UsageError when --labels comes with a range flag: labels are drawn by
+    /// value, no range applies.
+    std::string tf_spec(const std::string& tf) const {
+        if (labels.empty()) return tf;
+        if (window || level || !tf_range.empty() || !window_preset.empty()) {
+            throw common::UsageError(
+                "--labels draws each value in its label's colour: "
+                "--window/--level, --window-preset and --tf-range do not "
+                "apply");
+        }
+        return std::string(labels_spec_prefix) + labels;
     }
 };
 
-/// Adds the three flags to `app`, bound to `args`.
+/// What a label picture shows where the stream is still coarse (help, panel and README say
+/// the same).
+inline constexpr const char* labels_coarse_note =
+    "a coarse super-voxel holds the mean of the labels beneath it and is drawn as the label "
+    "nearest that mean (grey where the table has no label of that value): possibly a label "
+    "that is not there, until the region arrives at full resolution";
+
+/// Adds the flags to `app`, bound to `args`. Call it after adding --tf, which --labels
+/// excludes.
 inline void add_tf_range_options(CLI::App& app, TfRangeArgs& args) {
-    app.add_option("--window", args.window,
-                   "window width W: the transfer function spans [L - W/2, L + W/2] of the data "
-                   "values (with --level L; default: the data's whole range)");
-    app.add_option("--level", args.level, "window centre L (with --window)");
-    app.add_option("--tf-range", args.tf_range,
-                   "LO,HI: the data values the transfer function spans (default: the data's "
-                   "whole range; a ParaView file is rescaled onto it, as ParaView does)");
+    auto* window = app.add_option(
+        "--window", args.window,
+        "window width W: the transfer function spans [L - W/2, L + W/2] of the data values "
+        "(with --level L; default: the data's whole range)");
+    auto* level = app.add_option("--level", args.level, "window centre L (with --window)");
+    auto* range = app.add_option("--tf-range", args.tf_range,
+                                 "LO,HI: the data values the transfer function spans (default: "
+                                 "the data's whole range; a ParaView file is rescaled onto it, "
+                                 "as ParaView does)");
+    auto* preset =
+        app.add_option("--window-preset", args.window_preset,
+                       "a CT window of 3D Slicer, in Hounsfield units: " + window_preset_list() +
+                           " (instead of --window/--level or --tf-range)");
+    preset->excludes(window)->excludes(level)->excludes(range);
+    auto* labels = app.add_option(
+        "--labels", args.labels,
+        std::string("FILE|distinct: a label volume, each integer value drawn in its label's "
+                    "colour, never blended: FILE a FreeSurfer colour table "
+                    "(FreeSurferColorLUT.txt) or an ITK-SNAP label description, 'distinct' "
+                    "well-separated colours per value; 0 is transparent, values without an "
+                    "entry grey. While streaming, ") +
+            labels_coarse_note);
+    labels->excludes(window)->excludes(level)->excludes(range)->excludes(preset);
+    if (auto* tf = app.get_option_no_throw("--tf")) labels->excludes(tf);
 }
 
 }  // namespace fovea::client

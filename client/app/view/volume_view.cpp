@@ -874,6 +874,8 @@ class App {
         ImGui::Text("zoom       %.3g  pan %.1f, %.1f mm", s.render.view.zoom,
                     s.render.view.pan_right_mm, s.render.view.pan_up_mm);
         ImGui::Text("TF         %s", s.tf.c_str());
+        if (s.tf.rfind(labels_spec_prefix, 0) == 0)
+            ImGui::TextWrapped("labels: %s", labels_coarse_note);
         ImGui::Text("emphasis   %s", s.render.emphasis.any() ? "gain 3, radius 20 mm" : "off");
         ImGui::Text("filter     %s", s.render.post_filter ? "on" : "off");
         ImGui::Text("renderer   %s", to_string(s.renderer).c_str());
@@ -979,7 +981,7 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
     settings.render.size = args.size;
     settings.renderer = parse_renderer(args.renderer);
     settings.reference_kept = settings.renderer == RendererKind::straightforward;
-    settings.tf = args.tf;
+    settings.tf = args.tf_range.tf_spec(args.tf);  // --labels
     if (args.size < 0 || args.size > 16384)
         throw UsageError("--size must be 0..16384 (0: one pixel per smallest voxel spacing)");
     const std::uint64_t bps = args.bandwidth.empty() ? 0 : parse_bandwidth_bps(args.bandwidth);
@@ -987,7 +989,7 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
     if (!args.fovea.empty() && !args.fovea_mm.empty())
         throw UsageError("--fovea and --fovea-mm: give one of them");
     if (!args.fovea_mm.empty()) parse_vec3(args.fovea_mm, "--fovea-mm");  // fails early too
-    check_transfer_function_spec(args.tf);  // a preset name, or a ParaView file that loads
+    check_transfer_function_spec(settings.tf);  // a preset name, or a ParaView file that loads
     settings.tf_range = args.tf_range.resolve();
     const Access access = args.access.resolve();
 
