@@ -141,6 +141,10 @@ fovea_add_test(test_labels_client integration/test_labels_client.cpp LABELS inte
 target_compile_definitions(test_labels_client PRIVATE
   FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
 add_dependencies(test_labels_client fovea-server fovea-client)
+if(TARGET fovea-view)
+  target_compile_definitions(test_labels_client PRIVATE FOVEA_VIEW_PATH="$<TARGET_FILE:fovea-view>")
+  add_dependencies(test_labels_client fovea-view)
+endif()
 
 # fovea-view under an Xvfb the test starts itself (only when fovea-view is built).
 if(TARGET fovea-view)

@@ -461,8 +461,9 @@ TransferFunction TransferFunction::from_paraview_file(const std::filesystem::pat
         // ParaView writes it as 0/1; a JSON boolean means the same.
         if (wrap.is_boolean()) {
             interpolation.hsv_wrap = wrap.get<bool>();
-        } else if (wrap.is_number_integer() && (wrap.get<int>() == 0 || wrap.get<int>() == 1)) {
-            interpolation.hsv_wrap = wrap.get<int>() == 1;
+        } else if (wrap.is_number_integer() &&
+                   (wrap.get<std::int64_t>() == 0 || wrap.get<std::int64_t>() == 1)) {
+            interpolation.hsv_wrap = wrap.get<std::int64_t>() == 1;
         } else {
             bad_file(path, "HSVWrap", "must be 0, 1, true or false");
         }

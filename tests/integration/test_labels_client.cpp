@@ -25,13 +25,15 @@ struct ClientRun {
     std::string err;
 };
 
-ClientRun client(const std::string& args) {
+ClientRun run(const std::string& program, const std::string& args) {
     TempDir tmp;
-    const std::string cmd = std::string(FOVEA_CLIENT_PATH) + " " + args + " </dev/null >" +
-                            (tmp / "out").string() + " 2>" + (tmp / "err").string();
+    const std::string cmd = program + " " + args + " </dev/null >" + (tmp / "out").string() +
+                            " 2>" + (tmp / "err").string();
     const int status = std::system(cmd.c_str());
     return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(tmp / "err")};
 }
+
+ClientRun client(const std::string& args) { return run(FOVEA_CLIENT_PATH, args); }
 
 class LabelsClient : public ::testing::Test {
   protected:
@@ -116,6 +118,23 @@ TEST_F(LabelsClient, AWindowPresetIsItsWindowAndLevel) {
     EXPECT_EQ(unknown.code, 2);
     EXPECT_NE(unknown.err.find("ct-abdomen (W 350, L 40)"), std::string::npos) << unknown.err;
 }
+
+#ifdef FOVEA_VIEW_PATH
+TEST_F(LabelsClient, FoveaViewTakesTheSameFlagsAndRefusesBadOnesBeforeAnyWindow) {
+    TempDir tmp;
+    std::ofstream(tmp / "bad.txt")
+        << "    0 0 0 0 0 0 0 \"Clear Label\"\n    1 255 0 0 1 1 \"Short\"\n";
+    const std::string common = server() + " --dataset aal --fovea 1,2,3 --size 64 ";
+    const ClientRun bad = run(FOVEA_VIEW_PATH, common + "--labels " + (tmp / "bad.txt").string());
+    EXPECT_EQ(bad.code, 1);
+    EXPECT_NE(bad.err.find("bad.txt:2:"), std::string::npos) << bad.err;
+    const ClientRun both = run(FOVEA_VIEW_PATH, common + "--labels distinct --tf hot");
+    EXPECT_EQ(both.code, 2) << both.err;
+    const ClientRun unknown = run(FOVEA_VIEW_PATH, common + "--window-preset ct-liver");
+    EXPECT_EQ(unknown.code, 2) << unknown.err;
+    EXPECT_NE(unknown.err.find("ct-brain (W 100, L 50)"), std::string::npos) << unknown.err;
+}
+#endif
 
 }  // namespace
 }  // namespace fovea::test
