@@ -74,6 +74,7 @@ fovea_add_test(test_transfer_function client/test_transfer_function.cpp LABELS u
 fovea_add_test(test_tf_colorspace client/test_tf_colorspace.cpp LABELS unit
                LIBS fovea::client nlohmann_json::nlohmann_json)
 fovea_add_test(test_labels        client/test_labels.cpp        LABELS unit LIBS fovea::client)
+fovea_add_test(test_label_render  client/test_label_render.cpp  LABELS unit LIBS fovea::client)
 fovea_add_test(test_labels_real   client/test_labels_real.cpp   LABELS integration
                LIBS fovea::client)
 fovea_add_test(test_tf_options    client/test_tf_options.cpp    LABELS unit

@@ -52,9 +52,9 @@ struct TfRangeArgs {
 /// What a label picture shows where the stream is still coarse (help, panel and README say
 /// the same).
 inline constexpr const char* labels_coarse_note =
-    "a coarse super-voxel holds the mean of the labels beneath it and is drawn as the label "
-    "nearest that mean (grey where the table has no label of that value): possibly a label "
-    "that is not there, until the region arrives at full resolution";
+    "a coarse super-voxel holds the mean of the labels beneath it, not a label, so it is drawn "
+    "dark grey (not yet resolved) until its region arrives at full resolution; a value the "
+    "table lacks is mid grey";
 
 /// Adds the flags to `app`, bound to `args`. Call it after adding --tf, which --labels
 /// excludes.
@@ -78,8 +78,7 @@ inline void add_tf_range_options(CLI::App& app, TfRangeArgs& args) {
         std::string("FILE|distinct: a label volume, each integer value drawn in its label's "
                     "colour, never blended: FILE a FreeSurfer colour table "
                     "(FreeSurferColorLUT.txt) or an ITK-SNAP label description, 'distinct' "
-                    "well-separated colours per value; 0 is transparent, values without an "
-                    "entry grey. While streaming, ") +
+                    "well-separated colours per value; 0 is transparent. While streaming, ") +
             labels_coarse_note);
     labels->excludes(window)->excludes(level)->excludes(range)->excludes(preset);
     if (auto* tf = app.get_option_no_throw("--tf")) labels->excludes(tf);

@@ -6,6 +6,7 @@
 #include <memory>
 #include <thread>
 
+#include "client/render/reference_renderers.hpp"
 #include "common/util/parallel.hpp"
 #include "common/wavelet/wavelet_volume.hpp"
 
@@ -70,7 +71,10 @@ class ShadedCells {
                 transparent = kids[k] != mixed && tf.at(kids[k]).sigma == 0;
             }
             for (int k = 1; k < 8 && same; ++k) same = kids[k] == kids[0];
-            m_split_entry[g] = transparent || (same && !per_leaf_weights) ? kids[0] : mixed;
+            // A label function draws coarse leaves apart from voxels, so only transparent
+            // subtrees may pass for one leaf.
+            const bool merge = same && !per_leaf_weights && !tf.draws_coarse_apart();
+            m_split_entry[g] = transparent || merge ? kids[0] : mixed;
         }
     }
     std::uint32_t entry(std::uint32_t c) const {
@@ -195,7 +199,7 @@ RaySample trace_leaf_ray(const SuperVoxelOctree<C>& octree, const ShadedCells<C>
     const bool weighted = field.emphasis.any();
     auto shade = [&](std::uint32_t entry, const Position3& origin, std::int64_t side,
                      double chord_mm) {
-        const TfSample& ts = tf.at(entry);
+        const TfSample& ts = tf.at(tf.entry_at_side(entry, side));
         if (ts.sigma != 0) {
             composite(s, ts, weighted ? ts.sigma * field.weight(origin, side) : ts.sigma,
                       chord_mm);
@@ -712,6 +716,7 @@ Image render_straightforward_world(const WaveletHeader& header, std::span<const 
                         weight[full.index(x, y, z)] = w;
         });
     }
+    const std::vector<std::uint8_t> coarse = coarse_voxels(octree, tf, d);
     const int W = camera.width(), H = camera.height();
     std::vector<Pixel> pixels(static_cast<std::size_t>(W) * H);
     std::atomic<std::uint64_t> visits{0};
@@ -736,7 +741,8 @@ Image render_straightforward_world(const WaveletHeader& header, std::span<const 
                                     return std::pair<Position3, std::int64_t>{p, 1};
                                 },
                                 [&](const Position3&, std::int64_t, double chord_mm) {
-                                    const TfSample& ts = tf.lookup(double(samples[i]));
+                                    const TfSample& ts = tf.lookup(
+                                        double(samples[i]), !coarse.empty() && coarse[i] ? 2 : 1);
                                     const double w = weight.empty() ? 1.0 : weight[i];
                                     composite(s, ts, ts.sigma * w, chord_mm);
                                     ++s.steps;

@@ -51,7 +51,7 @@ std::optional<Position3> pick_voxel(const SuperVoxelOctree<C>& octree,
             t += chord_mm;
             if (found) return;
             const double sigma =
-                tf.lookup(double(octree.cell(cell).value)).sigma * field.weight(origin, side);
+                tf.lookup(double(octree.cell(cell).value), side).sigma * field.weight(origin, side);
             const double after = transmittance * std::exp(-sigma * chord_mm);
             if (after < 0.5 && sigma > 0) {
                 // Where inside the leaf T falls to one half: T · exp(−σ s) = ½.

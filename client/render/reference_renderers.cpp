@@ -61,6 +61,7 @@ ColumnImage trace_straightforward(const WaveletHeader& header, std::span<const C
                         weight[full.index(x, y, z)] = w;
         });
     }
+    const std::vector<std::uint8_t> coarse = coarse_voxels(octree, tf, d);
     ColumnImage out(d[f.right_axis], d[f.up_axis]);
     const double step = header.spacing[f.axis];
     parallel_for(
@@ -74,7 +75,8 @@ ColumnImage trace_straightforward(const WaveletHeader& header, std::span<const C
                             const Position3 p = voxel_at(f, d, depth, r, u);
                             const std::size_t i =
                                 static_cast<std::size_t>(full.index(p[0], p[1], p[2]));
-                            const TfSample& s = tf.lookup(double(samples[i]));
+                            const TfSample& s =
+                                tf.lookup(double(samples[i]), !coarse.empty() && coarse[i] ? 2 : 1);
                             const double sigma =
                                 s.sigma * (weight.empty() ? 1.0 : weight[i]);
                             composite(c, s, sigma, step);
@@ -118,7 +120,7 @@ ColumnImage trace_leaves(const SuperVoxelOctree<C>& octree, const BakedTransferF
                         const std::int64_t side = header.layout.block_side(leaf.level);
                         const std::int64_t o = leaf.origin[f.axis];
                         const std::int64_t chord = std::min(o + side, n_a) - o;
-                        const TfSample& s = tf.lookup(double(octree.cell(leaf.cell).value));
+                        const TfSample& s = tf.lookup(double(octree.cell(leaf.cell).value), side);
                         const double sigma =
                             s.sigma * emphasis_weight(settings.emphasis, f, header.spacing, fovea,
                                                       leaf.origin, side);

@@ -85,7 +85,7 @@ class Tracer {
                     if (is_near(m_frame, m_fovea, found.origin, side) != Near) break;
                     const std::int64_t o = found.origin[a];
                     const std::int64_t chord = std::min(o + side, n_a) - o;
-                    const TfSample& s = m_tf.lookup(double(m_octree.cell(found.cell).value));
+                    const TfSample& s = m_tf.lookup(double(m_octree.cell(found.cell).value), side);
                     const double sigma =
                         s.sigma * emphasis_weight(m_settings.emphasis, m_frame, m_spacing, m_fovea,
                                                   found.origin, side);

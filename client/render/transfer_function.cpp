@@ -1025,6 +1025,14 @@ BakedTransferFunction::BakedTransferFunction(const TransferFunction& tf, double 
         }
     }
     m_last_index = static_cast<double>(m_table.size() - 1);
+    if (tf.labels()) {
+        // Appended after the value entries, so index(value) never reaches it.
+        TfSample grey;
+        grey.r = grey.g = grey.b = static_cast<float>(LabelTable::coarse_color[0]);
+        grey.sigma = to_sigma(LabelTable::coarse_alpha, tf.opacity_unit());
+        m_coarse_entry = m_table.size();
+        m_table.push_back(grey);
+    }
 }
 
 }  // namespace fovea::client

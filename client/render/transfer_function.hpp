@@ -66,6 +66,10 @@ class LabelTable {
     };
     static constexpr std::array<double, 3> unknown_color = {0.5, 0.5, 0.5};
     static constexpr double unknown_alpha = 0.5;
+    /// A coarse super-voxel's (BakedTransferFunction::index(value, side)): a darker grey, so
+    /// "not yet resolved" reads apart from "no such label".
+    static constexpr std::array<double, 3> coarse_color = {0.3, 0.3, 0.3};
+    static constexpr double coarse_alpha = 0.5;
 
     /// A FreeSurfer colour table (FreeSurferColorLUT.txt: `value name R G B A` lines, R G B
     /// and the transparency A in 0..255, A = 0 opaque) or an ITK-SNAP label description file
@@ -214,7 +218,9 @@ void check_transfer_function_spec(const std::string& spec);
 /// A transfer function baked into a table for one data set, so a render looks values up
 /// instead of evaluating curves: one entry per integer value for integer data, or
 /// `float_bins` bins over [value_min, value_max] (nearest) for float data (a label transfer
-/// function needs integer_values, so each label keeps its own entry). Every renderer
+/// function needs integer_values, so each label keeps its own entry; renderers look its
+/// values up with the leaf's side, index(value, side), so coarse super-voxels show grey).
+/// Every renderer
 /// looks values up here, so they agree exactly on what a value means.
 class BakedTransferFunction {
   public:
@@ -234,12 +240,32 @@ class BakedTransferFunction {
         return static_cast<std::size_t>(i);
     }
     const TfSample& at(std::size_t index) const { return m_table[index]; }
+    /// The entries, with the coarse entry of a label function (see index(value, side)).
     std::size_t size() const { return m_table.size(); }
+
+    /// The entry for a value held by a leaf `side` voxels wide. For a label function a coarse
+    /// leaf (side > 1) that is not transparent takes the coarse entry: grey, as its value is
+    /// the mean of the labels beneath it, not a label. Otherwise index(value).
+    std::size_t index(double value, std::int64_t side) const {
+        const std::size_t i = index(value);
+        return side > 1 && m_coarse_entry != 0 && m_table[i].sigma != 0 ? m_coarse_entry : i;
+    }
+    const TfSample& lookup(double value, std::int64_t side) const {
+        return m_table[index(value, side)];
+    }
+    /// `entry` (an index(value)) as a leaf `side` voxels wide draws it.
+    std::size_t entry_at_side(std::size_t entry, std::int64_t side) const {
+        return side > 1 && m_coarse_entry != 0 && m_table[entry].sigma != 0 ? m_coarse_entry
+                                                                            : entry;
+    }
+    /// True for a label function: renderers must know each leaf's side (index(value, side)).
+    bool draws_coarse_apart() const { return m_coarse_entry != 0; }
 
   private:
     double m_min = 0;
     double m_scale = 1;
-    double m_last_index = 0;  ///< size() − 1, as a double to clamp before the cast
+    double m_last_index = 0;         ///< the last value entry, as a double to clamp before the cast
+    std::size_t m_coarse_entry = 0;  ///< label functions: the entry after the values; else 0
     std::vector<TfSample> m_table;
 };
 

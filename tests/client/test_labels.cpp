@@ -117,7 +117,7 @@ TEST(LabelTransferFunction, TheBakedTableHoldsOneEntryPerValueEvenForFloatData) 
     const auto tf = TransferFunction::from_spec("labels:distinct", 0, 1, 1);
     // Float-typed label data is baked with integer_values too (Player::bake_tf).
     const BakedTransferFunction baked(tf, 0, 200, true);
-    ASSERT_EQ(baked.size(), 201u);
+    ASSERT_EQ(baked.size(), 202u);  // 0 … 200 and the coarse super-voxels' grey
     for (int v = 0; v <= 200; ++v) {
         EXPECT_EQ(baked.lookup(v), tf.evaluate(v)) << v;
         EXPECT_EQ(baked.lookup(v + 0.49), baked.lookup(v)) << v;

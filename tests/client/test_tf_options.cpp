@@ -83,7 +83,7 @@ TEST(WindowPreset, TheHelpListsTheNamesAndNumbers) {
     const std::string help = app.help();
     EXPECT_NE(help.find("ct-abdomen (W 350, L 40)"), std::string::npos) << help;
     EXPECT_NE(help.find("--labels"), std::string::npos) << help;
-    EXPECT_NE(help.find("nearest that mean"), std::string::npos) << help;
+    EXPECT_NE(help.find("not yet resolved"), std::string::npos) << help;
 }
 
 TEST(LabelsOption, GivesTheLabelSpecAndExcludesTfAndRanges) {

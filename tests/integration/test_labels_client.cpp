@@ -56,8 +56,9 @@ TempDir* LabelsClient::s_data = nullptr;
 ServerProcess* LabelsClient::s_server = nullptr;
 
 TEST_F(LabelsClient, TheCompleteAtlasShowsOnlyLabelColoursNeverABlend) {
-    // A FreeSurfer-format table for AAL's values, each its own colour (none of them black, the
-    // background).
+    // A FreeSurfer-format table for AAL's values, each its own colour: none black (the
+    // background) and none grey (r = g = b: 38v ≡ 7 mod 200 has no solution), so grey pixels
+    // can only be coarse super-voxels.
     const auto aal = common::load_volume(require_dataset("aal.nii.gz").string());
     std::set<int> values;
     for (const std::uint8_t s : aal.samples<std::uint8_t>()) values.insert(s);
@@ -68,7 +69,7 @@ TEST_F(LabelsClient, TheCompleteAtlasShowsOnlyLabelColoursNeverABlend) {
         for (const int v : values) {
             if (v == 0) continue;
             const std::tuple<int, int, int> c = {40 + (v * 37) % 200, 40 + (v * 91) % 200,
-                                                 40 + (v * 53) % 200};
+                                                 40 + (v * 53 + 7) % 200};
             allowed.insert(c);
             lut << v << " region-" << v << ' ' << std::get<0>(c) << ' ' << std::get<1>(c) << ' '
                 << std::get<2>(c) << " 0\n";
@@ -89,6 +90,19 @@ TEST_F(LabelsClient, TheCompleteAtlasShowsOnlyLabelColoursNeverABlend) {
         seen.insert(c);
     }
     EXPECT_GT(seen.size(), 30u) << "the side view shows many regions";
+
+    // Stopped at rate 2, the periphery is coarse: grey ("not yet resolved"), not labels.
+    const ClientRun early =
+        client(server() + " --dataset aal --labels " + (tmp / "aal.txt").string() +
+               " --fovea 90,108,90 --until rate=2 --out " + (tmp / "early").string());
+    ASSERT_EQ(early.code, 0) << early.err;
+    const auto early_rgb = client::to_rgb8(client::read_image(tmp / "early" / "final.png"));
+    std::size_t grey = 0;
+    for (std::size_t i = 0; i + 2 < early_rgb.size(); i += 3) {
+        grey += early_rgb[i] > 0 && early_rgb[i] == early_rgb[i + 1] &&
+                early_rgb[i] == early_rgb[i + 2];
+    }
+    EXPECT_GT(grey, 5000u);
 
     // A malformed table: the file and the line, before connecting (exit 1).
     std::ofstream(tmp / "bad.txt") << "0 Unknown 0 0 0 0\n1 Region 1 2\n";
