@@ -12,6 +12,7 @@ add_library(fovea_common
   util/log_text.cpp
   util/token_file.cpp
   volume/volume.cpp
+  volume/percentiles.cpp
   volume/phantom.cpp
   volume/volume_io.cpp
   volume/nifti_io.cpp

@@ -27,6 +27,8 @@ function(fovea_add_test name source)
 endfunction()
 
 fovea_add_test(test_volume        common/test_volume.cpp        LABELS unit)
+fovea_add_test(test_percentiles   common/test_percentiles.cpp   LABELS unit)
+fovea_add_test(test_percentiles_real common/test_percentiles_real.cpp LABELS integration)
 fovea_add_test(test_phantom       common/test_phantom.cpp       LABELS unit)
 fovea_add_test(test_volume_io     common/test_volume_io.cpp     LABELS unit
                LIBS OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json ZLIB::ZLIB)
