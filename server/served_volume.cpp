@@ -8,12 +8,14 @@
 
 #include <bit>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <random>
 
 #include "common/foveal/fovea.hpp"
 #include "common/util/errors.hpp"
+#include "common/volume/percentiles.hpp"
 #include "common/volume/phantom.hpp"
 #include "common/volume/volume_io.hpp"
 
@@ -63,6 +65,13 @@ T get(const std::byte* base, std::size_t offset) {
     return value;
 }
 
+// For log lines: 6 significant digits, no trailing zeros.
+std::string short_number(double v, int digits = 6) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+    return buf;
+}
+
 double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -76,9 +85,9 @@ std::string CacheKey::hex() const {
     return buf;
 }
 
-std::shared_ptr<const ServedVolume> ServedVolume::from_transform(const AnyWaveletVolume& any,
-                                                                 std::pair<double, double> range,
-                                                                 const CacheKey& key) {
+std::shared_ptr<const ServedVolume> ServedVolume::from_transform(
+    const AnyWaveletVolume& any, std::pair<double, double> range, const CacheKey& key,
+    std::optional<std::pair<double, double>> display) {
     std::shared_ptr<ServedVolume> served(new ServedVolume());
     std::visit(
         [&](const auto& wv) {
@@ -103,6 +112,8 @@ std::shared_ptr<const ServedVolume> ServedVolume::from_transform(const AnyWavele
             for (int i = 0; i < 12; ++i) put(base, 72 + 8 * i, h.affine.m[i]);
             put(base, 168, range.first);
             put(base, 176, range.second);
+            put(base, 184, display.value_or(range).first);
+            put(base, 192, display.value_or(range).second);
             std::memcpy(base + plan.approximation, wv.approximation().data(),
                         wv.approximation().size_bytes());
             for (int level = 0; level < h.layout.levels(); ++level) {
@@ -197,6 +208,14 @@ bool ServedVolume::parse(std::string* why) {
     for (int i = 0; i < 3; ++i) m_header.spacing[i] = get<double>(b, 48 + 8 * i);
     for (int i = 0; i < 12; ++i) m_header.affine.m[i] = get<double>(b, 72 + 8 * i);
     m_range = {get<double>(b, 168), get<double>(b, 176)};
+    m_display = {get<double>(b, 184), get<double>(b, 192)};
+    // What Opened and DatasetList promise of the display range (PROTOCOL.md §3.4, §3.6).
+    if (!std::isfinite(m_display.first) || !std::isfinite(m_display.second) ||
+        !(m_range.first <= m_display.first && m_display.first <= m_display.second &&
+          m_display.second <= m_range.second)) {
+        *why = "display range is not finite and ordered inside the value range";
+        return false;
+    }
     const ArrayPlan plan = plan_for(m_header.layout);
     if (plan.total != m_size) {
         *why = "size " + std::to_string(m_size) + " bytes, the layout needs " +
@@ -282,7 +301,18 @@ std::shared_ptr<const ServedVolume> TransformCache::load(const CatalogEntry& ent
           std::to_string(volume.dims()[1]) + "x" + std::to_string(volume.dims()[2]) + " " +
           std::string(to_string(volume.type())) + ", transforming with L = " + std::to_string(L));
     const auto range = volume.value_range();
-    auto served = ServedVolume::from_transform(forward_transform(volume, L), range, key);
+    const auto t_percentiles = std::chrono::steady_clock::now();
+    auto display = value_percentiles(volume, display_lo_percent, display_hi_percent);
+    // A volume with no finite sample has no percentiles; its value range is all there is.
+    if (!std::isfinite(display.first) || display.first < range.first ||
+        display.second > range.second) {
+        display = range;
+    }
+    m_log("preprocessing " + entry.name + ": display range " + short_number(display.first) + ".." +
+          short_number(display.second) + " (" + short_number(display_lo_percent) + "–" +
+          short_number(display_hi_percent) + " % percentiles, " +
+          short_number(seconds_since(t_percentiles), 3) + " s)");
+    auto served = ServedVolume::from_transform(forward_transform(volume, L), range, key, display);
 
     if (!file.empty()) {
         // Write under a temporary name and rename, so no reader sees half a file; a read-only

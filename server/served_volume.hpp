@@ -17,6 +17,8 @@
 //   48      24     spacing (3 × f64, mm)
 //   72      96     affine (12 × f64)
 //   168     16     value range (2 × f64)
+//   184     16     display range (2 × f64): the samples' 1st and 99th percentiles
+//                  (common/volume/percentiles.hpp), finite, inside the value range (version 2)
 //   512     …      approximation (padded / 2^L cells, 4 bytes each), then details of levels
 //                  0 … L−1 (nodes(ℓ) × 7 × 4 bytes), each starting on a 64-byte boundary
 //
@@ -39,7 +41,12 @@
 
 namespace fovea::server {
 
-constexpr std::uint32_t cache_format_version = 1;
+/// 2 adds the display range. The version is part of every key, so a version-1 file is never
+/// looked up again (and is removed as stale when its data set's new file is written).
+constexpr std::uint32_t cache_format_version = 2;
+/// The percentiles a served volume's display range spans (the MR viewers' default).
+constexpr double display_lo_percent = 1;
+constexpr double display_hi_percent = 99;
 constexpr std::size_t cache_header_bytes = 512;
 
 /// A 128-bit content key, printed as 32 hex digits.
@@ -53,10 +60,11 @@ struct CacheKey {
 /// across sessions through shared_ptr<const ServedVolume>.
 class ServedVolume {
   public:
-    /// Serialises a transform into the cache layout, in memory.
-    static std::shared_ptr<const ServedVolume> from_transform(const common::AnyWaveletVolume& wv,
-                                                              std::pair<double, double> range,
-                                                              const CacheKey& key);
+    /// Serialises a transform into the cache layout, in memory. `display`: the display range
+    /// (inside `range`); nullopt takes `range` itself.
+    static std::shared_ptr<const ServedVolume> from_transform(
+        const common::AnyWaveletVolume& wv, std::pair<double, double> range, const CacheKey& key,
+        std::optional<std::pair<double, double>> display = std::nullopt);
     /// Maps a cache file; nullopt-like nullptr with `why` when it is not a valid cache file of
     /// `expected_key`.
     static std::shared_ptr<const ServedVolume> map_file(const std::filesystem::path& path,
@@ -70,6 +78,9 @@ class ServedVolume {
     proto::CoefficientType coefficient_type() const { return m_coefficients; }
     double value_min() const { return m_range.first; }
     double value_max() const { return m_range.second; }
+    /// The display range: the samples' display_lo_percent and display_hi_percent percentiles.
+    double display_lo() const { return m_display.first; }
+    double display_hi() const { return m_display.second; }
     const CacheKey& key() const { return m_key; }
     /// Nodes a full stream holds (the visible nodes of every level).
     std::uint64_t total_nodes() const { return m_total_nodes; }
@@ -100,6 +111,7 @@ class ServedVolume {
     common::WaveletHeader m_header;
     proto::CoefficientType m_coefficients = proto::CoefficientType::i32;
     std::pair<double, double> m_range{0, 0};
+    std::pair<double, double> m_display{0, 0};
     CacheKey m_key;
     std::uint64_t m_total_nodes = 0;
     std::size_t m_approximation_offset = 0;

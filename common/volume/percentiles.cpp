@@ -117,8 +117,9 @@ std::int64_t nearest_rank(double percent, std::int64_t n) {
     auto k = static_cast<std::int64_t>(std::ceil(scaled / 100.0));
     if (percent == std::floor(percent)) {
         const auto whole = static_cast<std::int64_t>(percent);
-        const __int128 product = __int128(whole) * n;
-        k = static_cast<std::int64_t>((product + 99) / 100);
+        // No overflow: whole <= 100 and n <= volume_limits::max_voxels (2^31) in practice;
+        // the check keeps it so for any n.
+        if (n <= std::numeric_limits<std::int64_t>::max() / 128) k = (whole * n + 99) / 100;
     }
     return std::clamp<std::int64_t>(k, 1, n);
 }

@@ -2,10 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstring>
 #include <fstream>
+#include <limits>
 
 #include "common/volume/volume_io.hpp"
 #include "server/served_volume.hpp"
+#include "tests/support/percentile_reference.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace fovea::server {
@@ -87,6 +91,78 @@ TEST(TransformCache, ACorruptCacheFileIsRebuiltNotServed) {
     EXPECT_TRUE(again.contains("preprocessing v"));
     std::string why;
     EXPECT_TRUE(ServedVolume::map_file(file, served->key(), &why)) << why;
+}
+
+TEST(TransformCache, CarriesTheDisplayRangeThroughTheCacheFile) {
+    test::TempDir data, cache;
+    const auto source = test::random_volume({19, 13, 11}, common::ScalarType::u16, 5);
+    common::write_volume(source, data / "v.nrrd");
+    const CatalogEntry entry{"v", proto::DatasetKind::volume, (data / "v.nrrd").string()};
+    Logged first, second;
+    const auto built = TransformCache(cache.path(), first.log()).load(entry, 1);
+    EXPECT_TRUE(first.contains("display range"));
+    const auto mapped = TransformCache(cache.path(), second.log()).load(entry, 1);
+    ASSERT_TRUE(second.contains("mapped from"));
+    const auto expected = test::sorted_percentiles(source, 1, 99);
+    for (const auto* served : {built.get(), mapped.get()}) {
+        EXPECT_EQ(served->display_lo(), expected.first);
+        EXPECT_EQ(served->display_hi(), expected.second);
+        EXPECT_LT(served->display_lo(), served->display_hi());
+    }
+}
+
+// The cache file the server finds for `entry` after one load.
+std::filesystem::path only_file(const test::TempDir& cache) {
+    std::filesystem::path file;
+    for (const auto& f : std::filesystem::directory_iterator(cache.path())) file = f.path();
+    return file;
+}
+
+void patch(const std::filesystem::path& file, std::size_t offset, const void* bytes,
+           std::size_t n) {
+    std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(offset));
+    f.write(static_cast<const char*>(bytes), static_cast<std::streamsize>(n));
+}
+
+TEST(TransformCache, AVersion1CacheIsRebuiltAndRemoved) {
+    test::TempDir data, cache;
+    common::write_volume(test::random_volume({8, 8, 8}, common::ScalarType::u8, 3), data / "v.nii");
+    const CatalogEntry entry{"v", proto::DatasetKind::volume, (data / "v.nii").string()};
+    Logged log;
+    TransformCache(cache.path(), log.log()).load(entry, 1);
+    // What a version-1 server left: its own key in the name, version 1 in the header.
+    const auto old = cache.path() / ("v." + std::string(32, 'a') + ".fvc");
+    std::filesystem::rename(only_file(cache), old);
+    const std::uint32_t v1 = 1;
+    patch(old, 8, &v1, 4);
+    std::string why;
+    EXPECT_FALSE(ServedVolume::map_file(old, {}, &why));
+    EXPECT_NE(why.find("cache format version 1"), std::string::npos) << why;
+    Logged again;
+    const auto served = TransformCache(cache.path(), again.log()).load(entry, 1);
+    EXPECT_TRUE(again.contains("preprocessing v"));
+    EXPECT_FALSE(std::filesystem::exists(old));
+    EXPECT_LE(served->display_lo(), served->display_hi());
+}
+
+TEST(TransformCache, ADamagedDisplayRangeIsRebuiltNotServed) {
+    test::TempDir data, cache;
+    common::write_volume(test::random_volume({8, 8, 8}, common::ScalarType::u8, 4), data / "v.nii");
+    const CatalogEntry entry{"v", proto::DatasetKind::volume, (data / "v.nii").string()};
+    Logged log;
+    const auto built = TransformCache(cache.path(), log.log()).load(entry, 1);
+    const auto file = only_file(cache);
+    for (const double bad : {std::numeric_limits<double>::quiet_NaN(), built->value_max() + 1}) {
+        patch(file, 192, &bad, 8);
+        std::string why;
+        EXPECT_FALSE(ServedVolume::map_file(file, built->key(), &why)) << bad;
+        EXPECT_NE(why.find("display range"), std::string::npos) << why;
+        Logged again;
+        const auto served = TransformCache(cache.path(), again.log()).load(entry, 1);
+        EXPECT_TRUE(again.contains("rebuilding")) << bad;
+        EXPECT_EQ(served->display_hi(), built->display_hi());
+    }
 }
 
 TEST(TransformCache, WithoutAFolderItServesFromMemory) {
