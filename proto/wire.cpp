@@ -85,8 +85,12 @@ std::size_t valid_utf8_prefix(std::string_view s) {
 /// `why` and every later read fails too, so a decoder can chain reads and test once.
 class PayloadReader {
   public:
-    PayloadReader(std::span<const std::uint8_t> bytes, const char* message, std::string* why)
-        : m_in(bytes), m_message(message), m_why(why) {}
+    PayloadReader(std::span<const std::uint8_t> bytes, const char* message, std::string* why,
+                  std::uint16_t version)
+        : m_in(bytes), m_message(message), m_why(why), m_version(version) {}
+
+    /// The session's protocol version, which picks the layout of Opened and DatasetList.
+    std::uint16_t version() const { return m_version; }
 
     /// Prefix put before field names, e.g. "datasets[3]." inside a list.
     void set_prefix(std::string prefix) { m_prefix = std::move(prefix); }
@@ -165,13 +169,22 @@ class PayloadReader {
         return true;
     }
 
-    /// u32 length that must equal the bytes left, then those bytes.
-    bool tail_bytes(std::string_view field, std::vector<std::uint8_t>& out) {
+    /// u32 length that must equal the bytes left less `after` (the fixed fields that follow
+    /// them), then those bytes.
+    bool tail_bytes(std::string_view field, std::vector<std::uint8_t>& out, std::size_t after = 0) {
         std::uint32_t length = 0;
         if (!read(field, length)) return false;
-        if (length != m_in.remaining()) {
+        const std::size_t left = m_in.remaining();
+        if (left < after) {
+            return fail(field, std::to_string(left) + " bytes follow, too few for the " +
+                                   std::to_string(after) + " bytes of the fields after it");
+        }
+        if (length != left - after) {
             return fail(field, "length " + std::to_string(length) + " but " +
-                                   std::to_string(m_in.remaining()) + " bytes follow");
+                                   std::to_string(left - after) + " bytes follow" +
+                                   (after ? " before the " + std::to_string(after) +
+                                                " bytes of the fields after it"
+                                          : std::string()));
         }
         std::span<const std::uint8_t> bytes;
         m_in.bytes(length, bytes);
@@ -229,6 +242,26 @@ class PayloadReader {
         return true;
     }
 
+    /// display_lo, display_hi (version 3): finite, lo <= hi, inside [value_min, value_max].
+    bool display_range(std::optional<DisplayRange>& d, double value_min, double value_max) {
+        DisplayRange r;
+        if (!finite("display_lo", r.lo) || !finite("display_hi", r.hi)) return false;
+        if (r.lo < value_min) {
+            return fail("display_lo",
+                        number_text(r.lo) + " is below value_min " + number_text(value_min));
+        }
+        if (r.hi > value_max) {
+            return fail("display_hi",
+                        number_text(r.hi) + " is above value_max " + number_text(value_max));
+        }
+        if (r.lo > r.hi) {
+            return fail("display_lo",
+                        number_text(r.lo) + " is above display_hi " + number_text(r.hi));
+        }
+        d = r;
+        return true;
+    }
+
     /// Succeeds when every byte was consumed and no read failed.
     bool finish() {
         if (m_failed) return false;
@@ -259,6 +292,7 @@ class PayloadReader {
     std::string* m_why;
     std::string m_prefix;
     bool m_failed = false;
+    std::uint16_t m_version;
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -311,7 +345,15 @@ void encode_payload(ByteWriter& w, const Welcome& m) {
     w.u32(m.max_batch_nodes);
 }
 void encode_payload(ByteWriter&, const ListDatasets&) {}
-void encode_payload(ByteWriter& w, const DatasetList& m) {
+// Version 3's display range; a message built without one says "the whole value range".
+void put_display_range(ByteWriter& w, const std::optional<DisplayRange>& d, double value_min,
+                       double value_max) {
+    const DisplayRange r = d.value_or(DisplayRange{value_min, value_max});
+    w.f64(r.lo);
+    w.f64(r.hi);
+}
+
+void encode_payload(ByteWriter& w, const DatasetList& m, std::uint16_t version) {
     FOVEA_CHECK(m.datasets.size() <= max_datasets);
     w.u32(static_cast<std::uint32_t>(m.datasets.size()));
     for (const DatasetInfo& d : m.datasets) {
@@ -323,6 +365,9 @@ void encode_payload(ByteWriter& w, const DatasetList& m) {
         w.u8(d.levels);
         w.f64(d.value_min);
         w.f64(d.value_max);
+        if (version >= display_range_version) {
+            put_display_range(w, d.display, d.value_min, d.value_max);
+        }
     }
 }
 void encode_payload(ByteWriter& w, const Open& m) {
@@ -332,7 +377,7 @@ void encode_payload(ByteWriter& w, const Open& m) {
     w.f64(m.stop_rate);
     w.f64(m.quantization_step);
 }
-void encode_payload(ByteWriter& w, const Opened& m) {
+void encode_payload(ByteWriter& w, const Opened& m, std::uint16_t version) {
     put_dims(w, m.dims);
     put_dims(w, m.padded);
     w.u8(m.levels);
@@ -346,7 +391,11 @@ void encode_payload(ByteWriter& w, const Opened& m) {
     FOVEA_CHECK(m.approximation.size() <= max_payload_bytes);
     w.u32(static_cast<std::uint32_t>(m.approximation.size()));
     w.bytes(m.approximation);
+    if (version >= display_range_version) {
+        put_display_range(w, m.display, m.value_min, m.value_max);
+    }
 }
+
 void encode_payload(ByteWriter& w, const NodeBatch& m) {
     w.u32(m.shell);
     w.u32(m.complete_rate);
@@ -394,6 +443,12 @@ void encode_payload(ByteWriter& w, const Error& m) {
     w.str(sendable_sentence(m.sentence));
 }
 
+// The messages whose layout does not depend on the version.
+template <class M>
+void encode_payload(ByteWriter& w, const M& m, std::uint16_t) {
+    encode_payload(w, m);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Payload decoders
 
@@ -430,6 +485,8 @@ bool decode_payload(PayloadReader& r, Welcome& m) {
 /// Fewest bytes one DatasetList entry takes (an empty name): lets a count be refused when the
 /// payload could not hold that many entries, before anything is reserved.
 constexpr std::size_t min_dataset_entry_bytes = 2 + 1 + 12 + 1 + 24 + 1 + 16;
+/// The same from version 3, with the display range.
+constexpr std::size_t min_dataset_entry_bytes_v3 = min_dataset_entry_bytes + 16;
 
 bool decode_payload(PayloadReader& r, DatasetList& m) {
     std::uint32_t count = 0;
@@ -438,7 +495,9 @@ bool decode_payload(PayloadReader& r, DatasetList& m) {
         return r.fail("count", std::to_string(count) + " is over the " +
                                    std::to_string(max_datasets) + " limit");
     }
-    if (std::uint64_t(count) * min_dataset_entry_bytes > r.remaining()) {
+    const std::size_t entry_bytes =
+        r.version() >= display_range_version ? min_dataset_entry_bytes_v3 : min_dataset_entry_bytes;
+    if (std::uint64_t(count) * entry_bytes > r.remaining()) {
         return r.fail("count", std::to_string(count) + " entries cannot fit in the " +
                                    std::to_string(r.remaining()) + " bytes that follow");
     }
@@ -465,6 +524,10 @@ bool decode_payload(PayloadReader& r, DatasetList& m) {
         if (d.value_min > d.value_max) {
             return r.fail("value_min", number_text(d.value_min) + " is above value_max " +
                                            number_text(d.value_max));
+        }
+        if (r.version() >= display_range_version &&
+            !r.display_range(d.display, d.value_min, d.value_max)) {
+            return false;
         }
     }
     r.set_prefix("");
@@ -540,7 +603,12 @@ bool decode_payload(PayloadReader& r, Opened& m) {
         return r.fail("total_nodes", std::to_string(m.total_nodes) + " is more than the " +
                                          std::to_string(all_nodes) + " nodes of the grid");
     }
-    r.tail_bytes("approximation", m.approximation);
+    if (r.version() < display_range_version) {
+        r.tail_bytes("approximation", m.approximation);
+        return r.finish();
+    }
+    if (!r.tail_bytes("approximation", m.approximation, 16)) return false;
+    r.display_range(m.display, m.value_min, m.value_max);
     return r.finish();
 }
 
@@ -641,9 +709,10 @@ bool decode_payload(PayloadReader& r, SetLimits& m) {
 }
 
 template <class M>
-DecodeStatus decode_as(const Frame& frame, Message& message, std::string* why) {
+DecodeStatus decode_as(const Frame& frame, Message& message, std::string* why,
+                       std::uint16_t version) {
     M m;
-    PayloadReader reader(frame.payload, message_type_name(frame.type), why);
+    PayloadReader reader(frame.payload, message_type_name(frame.type), why, version);
     if (!decode_payload(reader, m)) return DecodeStatus::malformed;
     message = std::move(m);
     return DecodeStatus::ok;
@@ -818,13 +887,13 @@ MessageType message_type(const Message& message) {
     return static_cast<MessageType>(message.index() + 1);
 }
 
-void append_message(std::vector<std::uint8_t>& out, const Message& message) {
+void append_message(std::vector<std::uint8_t>& out, const Message& message, std::uint16_t version) {
     // Write the payload in place after a header placeholder, then fill in length and CRC:
     // no second copy of a large NodeBatch.
     const std::size_t header_at = out.size();
     out.resize(header_at + frame_header_bytes);
     ByteWriter w(out);
-    std::visit([&](const auto& m) { encode_payload(w, m); }, message);
+    std::visit([&](const auto& m) { encode_payload(w, m, version); }, message);
     const std::size_t length = out.size() - header_at - frame_header_bytes;
     FOVEA_CHECK(length <= max_payload_bytes);
     std::uint8_t* h = out.data() + header_at;
@@ -838,40 +907,41 @@ void append_message(std::vector<std::uint8_t>& out, const Message& message) {
     store_u32(h + 12, crc32_of(std::span<const std::uint8_t>(h + frame_header_bytes, length)));
 }
 
-DecodeStatus decode_message(const Frame& frame, Message& message, std::string* why) {
+DecodeStatus decode_message(const Frame& frame, Message& message, std::string* why,
+                            std::uint16_t version) {
     switch (frame.type) {
         case MessageType::hello:
-            return decode_as<Hello>(frame, message, why);
+            return decode_as<Hello>(frame, message, why, version);
         case MessageType::welcome:
-            return decode_as<Welcome>(frame, message, why);
+            return decode_as<Welcome>(frame, message, why, version);
         case MessageType::list_datasets:
-            return decode_as<ListDatasets>(frame, message, why);
+            return decode_as<ListDatasets>(frame, message, why, version);
         case MessageType::dataset_list:
-            return decode_as<DatasetList>(frame, message, why);
+            return decode_as<DatasetList>(frame, message, why, version);
         case MessageType::open:
-            return decode_as<Open>(frame, message, why);
+            return decode_as<Open>(frame, message, why, version);
         case MessageType::opened:
-            return decode_as<Opened>(frame, message, why);
+            return decode_as<Opened>(frame, message, why, version);
         case MessageType::node_batch:
-            return decode_as<NodeBatch>(frame, message, why);
+            return decode_as<NodeBatch>(frame, message, why, version);
         case MessageType::set_fovea:
-            return decode_as<SetFovea>(frame, message, why);
+            return decode_as<SetFovea>(frame, message, why, version);
         case MessageType::pause:
-            return decode_as<Pause>(frame, message, why);
+            return decode_as<Pause>(frame, message, why, version);
         case MessageType::resume:
-            return decode_as<Resume>(frame, message, why);
+            return decode_as<Resume>(frame, message, why, version);
         case MessageType::close:
-            return decode_as<Close>(frame, message, why);
+            return decode_as<Close>(frame, message, why, version);
         case MessageType::done:
-            return decode_as<Done>(frame, message, why);
+            return decode_as<Done>(frame, message, why, version);
         case MessageType::error:
-            return decode_as<Error>(frame, message, why);
+            return decode_as<Error>(frame, message, why, version);
         case MessageType::map_opened:
-            return decode_as<MapOpened>(frame, message, why);
+            return decode_as<MapOpened>(frame, message, why, version);
         case MessageType::tile_batch:
-            return decode_as<TileBatch>(frame, message, why);
+            return decode_as<TileBatch>(frame, message, why, version);
         case MessageType::set_limits:
-            return decode_as<SetLimits>(frame, message, why);
+            return decode_as<SetLimits>(frame, message, why, version);
     }
     if (why) *why = "frame: message type " + std::to_string(unsigned(frame.type)) + " is unknown";
     return DecodeStatus::unknown_type;

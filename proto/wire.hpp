@@ -30,8 +30,11 @@ namespace fovea::proto {
 /// The first four bytes of every frame, "FVEA".
 constexpr std::array<std::uint8_t, 4> frame_magic{'F', 'V', 'E', 'A'};
 /// The highest protocol version this build speaks (PROTOCOL.md §7.2): 2 adds the modelled
-/// NodeBatch encodings. The frame format's version stays 1 (frame_version).
-constexpr std::uint16_t protocol_version = 2;
+/// NodeBatch encodings, 3 the display range of Opened and DatasetList. The frame format's
+/// version stays 1 (frame_version).
+constexpr std::uint16_t protocol_version = 3;
+/// The first protocol version whose Opened and DatasetList carry display_lo, display_hi.
+constexpr std::uint16_t display_range_version = 3;
 /// The lowest protocol version this build speaks.
 constexpr std::uint16_t min_protocol_version = 1;
 /// The version of the frame header's layout (PROTOCOL.md §2).
@@ -180,6 +183,14 @@ struct ListDatasets {
 /// What a data set holds: a volume, or a map (tiles; the map issue defines their payload).
 enum class DatasetKind : std::uint8_t { volume = 0, map = 1 };
 
+/// The values a transfer function spans by default (PROTOCOL.md §3.4, §3.6, version 3): the
+/// data's 1st and 99th percentiles; finite, lo <= hi, inside [value_min, value_max].
+struct DisplayRange {
+    double lo = 0;
+    double hi = 0;
+    bool operator==(const DisplayRange&) const = default;
+};
+
 /// One catalog entry of a DatasetList.
 struct DatasetInfo {
     std::string name;
@@ -190,6 +201,9 @@ struct DatasetInfo {
     std::uint8_t levels = 0;
     double value_min = 0;
     double value_max = 0;
+    /// Sent from version 3 (encoded as [value_min, value_max] when unset); nullopt from a
+    /// version-1/2 peer.
+    std::optional<DisplayRange> display;
     bool operator==(const DatasetInfo&) const = default;
 };
 
@@ -239,6 +253,9 @@ struct Opened {
     /// The level-0 approximation (padded / 2^L cells, x fastest), encoded as a node-less
     /// coefficient block (PROTOCOL.md §4.2).
     std::vector<std::uint8_t> approximation;
+    /// Sent from version 3 (encoded as [value_min, value_max] when unset); nullopt from a
+    /// version-1/2 peer.
+    std::optional<DisplayRange> display;
     bool operator==(const Opened&) const = default;
 };
 
@@ -342,9 +359,13 @@ std::optional<std::uint16_t> negotiate_version(const Hello& hello);
 /// The MessageType of the alternative a Message holds.
 MessageType message_type(const Message& message);
 
-/// Encodes a message as one complete frame appended to `out`.
-void append_message(std::vector<std::uint8_t>& out, const Message& message);
-/// Decodes a frame's payload as its message. On malformed, `why` says which field.
-DecodeStatus decode_message(const Frame& frame, Message& message, std::string* why = nullptr);
+/// Encodes a message as one complete frame appended to `out`, in the layout of protocol
+/// `version` (the session's, from Welcome; only Opened and DatasetList differ, §7.2).
+void append_message(std::vector<std::uint8_t>& out, const Message& message,
+                    std::uint16_t version = protocol_version);
+/// Decodes a frame's payload as its message in the layout of protocol `version`. On
+/// malformed, `why` says which field.
+DecodeStatus decode_message(const Frame& frame, Message& message, std::string* why = nullptr,
+                            std::uint16_t version = protocol_version);
 
 }  // namespace fovea::proto

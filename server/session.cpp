@@ -147,7 +147,7 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
     // only catches answers too big to queue at all.
     void send(const proto::Message& message) {
         std::vector<std::uint8_t> frame;
-        proto::append_message(frame, message);
+        proto::append_message(frame, message, m_version);
         if (!m_control.push(std::move(frame))) {
             return fail(proto::ErrorCode::server_busy,
                         "more than " + std::to_string(m_context->config.limits.control_hard_bytes) +
@@ -274,7 +274,7 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
     void handle(const proto::Frame& frame) {
         proto::Message message;
         std::string why;
-        const proto::DecodeStatus status = proto::decode_message(frame, message, &why);
+        const proto::DecodeStatus status = proto::decode_message(frame, message, &why, m_version);
         if (status != proto::DecodeStatus::ok) {
             fail(proto::error_code_for(status),
                  std::string("malformed ") + proto::message_type_name(frame.type) + ": " + why);
@@ -371,7 +371,8 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
             list.datasets.push_back({entry.name, entry.kind, v.header().layout.dims(),
                                      v.header().type, v.header().spacing,
                                      static_cast<std::uint8_t>(v.header().layout.levels()),
-                                     v.value_min(), v.value_max()});
+                                     v.value_min(), v.value_max(),
+                                     proto::DisplayRange{v.display_lo(), v.display_hi()}});
         }
         for (const auto& entry : m_context->catalog.entries()) {
             const auto it = m_context->maps.find(entry.name);
@@ -465,6 +466,7 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         opened.coefficients = volume.coefficient_type();
         opened.value_min = volume.value_min();
         opened.value_max = volume.value_max();
+        opened.display = proto::DisplayRange{volume.display_lo(), volume.display_hi()};
         opened.total_nodes = volume.total_nodes();
         if (volume.coefficient_type() == proto::CoefficientType::f32) {
             opened.approximation = proto::encode_coefficients<float>(volume.approximation<float>(),

@@ -228,6 +228,7 @@ PlayerOptions resolve(CommonOptions& o) {
         throw UsageError("--size must be 0..16384 (0: one pixel per smallest voxel spacing)");
     check_transfer_function_spec(p.tf);  // before connecting, like every other option
     p.tf_range = o.tf_range.resolve();
+    p.tf_default = o.tf_range.default_range();
     p.slice_convention =
         o.neurological ? SliceConvention::neurological : SliceConvention::radiological;
     return p;
@@ -250,7 +251,10 @@ int list_datasets(const std::string& server, const Access& access, std::ostream&
         out << d.name << "  volume  " << d.dims[0] << "x" << d.dims[1] << "x" << d.dims[2] << "  "
             << to_string(d.type) << "  spacing " << d.spacing[0] << "," << d.spacing[1] << ","
             << d.spacing[2] << " mm  L=" << int(d.levels) << "  range " << d.value_min << ".."
-            << d.value_max << "\n";
+            << d.value_max;
+        // The range a preset spans by default (an older server sends none).
+        if (d.display) out << "  display " << d.display->lo << ".." << d.display->hi;
+        out << "\n";
     }
     c->send(proto::Close{});
     return 0;
@@ -278,6 +282,7 @@ int replay(const std::string& file, PlayerOptions options, std::ostream& out, st
     Player player(std::move(options));
     std::uint64_t tick = every_us, last_t = 0;
     std::size_t next_cut = 0;
+    std::uint16_t version = proto::protocol_version;
     proto::RecordedFrame record;
     while (reader.next(record)) {
         if (record.kind != proto::RecordKind::frame) continue;
@@ -289,10 +294,13 @@ int replay(const std::string& file, PlayerOptions options, std::ostream& out, st
         }
         proto::Message message;
         std::string why;
-        if (proto::decode_message(record.frame, message, &why) != proto::DecodeStatus::ok) {
+        if (proto::decode_message(record.frame, message, &why, version) !=
+            proto::DecodeStatus::ok) {
             throw FormatError(file + ": record at byte " + std::to_string(reader.offset()) + ": " +
                               why);
         }
+        // A recording of a version-1/2 session reads in that version's layouts.
+        if (const auto* welcome = std::get_if<proto::Welcome>(&message)) version = welcome->version;
         player.feed(
             {t, sent, std::move(message), proto::frame_header_bytes + record.frame.payload.size()});
         last_t = t;

@@ -1,5 +1,6 @@
 #include "client/app/player.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -95,13 +96,30 @@ void Player::set_fovea(const proto::FoveaSpec& spec) {
         {std::int64_t(spec.value[0]), std::int64_t(spec.value[1]), std::int64_t(spec.value[2])});
 }
 
+std::string tf_range_text(const std::pair<TfRange, std::string>& range) {
+    char text[96];
+    std::snprintf(text, sizeof text, "%.6g..%.6g", range.first.lo, range.first.hi);
+    return std::string(text) + " (" + range.second + ")";
+}
+
+std::pair<TfRange, std::string> Player::tf_range_in_use() const {
+    const proto::Opened& m = m_store.opened();
+    if (m_options.tf_range) return {*m_options.tf_range, "as asked"};
+    const auto presets = TransferFunction::preset_names();
+    const bool preset = std::find(presets.begin(), presets.end(), m_options.tf) != presets.end();
+    const bool display = m_options.tf_default == TfDefaultRange::display ||
+                         (m_options.tf_default == TfDefaultRange::automatic && preset);
+    if (display && m.display) return {TfRange{m.display->lo, m.display->hi}, "1-99 % percentiles"};
+    return {TfRange{m.value_min, m.value_max}, "data range"};
+}
+
 void Player::bake_tf() {
     const proto::Opened& m = m_store.opened();
     const Vec3& s = m.spacing;
     const double unit =
         m_options.opacity_unit > 0 ? m_options.opacity_unit : std::min({s[0], s[1], s[2]});
-    const auto tf =
-        TransferFunction::from_spec(m_options.tf, m.value_min, m.value_max, unit, m_options.tf_range);
+    const auto tf = TransferFunction::from_spec(m_options.tf, m.value_min, m.value_max, unit,
+                                                tf_range_in_use().first);
     m_tf.emplace(tf, m.value_min, m.value_max, m.type != ScalarType::f32);
     m_changed = true;
 }
@@ -210,8 +228,7 @@ void Player::write_slices(const std::string& name) {
     // frame_00001 → slice_axial_00001; final → slice_axial_final.
     const std::string suffix = name.rfind("frame_", 0) == 0 ? name.substr(6) : name;
     const WaveletHeader& h = m_store.header();
-    const proto::Opened& opened = m_store.opened();
-    const TfRange range = m_options.tf_range.value_or(TfRange{opened.value_min, opened.value_max});
+    const TfRange range = tf_range_in_use().first;
     const Position3 through{static_cast<std::int64_t>(std::floor(m_fovea[0])),
                             static_cast<std::int64_t>(std::floor(m_fovea[1])),
                             static_cast<std::int64_t>(std::floor(m_fovea[2]))};

@@ -28,13 +28,25 @@
 
 namespace fovea::client {
 
+/// The range a transfer function spans when neither --window/--level nor --tf-range LO,HI
+/// names one.
+enum class TfDefaultRange {
+    /// A preset: the server's display range (the data's 1st–99th percentiles, protocol version
+    /// 3) when it sent one, else the whole value range. A ParaView file: the whole value range,
+    /// as ParaView's "rescale to data range" lays it.
+    automatic,
+    full,     ///< the whole [value_min, value_max] (`--tf-range full`)
+    display,  ///< the display range, for a ParaView file too (`--tf-range display`)
+};
+
 struct PlayerOptions {
     std::filesystem::path out_dir = "out";
     std::string format = "png";  ///< "png" or "exr"
     RenderSettings render;
     RendererKind renderer = RendererKind::thick;
-    std::string tf = "mri-brain";       ///< preset name or ParaView JSON file
-    std::optional<TfRange> tf_range;    ///< --window/--level or --tf-range; none: the data's
+    std::string tf = "mri-brain";     ///< preset name or ParaView JSON file
+    std::optional<TfRange> tf_range;  ///< --window/--level or --tf-range; none: tf_default
+    TfDefaultRange tf_default = TfDefaultRange::automatic;
     double opacity_unit = 0;            ///< 0: the smallest voxel spacing
     std::filesystem::path save_volume;  ///< empty: none
     std::chrono::milliseconds every{100};
@@ -62,6 +74,9 @@ struct Arrival {
     proto::Message message;
     std::size_t wire_bytes = 0;  ///< the frame's size on the wire
 };
+
+/// "LO..HI (where from)" of Player::tf_range_in_use, 6 significant digits, for panels and logs.
+std::string tf_range_text(const std::pair<TfRange, std::string>& range);
 
 /// Thread safety: none; the rendering thread owns it.
 class Player {
@@ -104,6 +119,11 @@ class Player {
     /// Switches the transfer function (preset name or ParaView JSON file) and rebakes it over
     /// the stream's value range once open. Throws common::UsageError for an unknown spec.
     void set_tf(const std::string& spec);
+    /// The data values the transfer function spans (and the slices' gray), and where they
+    /// come from: "as asked" (--window/--level, --tf-range LO,HI), "1-99 % percentiles" (the
+    /// server's display range) or "data range" (the whole value range).
+    /// Only once open.
+    std::pair<TfRange, std::string> tf_range_in_use() const;
     /// The baked transfer function; null before Opened.
     const BakedTransferFunction* baked_tf() const { return m_tf ? &*m_tf : nullptr; }
     /// The fovea the client last sent, in voxel coordinates (γ).

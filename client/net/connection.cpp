@@ -45,7 +45,7 @@ class AsioConnection final : public Connection {
     }
     void send(const proto::Message& message, std::chrono::milliseconds timeout) override {
         std::vector<std::uint8_t> frame;
-        proto::append_message(frame, message);
+        proto::append_message(frame, message, m_version);
         boost::system::error_code result = asio::error::would_block;
         auto done = [&](const boost::system::error_code& e, std::size_t) { result = e; };
         if (m_tls) {
@@ -106,9 +106,13 @@ class AsioConnection final : public Connection {
         }
         proto::Message message;
         std::string why;
-        if (proto::decode_message(frame, message, &why) != proto::DecodeStatus::ok) {
+        if (proto::decode_message(frame, message, &why, m_version) != proto::DecodeStatus::ok) {
             throw NetError(std::string("malformed ") + proto::message_type_name(frame.type) +
                            " from " + m_where + ": " + why);
+        }
+        // The session's version picks the layout of what follows (PROTOCOL.md §7.2).
+        if (const auto* welcome = std::get_if<proto::Welcome>(&message)) {
+            m_version = welcome->version;
         }
         if (raw_frame) {
             raw_frame->clear();
@@ -204,6 +208,8 @@ class AsioConnection final : public Connection {
     std::optional<ssl::stream<tcp::socket&>> m_tls;  // over m_socket, which stays the owner
     std::string m_where;
     proto::FrameDecoder m_decoder;
+    // Hello and Welcome read alike in every version; what comes later, in the Welcome's.
+    std::uint16_t m_version = proto::protocol_version;
     std::array<std::uint8_t, 1 << 16> m_buffer{};
     std::uint64_t m_received = 0;
     int m_first_byte = -1;

@@ -21,27 +21,29 @@ namespace {
 
 using Bytes = std::vector<std::uint8_t>;
 
-Bytes frame_of(const Message& m) {
+Bytes frame_of(const Message& m, std::uint16_t version = protocol_version) {
     Bytes out;
-    append_message(out, m);
+    append_message(out, m, version);
     return out;
 }
 
-Bytes payload_of(const Message& m) {
-    const Bytes f = frame_of(m);
+Bytes payload_of(const Message& m, std::uint16_t version = protocol_version) {
+    const Bytes f = frame_of(m, version);
     return Bytes(f.begin() + frame_header_bytes, f.end());
 }
 
 /// Decodes `payload` as a message of `type`; returns the status and fills `why`.
-DecodeStatus decode_bytes(MessageType type, const Bytes& payload, std::string& why) {
+DecodeStatus decode_bytes(MessageType type, const Bytes& payload, std::string& why,
+                          std::uint16_t version = protocol_version) {
     Frame frame{type, payload};
     Message m;
-    return decode_message(frame, m, &why);
+    return decode_message(frame, m, &why, version);
 }
 
-std::string why_of(MessageType type, const Bytes& payload) {
+std::string why_of(MessageType type, const Bytes& payload,
+                   std::uint16_t version = protocol_version) {
     std::string why;
-    const DecodeStatus status = decode_bytes(type, payload, why);
+    const DecodeStatus status = decode_bytes(type, payload, why, version);
     EXPECT_EQ(status, DecodeStatus::malformed);
     return why;
 }
@@ -53,8 +55,15 @@ void put_f64_at(Bytes& b, std::size_t at, double v) {
 
 DatasetList sample_dataset_list() {
     DatasetList list;
-    list.datasets.push_back(DatasetInfo{
-        "ch2", DatasetKind::volume, {181, 217, 181}, common::ScalarType::u8, {1, 1, 1}, 4, 0, 255});
+    list.datasets.push_back(DatasetInfo{"ch2",
+                                        DatasetKind::volume,
+                                        {181, 217, 181},
+                                        common::ScalarType::u8,
+                                        {1, 1, 1},
+                                        4,
+                                        0,
+                                        255,
+                                        DisplayRange{0, 164}});
     list.datasets.push_back(DatasetInfo{"brain \xc3\xbc",
                                         DatasetKind::map,
                                         {4096, 2048, 1},
@@ -62,7 +71,8 @@ DatasetList sample_dataset_list() {
                                         {0.5, 0.25, 2},
                                         8,
                                         -3.5,
-                                        1e6});
+                                        1e6,
+                                        DisplayRange{-3.5, -3.5}});
     return list;
 }
 
@@ -79,6 +89,7 @@ Opened sample_opened() {
     o.value_max = 3071;
     o.total_nodes = 1179000;
     o.approximation = {1, 2, 3, 4, 5, 250};
+    o.display = DisplayRange{-1000.5, 1800};
     return o;
 }
 
@@ -154,6 +165,113 @@ TEST(Messages, EveryTypeRoundTripsThroughAFrame) {
     }
 }
 
+/// `m` as a version-1/2 peer gets it: no display range.
+Message without_display_range(Message m) {
+    if (auto* o = std::get_if<Opened>(&m)) o->display.reset();
+    if (auto* l = std::get_if<DatasetList>(&m)) {
+        for (auto& d : l->datasets) d.display.reset();
+    }
+    return m;
+}
+
+TEST(Messages, EveryTypeRoundTripsInEveryVersion) {
+    for (std::uint16_t version = min_protocol_version; version <= protocol_version; ++version) {
+        for (const Message& m : sample_messages()) {
+            Message back;
+            std::string why;
+            ASSERT_EQ(
+                decode_message(Frame{message_type(m), payload_of(m, version)}, back, &why, version),
+                DecodeStatus::ok)
+                << "v" << version << " " << message_type_name(message_type(m)) << ": " << why;
+            EXPECT_EQ(back, version >= display_range_version ? m : without_display_range(m))
+                << "v" << version << " " << message_type_name(message_type(m));
+        }
+    }
+}
+
+TEST(Messages, Versions1And2KeepTheirLayoutsAndVersion3AppendsTheDisplayRange) {
+    // Opened before version 3: 175 bytes then the approximation (PROTOCOL.md §3.6), the same
+    // bytes whatever display range the message holds.
+    Opened o = sample_opened();
+    const Bytes v1 = payload_of(o, 1), v2 = payload_of(o, 2), v3 = payload_of(o, 3);
+    EXPECT_EQ(v1, v2);
+    ASSERT_EQ(v2.size(), 175u + o.approximation.size());
+    EXPECT_EQ(v2, payload_of(without_display_range(o), 2));
+    // Version 3: the same bytes, then display_lo and display_hi.
+    ASSERT_EQ(v3.size(), v2.size() + 16);
+    EXPECT_TRUE(std::equal(v2.begin(), v2.end(), v3.begin()));
+    Bytes tail;
+    ByteWriter w(tail);
+    w.f64(-1000.5);
+    w.f64(1800);
+    EXPECT_TRUE(std::equal(tail.begin(), tail.end(), v3.end() - 16));
+    // A message built without one says the whole value range.
+    o.display.reset();
+    const Bytes full = payload_of(o, 3);
+    tail.clear();
+    w.f64(-1024);
+    w.f64(3071);
+    EXPECT_TRUE(std::equal(tail.begin(), tail.end(), full.end() - 16));
+
+    // DatasetList: 57 bytes an entry plus its name before version 3, 73 from it, the display
+    // range after value_max.
+    const DatasetList list = sample_dataset_list();
+    const std::size_t names = 3 + 8;  // "ch2", "brain ü"
+    EXPECT_EQ(payload_of(list, 1), payload_of(list, 2));
+    EXPECT_EQ(payload_of(list, 2).size(), 4 + 2 * 57 + names);
+    EXPECT_EQ(payload_of(list, 3).size(), 4 + 2 * 73 + names);
+    const Bytes l3 = payload_of(list, 3);
+    double lo = 0, hi = 0;
+    std::memcpy(&lo, &l3[4 + 57 + 3], 8);
+    std::memcpy(&hi, &l3[4 + 57 + 3 + 8], 8);
+    EXPECT_EQ(lo, 0);
+    EXPECT_EQ(hi, 164);
+}
+
+TEST(Messages, EachVersionRefusesTheOthersLayout) {
+    // A peer that decodes in the wrong version fails loudly, naming the field.
+    EXPECT_EQ(why_of(MessageType::opened, payload_of(sample_opened(), 2), 3),
+              "Opened.approximation: 6 bytes follow, too few for the 16 bytes of the fields "
+              "after it");
+    EXPECT_EQ(why_of(MessageType::opened, payload_of(sample_opened(), 3), 2),
+              "Opened.approximation: length 6 but 22 bytes follow");
+    // A version-2 reader takes the first entry's display range for the second entry's start.
+    EXPECT_EQ(why_of(MessageType::dataset_list, payload_of(sample_dataset_list(), 3), 2),
+              "DatasetList.datasets[1].dims: 0 is outside [1, 16384]");
+}
+
+TEST(Messages, RefusesADisplayRangeThatIsNotFiniteOrderedAndInsideTheValues) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const double inf = std::numeric_limits<double>::infinity();
+    struct Case {
+        DisplayRange d;
+        const char* why;
+    };
+    const Case cases[] = {
+        {{nan, 10}, "display_lo: nan is not finite"},
+        {{0, inf}, "display_hi: inf is not finite"},
+        {{-2000, 10}, "display_lo: -2000 is below value_min -1024"},
+        {{0, 3072}, "display_hi: 3072 is above value_max 3071"},
+        {{20, 10}, "display_lo: 20 is above display_hi 10"},
+    };
+    for (const Case& c : cases) {
+        Opened o = sample_opened();
+        o.display = c.d;
+        EXPECT_EQ(why_of(MessageType::opened, payload_of(o)), std::string("Opened.") + c.why);
+        DatasetList list = sample_dataset_list();
+        list.datasets[0].value_min = -1024;
+        list.datasets[0].value_max = 3071;
+        list.datasets[0].display = c.d;
+        EXPECT_EQ(why_of(MessageType::dataset_list, payload_of(list)),
+                  std::string("DatasetList.datasets[0].") + c.why);
+    }
+    // One value (lo = hi) is a range: a constant volume has it.
+    Opened o = sample_opened();
+    o.display = DisplayRange{7, 7};
+    std::string why;
+    EXPECT_EQ(decode_bytes(MessageType::opened, payload_of(o), why), DecodeStatus::ok) << why;
+}
+
 TEST(Messages, AWorldMillimetreFoveaRoundTrips) {
     for (const Message& m : {Message{SetFovea{{FoveaKind::world_mm, {-12.5, 30.25, 7}}}},
                              Message{Open{"ch2", {FoveaKind::world_mm, {0, -18, 20}}, 0, 0, 0}}}) {
@@ -205,12 +323,15 @@ TEST(Messages, ErrorSentenceIsCutToTheLimitAndMadeValidUtf8) {
 }
 
 TEST(Messages, VersionNegotiationPicksTheCommonVersion) {
-    // This build speaks 1 and 2 (PROTOCOL.md §7.2): the highest version both speak, or none.
+    // This build speaks 1, 2 and 3 (PROTOCOL.md §7.2): the highest version both speak, or none.
+    EXPECT_EQ(protocol_version, 3);
     EXPECT_EQ(negotiate_version(Hello{1, 1, "c", ""}), std::optional<std::uint16_t>(1));
     EXPECT_EQ(negotiate_version(Hello{1, 2, "c", ""}), std::optional<std::uint16_t>(2));
-    EXPECT_EQ(negotiate_version(Hello{1, 5, "c", ""}), std::optional<std::uint16_t>(2));
-    EXPECT_EQ(negotiate_version(Hello{2, 5, "c", ""}), std::optional<std::uint16_t>(2));
-    EXPECT_EQ(negotiate_version(Hello{3, 5, "c", ""}), std::nullopt);
+    EXPECT_EQ(negotiate_version(Hello{2, 2, "c", ""}), std::optional<std::uint16_t>(2));
+    EXPECT_EQ(negotiate_version(Hello{1, 3, "c", ""}), std::optional<std::uint16_t>(3));
+    EXPECT_EQ(negotiate_version(Hello{1, 5, "c", ""}), std::optional<std::uint16_t>(3));
+    EXPECT_EQ(negotiate_version(Hello{3, 5, "c", ""}), std::optional<std::uint16_t>(3));
+    EXPECT_EQ(negotiate_version(Hello{4, 5, "c", ""}), std::nullopt);
     EXPECT_EQ(negotiate_version(Hello{0, 0, "c", ""}), std::nullopt);
 }
 

@@ -90,7 +90,8 @@ struct Settings {
     RendererKind renderer = RendererKind::thick;
     bool reference_kept = false;  ///< the node set is kept: R can reach straightforward
     std::string tf = "mri-brain";
-    std::optional<TfRange> tf_range;  // --window/--level or --tf-range; none: the data's
+    std::optional<TfRange> tf_range;  // --window/--level or --tf-range; none: tf_default
+    TfDefaultRange tf_default = TfDefaultRange::automatic;
 };
 
 // One finished picture and what made it.
@@ -109,6 +110,7 @@ struct Figures {
     std::uint32_t rate = 0;
     bool done = false;
     std::optional<Position3> fovea;
+    std::string tf_range;  // "LO..HI (where from)", once open
 };
 
 // What the three threads share; every field under `mutex`.
@@ -224,6 +226,7 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
     options.renderer = initial.renderer;
     options.tf = initial.tf;
     options.tf_range = initial.tf_range;
+    options.tf_default = initial.tf_default;
     Player player(options);
     std::uint64_t applied_generation = 0;
     // Click-to-refined-picture figure: from the click to the first frame showing nodes that
@@ -310,6 +313,7 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
             sh.figures.total_nodes = store.is_open() ? store.opened().total_nodes : 0;
             sh.figures.rate = store.complete_rate();
             sh.figures.done = player.done();
+            if (store.is_open()) sh.figures.tf_range = tf_range_text(player.tf_range_in_use());
             const auto& g = player.fovea();
             sh.figures.fovea =
                 Position3{std::int64_t(std::floor(g[0])), std::int64_t(std::floor(g[1])),
@@ -874,6 +878,7 @@ class App {
         ImGui::Text("zoom       %.3g  pan %.1f, %.1f mm", s.render.view.zoom,
                     s.render.view.pan_right_mm, s.render.view.pan_up_mm);
         ImGui::Text("TF         %s", s.tf.c_str());
+        ImGui::Text("TF range   %s", fig.tf_range.c_str());
         ImGui::Text("emphasis   %s", s.render.emphasis.any() ? "gain 3, radius 20 mm" : "off");
         ImGui::Text("filter     %s", s.render.post_filter ? "on" : "off");
         ImGui::Text("renderer   %s", to_string(s.renderer).c_str());
@@ -989,6 +994,7 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
     if (!args.fovea_mm.empty()) parse_vec3(args.fovea_mm, "--fovea-mm");  // fails early too
     check_transfer_function_spec(args.tf);  // a preset name, or a ParaView file that loads
     settings.tf_range = args.tf_range.resolve();
+    settings.tf_default = args.tf_range.default_range();
     const Access access = args.access.resolve();
 
     // The display first: without one there is nothing to do, whatever the server says.
