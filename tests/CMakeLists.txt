@@ -131,6 +131,14 @@ target_compile_definitions(test_headless_client PRIVATE
   FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
 add_dependencies(test_headless_client fovea-server fovea-client)
 
+# The display range (the data's percentiles) from the server's cache to the picture, and
+# version-1/2 peers on either side.
+fovea_add_test(test_display_range integration/test_display_range.cpp LABELS integration
+               LIBS fovea::client)
+target_compile_definitions(test_display_range PRIVATE
+  FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
+add_dependencies(test_display_range fovea-server fovea-client)
+
 # fovea-view under an Xvfb the test starts itself (only when fovea-view is built).
 if(TARGET fovea-view)
   fovea_add_test(test_fovea_view integration/test_fovea_view.cpp LABELS integration

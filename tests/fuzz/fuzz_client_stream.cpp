@@ -13,6 +13,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     fuzz::InputReader in(data, size);
     client::CoefficientStore store;
     client::map::MapStore map;
+    std::uint16_t version = proto::protocol_version;
     try {
         while (!in.done()) {
             const auto type = in.take<std::uint16_t>();
@@ -21,7 +22,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
             if (!proto::is_known_message_type(type)) continue;
             proto::Frame frame{proto::MessageType(type), {payload.begin(), payload.end()}};
             proto::Message message;
-            if (proto::decode_message(frame, message) != proto::DecodeStatus::ok) continue;
+            if (proto::decode_message(frame, message, nullptr, version) != proto::DecodeStatus::ok)
+                continue;
+            // Later messages in the Welcome's layouts, as the client's connection reads them.
+            if (const auto* w = std::get_if<proto::Welcome>(&message)) version = w->version;
             if (const auto* m = std::get_if<proto::Opened>(&message)) {
                 store.open(*m);
             } else if (const auto* m = std::get_if<proto::NodeBatch>(&message)) {

@@ -7,10 +7,10 @@
 #include <fstream>
 #include <iterator>
 
-#include "common/volume/phantom.hpp"
-#include "common/volume/volume_io.hpp"
 #include "common/foveal/fovea.hpp"
 #include "common/foveal/foveal_scheduler.hpp"
+#include "common/volume/phantom.hpp"
+#include "common/volume/volume_io.hpp"
 #include "common/wavelet/wavelet_volume.hpp"
 #include "proto/map_codec.hpp"
 #include "proto/node_stream_codec.hpp"
@@ -75,6 +75,8 @@ int main(int argc, char** argv) {
         Bytes frames{16}, stream;
         proto::Opened opened;
         int batches = 0;
+        std::uint16_t version = proto::protocol_version;
+        proto::MessageType type_unused{};
         while (reader.next(r) && batches < 3) {
             Bytes one;
             proto::append_frame(one, r.frame.type, r.frame.payload);
@@ -86,8 +88,19 @@ int main(int argc, char** argv) {
             append(message, std::span<const std::uint8_t>(r.frame.payload));
             put(out / "fuzz_message", stem + "-" + std::to_string(n++), message);
             proto::Message m;
-            if (proto::decode_message(r.frame, m) != proto::DecodeStatus::ok) continue;
-            if (const auto* o = std::get_if<proto::Opened>(&m)) opened = *o;
+            if (proto::decode_message(r.frame, m, nullptr, version) != proto::DecodeStatus::ok)
+                continue;
+            if (const auto* w = std::get_if<proto::Welcome>(&m)) version = w->version;
+            if (const auto* o = std::get_if<proto::Opened>(&m)) {
+                opened = *o;
+                // The same Opened as a version-3 server sends it, with a display range.
+                proto::Opened v3 = *o;
+                v3.display = proto::DisplayRange{o->value_min, (o->value_min + o->value_max) / 2};
+                Bytes seed;
+                append(seed, std::uint16_t(proto::MessageType::opened));
+                append(seed, std::span<const std::uint8_t>(payload_of(v3, type_unused)));
+                put(out / "fuzz_message", stem + "-opened-v3", seed);
+            }
             if (const auto* b = std::get_if<proto::NodeBatch>(&m); b && b->node_count < 65536) {
                 ++batches;
                 Bytes seed;
@@ -145,6 +158,16 @@ int main(int argc, char** argv) {
         proto::Close{},
         proto::Done{},
         proto::SetLimits{1000000, 4},
+        // Version 3's layout (the display range after value_max).
+        proto::DatasetList{{proto::DatasetInfo{"ch2",
+                                               proto::DatasetKind::volume,
+                                               {181, 217, 181},
+                                               common::ScalarType::u8,
+                                               {1, 1, 1},
+                                               4,
+                                               0,
+                                               254,
+                                               proto::DisplayRange{0, 164}}}},
     };
     for (const auto& m : messages) {
         proto::MessageType type{};
