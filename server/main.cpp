@@ -41,7 +41,7 @@ int main(int argc, char** argv) {
     app.add_option("--name", config.name, "server name sent in Welcome");
     std::string encoding = "modelled";
     app.add_option("--encoding", encoding,
-                   "NodeBatch encoding for version-2 clients: modelled (fewer bytes, default) or "
+                   "NodeBatch encoding for clients of version 2 or later: modelled (fewer bytes, default) or "
                    "zstd (less server CPU a node)")
         ->check(CLI::IsMember({"modelled", "zstd"}));
     app.add_option("--max-per-address", config.max_per_address,
