@@ -68,7 +68,7 @@ TEST_F(HeadlessClient, WritesRefiningFramesAndAFinalEqualToTheFullStraightforwar
     const ClientRun r =
         client(server_arg(*s_server) +
                " --dataset ch2 --fovea 90,108,90 --every 30ms --bandwidth 40M --out " +
-               out.path().string());
+               out.path().string() + " --tf-range full");  // the reference's 0..254 below
     ASSERT_EQ(r.code, 0) << r.err;
     const auto frames = nlohmann::json::parse(slurp(out / "frames.json"));
     ASSERT_GE(frames.size(), 3u) << "a capped stream refines over several frames";
@@ -376,7 +376,7 @@ TEST_F(HeadlessClient, WindowLevelIsTheRangeTheTransferFunctionSpans) {
     ASSERT_EQ(wl.code, 0) << wl.err;
     const ClientRun range = client(common + (tmp / "range").string() + " --tf-range 0,100");
     ASSERT_EQ(range.code, 0) << range.err;
-    const ClientRun whole = client(common + (tmp / "whole").string());
+    const ClientRun whole = client(common + (tmp / "whole").string() + " --tf-range full");
     ASSERT_EQ(whole.code, 0) << whole.err;
     EXPECT_EQ(slurp(tmp / "wl" / "final.png"), slurp(tmp / "range" / "final.png"));
     EXPECT_NE(slurp(tmp / "wl" / "final.png"), slurp(tmp / "whole" / "final.png"));
