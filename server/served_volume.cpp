@@ -210,9 +210,11 @@ bool ServedVolume::parse(std::string* why) {
     m_range = {get<double>(b, 168), get<double>(b, 176)};
     m_display = {get<double>(b, 184), get<double>(b, 192)};
     // What Opened and DatasetList promise of the display range (PROTOCOL.md §3.4, §3.6).
+    // Written as "not outside", so a source whose value range is NaN (a float file of NaNs,
+    // which Opened then refuses at the client as before) still maps.
     if (!std::isfinite(m_display.first) || !std::isfinite(m_display.second) ||
-        !(m_range.first <= m_display.first && m_display.first <= m_display.second &&
-          m_display.second <= m_range.second)) {
+        m_display.first > m_display.second || m_display.first < m_range.first ||
+        m_display.second > m_range.second) {
         *why = "display range is not finite and ordered inside the value range";
         return false;
     }
@@ -303,11 +305,9 @@ std::shared_ptr<const ServedVolume> TransformCache::load(const CatalogEntry& ent
     const auto range = volume.value_range();
     const auto t_percentiles = std::chrono::steady_clock::now();
     auto display = value_percentiles(volume, display_lo_percent, display_hi_percent);
-    // A volume with no finite sample has no percentiles; its value range is all there is.
-    if (!std::isfinite(display.first) || display.first < range.first ||
-        display.second > range.second) {
-        display = range;
-    }
+    // Percentiles of the finite samples lie inside any range of them all; (0, 0) comes back
+    // for a volume without a finite sample, which is kept when its range says nothing (NaN).
+    if (display.first < range.first || display.second > range.second) display = range;
     m_log("preprocessing " + entry.name + ": display range " + short_number(display.first) + ".." +
           short_number(display.second) + " (" + short_number(display_lo_percent) + "–" +
           short_number(display_hi_percent) + " % percentiles, " +

@@ -165,6 +165,21 @@ TEST(TransformCache, ADamagedDisplayRangeIsRebuiltNotServed) {
     }
 }
 
+TEST(TransformCache, AVolumeWithoutFiniteSamplesStillLoads) {
+    // Its display range is (0, 0): nothing to take percentiles of. The server must not stop on
+    // such a file (the client refuses its NaN value range in Opened, as before).
+    test::TempDir data, cache;
+    common::Volume v({4, 4, 4}, common::ScalarType::f32);
+    for (float& x : v.samples<float>()) x = std::numeric_limits<float>::quiet_NaN();
+    common::write_volume(v, data / "nan.nrrd");
+    Logged log;
+    const auto served =
+        TransformCache(cache.path(), log.log())
+            .load({"nan", proto::DatasetKind::volume, (data / "nan.nrrd").string()}, 1);
+    EXPECT_EQ(served->display_lo(), 0);
+    EXPECT_EQ(served->display_hi(), 0);
+}
+
 TEST(TransformCache, WithoutAFolderItServesFromMemory) {
     Logged log;
     const auto served = TransformCache({}, log.log())
