@@ -19,11 +19,11 @@ namespace {
 constexpr std::size_t buckets = 65536;
 using Histogram = std::vector<std::uint64_t>;
 
-// Counts f(sample) (a bucket < 65536, or `buckets` to skip the sample) over all samples, in
+// Counts f(sample) (a bucket < `size`, or `size` to skip the sample) over all samples, in
 // per-thread histograms summed at the end: the sum is the same whatever the split.
 template <class T, class F>
-Histogram count(std::span<const T> samples, F bucket_of, int threads) {
-    Histogram total(buckets, 0);
+Histogram count(std::span<const T> samples, F bucket_of, int threads, std::size_t size = buckets) {
+    Histogram total(size, 0);
     std::mutex merge;
     const auto n = static_cast<std::int64_t>(samples.size());
     // Chunks of at least 4 Mi samples: a 512 KiB histogram per chunk is then noise.
@@ -31,12 +31,12 @@ Histogram count(std::span<const T> samples, F bucket_of, int threads) {
     parallel_for(
         0, (n + chunk - 1) / chunk,
         [&](std::int64_t c0, std::int64_t c1) {
-            Histogram local(buckets + 1, 0);
+            Histogram local(size + 1, 0);
             for (std::int64_t i = c0 * chunk; i < std::min(n, c1 * chunk); ++i) {
                 ++local[bucket_of(samples[static_cast<std::size_t>(i)])];
             }
             std::lock_guard lock(merge);
-            for (std::size_t b = 0; b < buckets; ++b) total[b] += local[b];
+            for (std::size_t b = 0; b < size; ++b) total[b] += local[b];
         },
         threads);
     return total;
@@ -89,22 +89,31 @@ std::pair<double, double> float_percentiles(std::span<const float> samples, doub
     std::uint64_t finite = 0;
     for (std::uint64_t c : high) finite += c;
     if (finite == 0) return {0.0, 0.0};
-    const auto at = [&](double p) {
-        const auto [b, within] =
-            bucket_of_rank(high, std::uint64_t(nearest_rank(p, std::int64_t(finite))));
-        // Second pass: only the samples whose key falls in bucket b, by their low 16 bits.
-        const Histogram low = count(
-            samples,
-            [b = b](float v) {
-                const std::uint32_t key = ordered_key(v);
-                return std::isfinite(v) && (key >> 16) == b ? std::size_t(key & 0xffffu) : buckets;
-            },
-            threads);
-        const auto [l, unused] = bucket_of_rank(low, within);
+    const auto [b_lo, in_lo] =
+        bucket_of_rank(high, std::uint64_t(nearest_rank(lo, std::int64_t(finite))));
+    const auto [b_hi, in_hi] =
+        bucket_of_rank(high, std::uint64_t(nearest_rank(hi, std::int64_t(finite))));
+    // One second pass for both ranks: the samples of bucket b_lo by their low 16 bits in the
+    // first half of the histogram, those of b_hi in the second (the first half serves both
+    // when the ranks share a bucket).
+    const Histogram low = count(
+        samples,
+        [b_lo = b_lo, b_hi = b_hi](float v) {
+            if (!std::isfinite(v)) return 2 * buckets;
+            const std::uint32_t key = ordered_key(v);
+            const std::size_t in = key & 0xffffu;
+            if ((key >> 16) == b_lo) return in;
+            if ((key >> 16) == b_hi) return buckets + in;
+            return 2 * buckets;
+        },
+        threads, 2 * buckets);
+    const auto value = [&](std::size_t b, std::uint64_t within, std::size_t half) {
+        const Histogram part(low.begin() + std::ptrdiff_t(half * buckets),
+                             low.begin() + std::ptrdiff_t((half + 1) * buckets));
+        const auto [l, unused] = bucket_of_rank(part, within);
         return double(from_ordered_key(std::uint32_t(b << 16) | std::uint32_t(l)));
     };
-    const double lo_value = at(lo);
-    return {lo_value, hi == lo ? lo_value : at(hi)};
+    return {value(b_lo, in_lo, 0), value(b_hi, in_hi, b_hi == b_lo ? 0 : 1)};
 }
 
 }  // namespace

@@ -8,9 +8,9 @@
 //
 // Method: exact and O(N) with bounded memory for every scalar type. Integer types (u8, u16,
 // i16) count a histogram of all their values. f32 maps each sample to its order-preserving
-// 32-bit key and counts twice: the keys' high 16 bits, which finds the bucket holding rank k,
-// then the low 16 bits of the samples in that bucket only — 3 × 65536 counters in all, never
-// a copy of the samples.
+// 32-bit key and counts twice: the keys' high 16 bits, which finds the buckets holding the two
+// ranks, then the low 16 bits of the samples in those two buckets only — 3 × 65536 counters
+// a thread, never a copy of the samples.
 
 #include <utility>
 

@@ -32,9 +32,10 @@ TEST(ValuePercentilesReal, FloatTemplateMatchesASort) {
     EXPECT_LE(p.second, v.value_range().second);
 }
 
-TEST(ValuePercentilesReal, A512CubeTakesLittleNextToItsTransform) {
-    // 512³ f32 (the slow type: three passes) of noise; the server's transform of such a volume
-    // takes tens of seconds, so a second is "not noticeable".
+TEST(ValuePercentilesCost, A512CubeOfFloatsTakesTwoPasses) {
+    // 512³ f32 (the slow type: two passes) of noise. Reading such a file and transforming it
+    // take seconds (README: 0.5 s for the forward transform of 512³ u8 alone), so this must
+    // stay well under a second on the 2-core machine.
     Volume v({512, 512, 512}, ScalarType::f32);
     std::mt19937 rng(3);
     std::normal_distribution<float> d(100.0f, 30.0f);
@@ -46,6 +47,19 @@ TEST(ValuePercentilesReal, A512CubeTakesLittleNextToItsTransform) {
     EXPECT_LT(s, 3.0);
     EXPECT_NEAR(p.first, 100.0 - 2.326 * 30.0, 0.5);
     EXPECT_NEAR(p.second, 100.0 + 2.326 * 30.0, 0.5);
+}
+
+TEST(ValuePercentilesCost, A512CubeOfBytesIsOnePass) {
+    Volume v({512, 512, 512}, ScalarType::u8);
+    std::mt19937 rng(5);
+    for (auto& x : v.samples<std::uint8_t>()) x = std::uint8_t(rng() >> 24);
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto p = value_percentiles(v, 1, 99);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("512^3 u8 percentiles: %.3f s\n", s);
+    EXPECT_LT(s, 1.5);
+    EXPECT_EQ(p.first, 2);     // rank ceil(0.01 · 2^27) of 256 equal bins: value 2
+    EXPECT_EQ(p.second, 253);  // and rank ceil(0.99 · 2^27): value 253
 }
 
 }  // namespace
