@@ -41,8 +41,8 @@ int main(int argc, char** argv) {
     app.add_option("--name", config.name, "server name sent in Welcome");
     std::string encoding = "modelled";
     app.add_option("--encoding", encoding,
-                   "NodeBatch encoding for clients of version 2 or later: modelled (fewer bytes, default) or "
-                   "zstd (less server CPU a node)")
+                   "NodeBatch encoding for clients of version 2 or later: modelled (fewer "
+                   "bytes, default) or zstd (less server CPU a node)")
         ->check(CLI::IsMember({"modelled", "zstd"}));
     app.add_option("--max-per-address", config.max_per_address,
                    "most concurrent sessions from one client address (default 16; 0 = no cap)")
