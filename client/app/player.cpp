@@ -96,21 +96,35 @@ void Player::set_fovea(const proto::FoveaSpec& spec) {
         {std::int64_t(spec.value[0]), std::int64_t(spec.value[1]), std::int64_t(spec.value[2])});
 }
 
-std::string tf_range_text(const std::pair<TfRange, std::string>& range) {
+std::string tf_range_text(const Player& player) {
+    const TfRange range = player.tf_range_in_use();
     char text[96];
-    std::snprintf(text, sizeof text, "%.6g..%.6g", range.first.lo, range.first.hi);
-    return std::string(text) + " (" + range.second + ")";
+    std::snprintf(text, sizeof text, "%.6g..%.6g", range.lo, range.hi);
+    return std::string(text) + " (" + player.tf_range_origin() + ")";
 }
 
-std::pair<TfRange, std::string> Player::tf_range_in_use() const {
-    const proto::Opened& m = m_store.opened();
-    if (m_options.tf_range) return {*m_options.tf_range, "as asked"};
+// Whether the default range is the server's display range (else the whole value range).
+bool Player::spans_display_range() const {
+    if (m_options.tf_default == TfDefaultRange::full) return false;
+    if (m_options.tf_default == TfDefaultRange::display) return true;
+    // automatic: a preset yes; a ParaView file is rescaled onto the data range, as ParaView does.
     const auto presets = TransferFunction::preset_names();
-    const bool preset = std::find(presets.begin(), presets.end(), m_options.tf) != presets.end();
-    const bool display = m_options.tf_default == TfDefaultRange::display ||
-                         (m_options.tf_default == TfDefaultRange::automatic && preset);
-    if (display && m.display) return {TfRange{m.display->lo, m.display->hi}, "1-99 % percentiles"};
-    return {TfRange{m.value_min, m.value_max}, "data range"};
+    return std::find(presets.begin(), presets.end(), m_options.tf) != presets.end();
+}
+
+TfRange Player::tf_range_in_use() const {
+    FOVEA_CHECK(m_store.is_open());
+    const proto::Opened& m = m_store.opened();
+    if (m_options.tf_range) return *m_options.tf_range;
+    if (m.display && spans_display_range()) return TfRange{m.display->lo, m.display->hi};
+    return TfRange{m.value_min, m.value_max};
+}
+
+std::string Player::tf_range_origin() const {
+    FOVEA_CHECK(m_store.is_open());
+    if (m_options.tf_range) return "as asked";
+    if (m_store.opened().display && spans_display_range()) return "1-99 % percentiles";
+    return "data range";
 }
 
 void Player::bake_tf() {
@@ -119,7 +133,7 @@ void Player::bake_tf() {
     const double unit =
         m_options.opacity_unit > 0 ? m_options.opacity_unit : std::min({s[0], s[1], s[2]});
     const auto tf = TransferFunction::from_spec(m_options.tf, m.value_min, m.value_max, unit,
-                                                tf_range_in_use().first);
+                                                tf_range_in_use());
     m_tf.emplace(tf, m.value_min, m.value_max, m.type != ScalarType::f32);
     m_changed = true;
 }
@@ -227,7 +241,7 @@ void Player::frame(std::uint64_t t_us, FrameCut cut) {
 HeldSlice Player::slice_now(SlicePlane plane) const {
     FOVEA_CHECK(m_store.is_open());
     const WaveletHeader& h = m_store.header();
-    const TfRange range = tf_range_in_use().first;
+    const TfRange range = tf_range_in_use();
     const Position3 through{static_cast<std::int64_t>(std::floor(m_fovea[0])),
                             static_cast<std::int64_t>(std::floor(m_fovea[1])),
                             static_cast<std::int64_t>(std::floor(m_fovea[2]))};

@@ -81,9 +81,6 @@ struct Arrival {
     std::size_t wire_bytes = 0;  ///< the frame's size on the wire
 };
 
-/// "LO..HI (where from)" of Player::tf_range_in_use, 6 significant digits, for panels and logs.
-std::string tf_range_text(const std::pair<TfRange, std::string>& range);
-
 /// Thread safety: none; the rendering thread owns it.
 class Player {
   public:
@@ -125,11 +122,13 @@ class Player {
     /// Switches the transfer function (preset name or ParaView JSON file) and rebakes it over
     /// the stream's value range once open. Throws common::UsageError for an unknown spec.
     void set_tf(const std::string& spec);
-    /// The data values the transfer function spans (and the slices' gray), and where they
-    /// come from: "as asked" (--window/--level, --tf-range LO,HI), "1-99 % percentiles" (the
-    /// server's display range) or "data range" (the whole value range).
-    /// Only once open.
-    std::pair<TfRange, std::string> tf_range_in_use() const;
+    /// The data values the transfer function and the slices' gray span: --window/--level or
+    /// --tf-range LO,HI, else as options().tf_default says (the server's display range for a
+    /// preset, when it sent one; else the data's whole range). Only once open.
+    TfRange tf_range_in_use() const;
+    /// Where tf_range_in_use() comes from: "as asked", "1-99 % percentiles" (the server's
+    /// display range) or "data range". Only once open.
+    std::string tf_range_origin() const;
     /// The baked transfer function; null before Opened.
     const BakedTransferFunction* baked_tf() const { return m_tf ? &*m_tf : nullptr; }
     /// The slice of `plane` through the fovea (the convention in options()), from the octree,
@@ -146,6 +145,7 @@ class Player {
     void write_turntable(std::uint64_t t_us);
     void write_slices(const std::string& name);
     void bake_tf();
+    bool spans_display_range() const;
 
     PlayerOptions m_options;
     CoefficientStore m_store;
@@ -167,5 +167,9 @@ class Player {
     nlohmann::json m_log = nlohmann::json::array();
     Image m_last;
 };
+
+/// "LO..HI (where from)": the player's tf_range_in_use and tf_range_origin, 6 significant
+/// digits, for panels and logs.
+std::string tf_range_text(const Player& player);
 
 }  // namespace fovea::client

@@ -387,7 +387,7 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
             sh.figures.total_nodes = store.is_open() ? store.opened().total_nodes : 0;
             sh.figures.rate = store.complete_rate();
             sh.figures.done = player.done();
-            if (store.is_open()) sh.figures.tf_range = tf_range_text(player.tf_range_in_use());
+            if (store.is_open()) sh.figures.tf_range = tf_range_text(player);
             sh.figures.fovea = fovea_voxel;
         } catch (const std::exception& e) {
             error = e.what();
