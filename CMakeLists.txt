@@ -1,7 +1,7 @@
 cmake_minimum_required(VERSION 3.25)
 project(fovea VERSION 0.1.0 LANGUAGES C CXX)
 
-# Foveated remote visualization: see README.md and ../shared/DESIGN.md.
+# Foveated remote visualization: see README.md and docs/design.md.
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -86,6 +86,13 @@ add_library(fovea_teem INTERFACE)
 target_include_directories(fovea_teem INTERFACE ${TEEM_INCLUDE_DIR})
 target_link_libraries(fovea_teem INTERFACE ${TEEM_LIBRARY})
 add_library(fovea::teem ALIAS fovea_teem)
+
+# GDCM (DICOM series): Debian's config (lib/<multiarch>/gdcm-3.0) imports one target per
+# library; gdcmMSFF (the image reader and its codecs) brings the rest and the include path.
+find_package(GDCM REQUIRED CONFIG)
+add_library(fovea_gdcm INTERFACE)
+target_link_libraries(fovea_gdcm INTERFACE gdcmMSFF)
+add_library(fovea::gdcm ALIAS fovea_gdcm)
 
 add_subdirectory(common)
 add_subdirectory(proto)

@@ -33,6 +33,11 @@ fovea_add_test(test_phantom       common/test_phantom.cpp       LABELS unit)
 fovea_add_test(test_volume_io     common/test_volume_io.cpp     LABELS unit
                LIBS OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json ZLIB::ZLIB)
 fovea_add_test(test_real_datasets common/test_real_datasets.cpp LABELS integration)
+# DICOM and MetaImage written from ch2 by Debian's tools (plastimatch, DCMTK, GDCM), run in
+# the tests.
+fovea_add_test(test_dicom         common/test_dicom.cpp         LABELS integration)
+fovea_add_test(test_metaimage     common/test_metaimage.cpp     LABELS integration
+               LIBS ZLIB::ZLIB)
 fovea_add_test(test_s_transform   common/test_s_transform.cpp   LABELS unit
                LIBS nlohmann_json::nlohmann_json)
 fovea_add_test(test_foveated_octree common/test_foveated_octree.cpp LABELS unit)
@@ -71,6 +76,7 @@ fovea_add_test(test_oblique_real  client/test_oblique_real.cpp  LABELS integrati
 fovea_add_test(test_super_voxel_octree client/test_super_voxel_octree.cpp LABELS unit
                LIBS fovea::client)
 fovea_add_test(test_slices        client/test_slices.cpp        LABELS unit LIBS fovea::client)
+fovea_add_test(test_annotations   client/test_annotations.cpp   LABELS unit LIBS fovea::client)
 fovea_add_test(test_transfer_function client/test_transfer_function.cpp LABELS unit
                LIBS fovea::client nlohmann_json::nlohmann_json)
 fovea_add_test(test_image_io      client/test_image_io.cpp      LABELS unit
@@ -108,6 +114,11 @@ fovea_add_test(test_map_pipeline  integration/test_map_pipeline.cpp LABELS integ
 target_compile_definitions(test_map_pipeline PRIVATE
   FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
 add_dependencies(test_map_pipeline fovea-server fovea-client)
+fovea_add_test(test_map_labels    integration/test_map_labels.cpp LABELS integration
+               LIBS fovea::client nlohmann_json::nlohmann_json ${GEOGRAPHICLIB_LIBRARY})
+target_compile_definitions(test_map_labels PRIVATE
+  FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
+add_dependencies(test_map_labels fovea-server fovea-client)
 
 # A fake server written from PROTOCOL.md against the real fovea-client; whole-world and
 # antimeridian maps from the real fovea-server.
@@ -139,6 +150,12 @@ target_compile_definitions(test_display_range PRIVATE
   FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
 add_dependencies(test_display_range fovea-server fovea-client)
 
+fovea_add_test(test_annotated_client integration/test_annotated_client.cpp LABELS integration
+               LIBS fovea::client)
+target_compile_definitions(test_annotated_client PRIVATE
+  FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
+add_dependencies(test_annotated_client fovea-server fovea-client)
+
 # fovea-view under an Xvfb the test starts itself (only when fovea-view is built).
 if(TARGET fovea-view)
   fovea_add_test(test_fovea_view integration/test_fovea_view.cpp LABELS integration
@@ -161,4 +178,4 @@ endif()
 # The fuzz targets' seed corpora generator (scripts/fuzz.sh --seeds); the targets themselves
 # build with clang in build-fuzz (tests/fuzz/CMakeLists.txt).
 add_executable(make_seeds fuzz/make_seeds.cpp)
-target_link_libraries(make_seeds PRIVATE fovea::proto fovea::common fovea::server)
+target_link_libraries(make_seeds PRIVATE fovea::proto fovea::common fovea::server ZLIB::ZLIB)

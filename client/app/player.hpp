@@ -56,6 +56,11 @@ struct PlayerOptions {
     /// (slice_axial_00001.png …, slice_axial_final.png), gray over the TF's range.
     bool slices = false;
     SliceConvention slice_convention = SliceConvention::radiological;
+    /// `--annotate`: every picture written (frames, turntable, slices) gets the context of
+    /// annotations.hpp drawn over it; off, the files are the renderers' pictures as they are.
+    bool annotate = false;
+    /// `--window/--level` as given, for the colour bar's label (tf_range holds their span).
+    std::optional<double> window, level;
     /// Keep the node set beside the octree, so the straightforward renderer can be chosen later
     /// (it is kept anyway when `renderer` is straightforward).
     bool keep_node_set = false;
@@ -132,8 +137,7 @@ class Player {
     /// The baked transfer function; null before Opened.
     const BakedTransferFunction* baked_tf() const { return m_tf ? &*m_tf : nullptr; }
     /// The slice of `plane` through the fovea (the convention in options()), from the octree,
-    /// gray over the TF's range (--window/--level or --tf-range, else the data's). Only once
-    /// open.
+    /// gray over tf_range_in_use(). Only once open.
     HeldSlice slice_now(SlicePlane plane) const;
     /// The fovea the client last sent, in voxel coordinates (γ).
     const common::FoveaPoint<3>& fovea() const { return m_fovea; }
@@ -144,6 +148,8 @@ class Player {
     void write_frame(const std::string& name, std::uint64_t t_us, const char* cut);
     void write_turntable(std::uint64_t t_us);
     void write_slices(const std::string& name);
+    /// Draws the annotations of the current view, fovea and stream figures onto `image`.
+    void annotate_frame(Image& image) const;
     void bake_tf();
     bool spans_display_range() const;
 

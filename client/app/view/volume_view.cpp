@@ -3,6 +3,7 @@
 #include <imgui.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -25,6 +26,7 @@
 #include "client/app/view/window.hpp"
 #include "client/io/image_io.hpp"
 #include "client/net/connection.hpp"
+#include "client/render/orientation.hpp"
 #include "client/render/world_view.hpp"
 #include "common/foveal/fovea.hpp"
 #include "common/util/bandwidth.hpp"
@@ -75,16 +77,6 @@ WorldView rotated(const WorldView& v, double dx, double dy) {
                   dy * degrees_per_pixel * std::numbers::pi / 180);
 }
 
-// The anatomical letter of the world axis most aligned with v (RAS: +x R, −x L, +y A, −y P,
-// +z S, −z I).
-char axis_letter(const Vec3& v) {
-    int k = 0;
-    for (int i = 1; i < 3; ++i)
-        if (std::abs(v[i]) > std::abs(v[k])) k = i;
-    static constexpr char pos[] = {'R', 'A', 'S'}, neg[] = {'L', 'P', 'I'};
-    return v[k] >= 0 ? pos[k] : neg[k];
-}
-
 // What a render depends on besides the data: changed by the UI, applied by the render thread.
 struct Settings {
     RenderSettings render;
@@ -115,6 +107,10 @@ struct Frame {
     Fit volume_fit;
     std::vector<SlicePane> slices;
     Position3 fovea{};               // the fovea the slices were cut through
+    // The colour bar: the TF's colours at colour_bar_samples values evenly over its range.
+    std::vector<std::array<std::uint8_t, 3>> bar;
+    TfRange tf_range;
+    std::string tf_name;
     RenderSettings render;           // the view and size it was rendered with (for picking)
     RenderStats stats;
 };
@@ -140,10 +136,14 @@ struct Shared {
     std::string failure;  // why the stream ended ("" for a normal close)
     // UI / render thread → receiver (which owns the socket)
     std::deque<proto::Message> to_send;
+    // The voxel of the newest SetFovea that left to_send: where the fovea is going, known
+    // before the render thread applies it.
+    std::optional<Position3> sent_fovea;
     // UI → render thread
     Settings desired;
     std::uint64_t desired_generation = 0;
     std::optional<std::pair<int, int>> pick;  // image pixel of a click
+    bool picking = false;                     // the render thread holds a pick not yet sent
     RenderSettings pick_render;               // the view of the picture clicked
     bool quit = false;
     // The data could not be applied (a malformed message from the server): nothing after it
@@ -156,12 +156,12 @@ struct Shared {
     bool busy = false;
     Figures figures;
     std::string render_error;
-
-    // Everything received so far is in the last picture, with the settings asked for.
-    bool settled() const {
-        return arrivals.empty() && to_send.empty() && !busy && !pick &&
-               rendered_generation == desired_generation;
-    }
+    // Messages queued as arrivals so far, and how many of them the render thread has applied
+    // in rounds that have finished (their picture, if they changed it, published): a
+    // screenshot waits for what had arrived when it was asked for, not for a quiet moment,
+    // which a slow link never gives.
+    std::uint64_t arrived = 0;
+    std::uint64_t applied = 0;
 };
 
 // Receives frames until the connection breaks or the window quits, sending queued messages
@@ -176,8 +176,16 @@ void receive_loop(Connection& connection, Shared& sh, Clock::time_point t0) {
                 std::lock_guard lock(sh.mutex);
                 if (sh.quit) break;
                 sends.swap(sh.to_send);
-                // Queued as arrivals at once, so settled() never sees a message in between.
-                for (const auto& m : sends) sh.arrivals.push_back({micros_since(t0), true, m, 0});
+                // Queued as arrivals at once, so a screenshot's count never misses one in between.
+                for (const auto& m : sends) {
+                    sh.arrivals.push_back({micros_since(t0), true, m, 0});
+                    if (const auto* f = std::get_if<proto::SetFovea>(&m)) {
+                        const auto& v = f->fovea.value;
+                        sh.sent_fovea =
+                            Position3{std::int64_t(v[0]), std::int64_t(v[1]), std::int64_t(v[2])};
+                    }
+                }
+                sh.arrived += sends.size();
             }
             if (!sends.empty()) sh.cv.notify_all();
             for (const auto& m : sends) connection.send(m);
@@ -194,6 +202,7 @@ void receive_loop(Connection& connection, Shared& sh, Clock::time_point t0) {
             {
                 std::lock_guard lock(sh.mutex);
                 sh.arrivals.push_back({micros_since(t0), false, std::move(message), raw.size()});
+                ++sh.arrived;
                 if (error) {
                     sh.ended = true;
                     sh.failure = failure;
@@ -233,6 +242,13 @@ void feed_all(Player& player, const std::deque<Arrival>& due, Log& log,
     }
 }
 
+constexpr int colour_bar_samples = 256;
+
+// 8-bit as the pictures are: round(clamp(v, 0, 1) · 255), no gamma.
+std::uint8_t to_8bit(float v) {
+    return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.f, 1.f) * 255.f));
+}
+
 // Renders the panes of `layout` and paints them into one canvas. The 3-D view alone is its
 // picture as rendered (the canvas is that picture, pixel for pixel); in the other layouts the
 // 3-D pane is rendered at the pane's size and each slice is scaled up to fill its pane.
@@ -244,6 +260,15 @@ std::shared_ptr<Frame> compose(Player& player, Layout layout, int canvas_side,
     frame->fovea = {std::int64_t(std::floor(g[0])), std::int64_t(std::floor(g[1])),
                     std::int64_t(std::floor(g[2]))};
     player.options().render = wanted;
+    if (const BakedTransferFunction* tf = player.baked_tf()) {
+        frame->tf_range = player.tf_range_in_use();
+        frame->tf_name = player.options().tf;
+        const double lo = frame->tf_range.lo, hi = frame->tf_range.hi;
+        for (int i = 0; i < colour_bar_samples; ++i) {
+            const TfSample& t = tf->lookup(lo + (i + 0.5) / colour_bar_samples * (hi - lo));
+            frame->bar.push_back({to_8bit(t.r), to_8bit(t.g), to_8bit(t.b)});
+        }
+    }
     if (layout == Layout::volume) {
         frame->image = player.render_now(&frame->stats);
         frame->render = player.options().render;
@@ -296,6 +321,7 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
     int canvas_side = initial.canvas_side;
     RenderSettings wanted_render = initial.render;
     std::optional<Position3> drawn_fovea;  // the slices' fovea in the last picture
+    std::uint64_t fed = 0;                 // arrivals applied
     std::uint64_t applied_generation = 0;
     // Click-to-refined-picture figure: from the click to the first frame showing nodes that
     // arrived after the SetFovea went out.
@@ -318,12 +344,20 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
             settings = sh.desired;
             generation = sh.desired_generation;
             pick = std::exchange(sh.pick, std::nullopt);
+            sh.picking = pick.has_value();
             pick_render = sh.pick_render;
             sh.busy = true;
         }
         std::string error;
         try {
             feed_all(player, due, log, click_time, moved, refined_data);
+            fed += due.size();
+            // At once, not after the render: the UI steps slices from where the fovea is.
+            const auto& g = player.fovea();
+            std::lock_guard lock(sh.mutex);
+            sh.figures.fovea = Position3{std::int64_t(std::floor(g[0])),
+                                         std::int64_t(std::floor(g[1])),
+                                         std::int64_t(std::floor(g[2]))};
         } catch (const std::exception& e) {
             {
                 std::lock_guard lock(sh.mutex);
@@ -377,6 +411,7 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
             }
             std::lock_guard lock(sh.mutex);
             if (picked) sh.to_send.push_back(proto::SetFovea{voxel_spec(*picked)});
+            sh.picking = false;
             if (frame) {
                 sh.frame = std::move(frame);
                 ++sh.frame_serial;
@@ -395,6 +430,8 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
         {
             std::lock_guard lock(sh.mutex);
             sh.rendered_generation = applied_generation;
+            sh.applied = fed;
+            sh.picking = false;
             sh.busy = false;
             if (!error.empty()) {
                 sh.render_error = error;
@@ -434,6 +471,7 @@ class App {
             if (m_drag.moved) ++m_drag.ui_frames;
             m_window.poll();
             for (const InputEvent& e : m_window.take_events()) handle(e, false);
+            take_screenshot_when_ready();
             run_script();
             if (m_quit) break;
             {
@@ -464,6 +502,15 @@ class App {
         double start_x = 0, start_y = 0, last_x = 0, last_y = 0;
         Clock::time_point moved_at;
         std::uint64_t ui_frames = 0, pictures = 0;
+    };
+    // A screenshot waiting for its picture: everything that had arrived when it was asked for
+    // (`target`, fixed once a pending click and its SetFovea are through).
+    struct PendingShot {
+        std::string file;
+        std::optional<std::uint64_t> target;
+        std::uint64_t generation = 0;
+        Clock::time_point asked;
+        std::uint64_t ui_frames = 0;  // drawn while it waited
     };
     // A scripted drag being played, one mouse move a UI frame.
     struct ScriptDrag {
@@ -509,7 +556,18 @@ class App {
         return true;
     }
 
+    // The stream is complete or stopped (Done applied), or can no longer come.
+    bool stream_done() {
+        std::lock_guard lock(m_sh.mutex);
+        return m_sh.figures.done || m_sh.ended;
+    }
+
     void run_script() {
+        if (m_shot) return;  // the screenshot asked for comes first
+        if (m_waiting_done) {
+            if (!stream_done() && Clock::now() < *m_waiting_done) return;
+            m_waiting_done.reset();
+        }
         if (!play_drag()) return;
         while (m_next_action < m_script.size() && Clock::now() >= m_resume) {
             const Action& act = m_script[m_next_action++];
@@ -517,6 +575,12 @@ class App {
                 case Action::Kind::wait:
                     log_action(act.text);
                     m_resume = Clock::now() + std::chrono::microseconds(std::llround(act.a * 1e3));
+                    break;
+                case Action::Kind::wait_done:
+                    log_action(act.text);
+                    m_waiting_done = Clock::now() + std::chrono::microseconds(std::llround(act.a * 1e3));
+                    if (!stream_done()) return;
+                    m_waiting_done.reset();
                     break;
                 case Action::Kind::click:
                     log_action(act.text);
@@ -543,6 +607,7 @@ class App {
                 case Action::Kind::screenshot:
                     log_action("screenshot " + act.text);
                     screenshot(act.text);
+                    if (m_shot) return;
                     break;
                 case Action::Kind::quit:
                     log_action(act.text);
@@ -618,6 +683,7 @@ class App {
     // Moves the fovea to `voxel` (a slice click, drag or wheel). One SetFovea waits at most:
     // a drag replaces the one not yet sent instead of queueing every voxel it crossed.
     void move_fovea(const Position3& voxel) {
+        if (fovea_heading() == voxel) return;
         std::lock_guard lock(m_sh.mutex);
         const proto::Message m = proto::SetFovea{voxel_spec(voxel)};
         auto pending = std::find_if(m_sh.to_send.begin(), m_sh.to_send.end(), [](const auto& x) {
@@ -625,20 +691,22 @@ class App {
         });
         if (pending != m_sh.to_send.end()) {
             *pending = m;
-        } else if (m_sh.figures.fovea != voxel) {
+        } else {
             m_sh.to_send.push_back(m);
         }
     }
 
-    // Where the fovea is going: the SetFovea waiting to be sent, else where it is.
+    // Where the fovea is going: the newest SetFovea still waiting to be sent, else the newest
+    // sent, else where the stream opened.
     std::optional<Position3> fovea_heading() {
         std::lock_guard lock(m_sh.mutex);
-        for (auto it = m_sh.to_send.rbegin(); it != m_sh.to_send.rend(); ++it) {
-            if (const auto* f = std::get_if<proto::SetFovea>(&*it)) {
-                const auto& v = f->fovea.value;
-                return Position3{std::int64_t(v[0]), std::int64_t(v[1]), std::int64_t(v[2])};
-            }
-        }
+        const auto voxel_of = [](const proto::SetFovea& f) {
+            const auto& v = f.fovea.value;
+            return Position3{std::int64_t(v[0]), std::int64_t(v[1]), std::int64_t(v[2])};
+        };
+        for (auto it = m_sh.to_send.rbegin(); it != m_sh.to_send.rend(); ++it)
+            if (const auto* f = std::get_if<proto::SetFovea>(&*it)) return voxel_of(*f);
+        if (m_sh.sent_fovea) return m_sh.sent_fovea;
         return m_sh.figures.fovea;
     }
 
@@ -890,15 +958,46 @@ class App {
         m_window.set_picture(frame->canvas.width, frame->canvas.height, frame->canvas.rgb);
     }
 
-    // Waits until the render thread holds everything received, then writes what the window
-    // shows: with no panel that is the picture itself (no overlays); with one, the window read
-    // back.
+    // Asks for a screenshot: it is written once the picture shows everything that had arrived
+    // by then, with the settings asked for — the window keeps running meanwhile, and a script
+    // waits for it before its next action.
     void screenshot(const std::string& file) {
+        m_shot = PendingShot{file, std::nullopt, 0, Clock::now(), 0};
+        take_screenshot_when_ready();
+    }
+
+    // Writes the pending screenshot if its picture is ready. A click or a message still to be
+    // sent first joins what it waits for (the picture after the click); after 60 s it is taken
+    // as it is.
+    void take_screenshot_when_ready() {
+        if (!m_shot) return;
+        bool ready = false;
         {
-            std::unique_lock lock(m_sh.mutex);
-            m_sh.cv.wait_for(lock, 60s, [&] { return m_sh.settled() || m_sh.quit; });
+            std::lock_guard lock(m_sh.mutex);
+            if (!m_shot->target && !m_sh.pick && !m_sh.picking && m_sh.to_send.empty()) {
+                m_shot->target = m_sh.arrived;
+                m_shot->generation = m_sh.desired_generation;
+            }
+            ready = m_sh.quit || (m_sh.ended && m_sh.applied >= m_sh.arrived) ||
+                    (m_shot->target && m_sh.applied >= *m_shot->target &&
+                     m_sh.rendered_generation >= m_shot->generation && !m_sh.pick);
+            if (ready && m_shot->target)
+                m_log.line("screenshot " + m_shot->file + " after " +
+                           std::to_string(m_shot->ui_frames) + " UI frames, showing " +
+                           std::to_string(*m_shot->target) + " messages");
         }
+        if (!ready && Clock::now() - m_shot->asked < 60s) {
+            ++m_shot->ui_frames;
+            return;
+        }
+        const std::string file = std::exchange(m_shot, std::nullopt)->file;
         pull_frame();
+        write_screenshot(file);
+    }
+
+    // Writes what the window shows: with no panel that is the picture itself (no overlays);
+    // with one, the window read back.
+    void write_screenshot(const std::string& file) {
         try {
             if (m_args.no_panel) {
                 if (!m_frame) throw FormatError("no picture yet");
@@ -1007,6 +1106,14 @@ class App {
             if (n > 3) label(dl, tip.x + 7 * dx / n, tip.y + 7 * dy / n, names[k], colours[k]);
         }
 
+        colour_bar(dl, x0, y0, x1, y1);
+        try {
+            const Camera camera(m_opened.dims, m_affine, v, m_frame->render.size);
+            scale_bar(dl, x0 + 10, y0 + 14, x1 - x0, camera.pixel_mm_x() / (p.scale * fit.scale));
+        } catch (const std::exception&) {
+            // A singular affine: no picture either.
+        }
+
         if (m_crosshair && fovea) {
             try {
                 const Vec3 g{double((*fovea)[0]) + 0.5, double((*fovea)[1]) + 0.5,
@@ -1019,6 +1126,49 @@ class App {
                 // A singular affine: no picture either.
             }
         }
+    }
+
+    // The transfer function's colours over its range along the bottom right of a picture in
+    // window rectangle [x0, x1] × [y0, y1], one window pixel a column, its ends labelled.
+    void colour_bar(ImDrawList* dl, float x0, float, float x1, float y1) {
+        if (m_frame->bar.empty()) return;
+        const int bx0 = int(std::lround(x0 + 0.55f * (x1 - x0)));
+        const int bx1 = int(std::lround(x0 + 0.95f * (x1 - x0)));
+        const int by1 = int(std::lround(y1)) - 22, by0 = by1 - 8;
+        const int width = bx1 - bx0;
+        if (width < 8) return;
+        dl->AddRect(ImVec2(float(bx0 - 1), float(by0 - 1)), ImVec2(float(bx1 + 1), float(by1 + 1)),
+                    IM_COL32(200, 200, 200, 255));
+        for (int x = 0; x < width; ++x) {
+            const int i = std::min(colour_bar_samples - 1,
+                                   int((x + 0.5) / width * colour_bar_samples));
+            const auto& c = m_frame->bar[std::size_t(i)];
+            dl->AddRectFilled(ImVec2(float(bx0 + x), float(by0)), ImVec2(float(bx0 + x + 1), float(by1)),
+                              IM_COL32(c[0], c[1], c[2], 255));
+        }
+        char lo[32], hi[32];
+        std::snprintf(lo, sizeof lo, "%g", m_frame->tf_range.lo);
+        std::snprintf(hi, sizeof hi, "%g", m_frame->tf_range.hi);
+        const ImU32 text = IM_COL32(230, 230, 230, 255);
+        label(dl, float(bx0), float(by1 + 9), lo, text, true);
+        label(dl, float(bx1) - ImGui::CalcTextSize(hi).x, float(by1 + 9), hi, text, true);
+    }
+
+    // A scale bar from (x, y) to the right: the longest 1-2-5 length in mm that fits in a
+    // third of `room` window pixels, at `mm_per_pixel` window pixels.
+    void scale_bar(ImDrawList* dl, float x, float y, float room, double mm_per_pixel) {
+        if (!(mm_per_pixel > 0) || !std::isfinite(mm_per_pixel) || room < 30) return;
+        const double mm = nice_length(room / 3 * mm_per_pixel);
+        const float length = float(mm / mm_per_pixel);
+        const ImU32 white = IM_COL32(240, 240, 240, 255), shadow = IM_COL32(0, 0, 0, 200);
+        for (const auto& [c, d] : {std::pair{shadow, 1.f}, std::pair{white, 0.f}}) {
+            dl->AddLine(ImVec2(x + d, y + d), ImVec2(x + length + d, y + d), c, 2);
+            dl->AddLine(ImVec2(x + d, y - 4 + d), ImVec2(x + d, y + 4 + d), c, 1);
+            dl->AddLine(ImVec2(x + length + d, y - 4 + d), ImVec2(x + length + d, y + 4 + d), c, 1);
+        }
+        char text[32];
+        std::snprintf(text, sizeof text, "%g mm", mm);
+        label(dl, x, y + (y > 40 ? -11 : 11), text, white, true);
     }
 
     // A slice pane: Slicer's colour for the plane on its border, the plane and its index, the
@@ -1058,6 +1208,11 @@ class App {
                       : sp.pane.plane == SlicePlane::coronal ? mm[1]
                                                              : mm[0]);
         label(dl, float(px0) + 6, float(py0) + 10, title, colour, true);
+        // Slice pixels are square, the finer in-plane spacing on a side.
+        const double pixel_mm = std::min(m_opened.spacing[axes.right_axis],
+                                         m_opened.spacing[axes.up_axis]);
+        scale_bar(dl, float(px0) + 10, float(py1) - 14, float(px1 - px0),
+                  pixel_mm / (fit.scale * p.scale));
         const auto at = sp.sampling.pixel_of(m_frame->fovea);
         const auto [cx, cy] = fit.to_canvas(at[0], at[1]);
         const auto [wx, wy] = p.to_window(cx, cy);
@@ -1187,6 +1342,8 @@ class App {
     WorldView m_start_view;  // the --view, for key 0
     Drag m_drag;
     ScriptDrag m_script_drag;
+    std::optional<PendingShot> m_shot;
+    std::optional<Clock::time_point> m_waiting_done;  // a `wait done` and its deadline
     bool m_area_fixed = false, m_crosshair = false;
     bool m_quit = false, m_help = false, m_bandwidth_on = false;
     int m_stop_rate = 0, m_shots = 0;
@@ -1289,6 +1446,7 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
     open.fovea = voxel_spec(fovea);
     sh.arrivals.push_back({0, true, open, 0});
     sh.arrivals.push_back({micros_since(t0), false, opened, 0});
+    sh.arrived = 2;
     log.line("fovea " + std::to_string(fovea[0]) + "," + std::to_string(fovea[1]) + "," +
              std::to_string(fovea[2]));
     if (moved_to) {
