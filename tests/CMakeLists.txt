@@ -27,6 +27,8 @@ function(fovea_add_test name source)
 endfunction()
 
 fovea_add_test(test_volume        common/test_volume.cpp        LABELS unit)
+fovea_add_test(test_percentiles   common/test_percentiles.cpp   LABELS unit)
+fovea_add_test(test_percentiles_real common/test_percentiles_real.cpp LABELS integration)
 fovea_add_test(test_phantom       common/test_phantom.cpp       LABELS unit)
 fovea_add_test(test_volume_io     common/test_volume_io.cpp     LABELS unit
                LIBS OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json ZLIB::ZLIB)
@@ -147,6 +149,14 @@ fovea_add_test(test_headless_client integration/test_headless_client.cpp LABELS 
 target_compile_definitions(test_headless_client PRIVATE
   FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
 add_dependencies(test_headless_client fovea-server fovea-client)
+
+# The display range (the data's percentiles) from the server's cache to the picture, and
+# version-1/2 peers on either side.
+fovea_add_test(test_display_range integration/test_display_range.cpp LABELS integration
+               LIBS fovea::client)
+target_compile_definitions(test_display_range PRIVATE
+  FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
+add_dependencies(test_display_range fovea-server fovea-client)
 
 fovea_add_test(test_annotated_client integration/test_annotated_client.cpp LABELS integration
                LIBS fovea::client)

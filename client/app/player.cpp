@@ -1,5 +1,6 @@
 #include "client/app/player.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -97,13 +98,44 @@ void Player::set_fovea(const proto::FoveaSpec& spec) {
         {std::int64_t(spec.value[0]), std::int64_t(spec.value[1]), std::int64_t(spec.value[2])});
 }
 
+std::string tf_range_text(const Player& player) {
+    const TfRange range = player.tf_range_in_use();
+    char text[96];
+    std::snprintf(text, sizeof text, "%.6g..%.6g", range.lo, range.hi);
+    return std::string(text) + " (" + player.tf_range_origin() + ")";
+}
+
+// Whether the default range is the server's display range (else the whole value range).
+bool Player::spans_display_range() const {
+    if (m_options.tf_default == TfDefaultRange::full) return false;
+    if (m_options.tf_default == TfDefaultRange::display) return true;
+    // automatic: a preset yes; a ParaView file is rescaled onto the data range, as ParaView does.
+    const auto presets = TransferFunction::preset_names();
+    return std::find(presets.begin(), presets.end(), m_options.tf) != presets.end();
+}
+
+TfRange Player::tf_range_in_use() const {
+    FOVEA_CHECK(m_store.is_open());
+    const proto::Opened& m = m_store.opened();
+    if (m_options.tf_range) return *m_options.tf_range;
+    if (m.display && spans_display_range()) return TfRange{m.display->lo, m.display->hi};
+    return TfRange{m.value_min, m.value_max};
+}
+
+std::string Player::tf_range_origin() const {
+    FOVEA_CHECK(m_store.is_open());
+    if (m_options.tf_range) return "as asked";
+    if (m_store.opened().display && spans_display_range()) return "1-99 % percentiles";
+    return "data range";
+}
+
 void Player::bake_tf() {
     const proto::Opened& m = m_store.opened();
     const Vec3& s = m.spacing;
     const double unit =
         m_options.opacity_unit > 0 ? m_options.opacity_unit : std::min({s[0], s[1], s[2]});
     const auto tf = TransferFunction::from_spec(m_options.tf, m.value_min, m.value_max, unit,
-                                                m_options.tf_range);
+                                                tf_range_in_use());
     // Labels are integers whatever the data type: one table entry each, never a bin of several.
     m_tf.emplace(tf, m.value_min, m.value_max, m.type != ScalarType::f32 || tf.labels());
     m_changed = true;
@@ -215,12 +247,6 @@ void Player::frame(std::uint64_t t_us, FrameCut cut) {
     char name[32];
     std::snprintf(name, sizeof name, "frame_%05zu", ++m_frames);
     write_frame(name, t_us, cut == FrameCut::rate ? "rate" : "tick");
-}
-
-TfRange Player::tf_range_in_use() const {
-    FOVEA_CHECK(m_store.is_open());
-    const proto::Opened& opened = m_store.opened();
-    return m_options.tf_range.value_or(TfRange{opened.value_min, opened.value_max});
 }
 
 void Player::annotate_frame(Image& image) const {

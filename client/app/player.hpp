@@ -28,13 +28,25 @@
 
 namespace fovea::client {
 
+/// The range a transfer function spans when neither --window/--level nor --tf-range LO,HI
+/// names one.
+enum class TfDefaultRange {
+    /// A preset: the server's display range (the data's 1st–99th percentiles, protocol version
+    /// 3) when it sent one, else the whole value range. A ParaView file: the whole value range,
+    /// as ParaView's "rescale to data range" lays it.
+    automatic,
+    full,     ///< the whole [value_min, value_max] (`--tf-range full`)
+    display,  ///< the display range, for a ParaView file too (`--tf-range display`)
+};
+
 struct PlayerOptions {
     std::filesystem::path out_dir = "out";
     std::string format = "png";  ///< "png" or "exr"
     RenderSettings render;
     RendererKind renderer = RendererKind::thick;
-    std::string tf = "mri-brain";       ///< preset name or ParaView JSON file
-    std::optional<TfRange> tf_range;    ///< --window/--level or --tf-range; none: the data's
+    std::string tf = "mri-brain";     ///< preset name or ParaView JSON file
+    std::optional<TfRange> tf_range;  ///< --window/--level or --tf-range; none: tf_default
+    TfDefaultRange tf_default = TfDefaultRange::automatic;
     double opacity_unit = 0;            ///< 0: the smallest voxel spacing
     std::filesystem::path save_volume;  ///< empty: none
     std::chrono::milliseconds every{100};
@@ -115,14 +127,17 @@ class Player {
     /// Switches the transfer function (preset name or ParaView JSON file) and rebakes it over
     /// the stream's value range once open. Throws common::UsageError for an unknown spec.
     void set_tf(const std::string& spec);
+    /// The data values the transfer function and the slices' gray span: --window/--level or
+    /// --tf-range LO,HI, else as options().tf_default says (the server's display range for a
+    /// preset, when it sent one; else the data's whole range). Only once open.
+    TfRange tf_range_in_use() const;
+    /// Where tf_range_in_use() comes from: "as asked", "1-99 % percentiles" (the server's
+    /// display range) or "data range". Only once open.
+    std::string tf_range_origin() const;
     /// The baked transfer function; null before Opened.
     const BakedTransferFunction* baked_tf() const { return m_tf ? &*m_tf : nullptr; }
-    /// The data values the transfer function and the slices' gray span (--window/--level or
-    /// --tf-range, else the data's). Only once open.
-    TfRange tf_range_in_use() const;
     /// The slice of `plane` through the fovea (the convention in options()), from the octree,
-    /// gray over the TF's range (--window/--level or --tf-range, else the data's). Only once
-    /// open.
+    /// gray over tf_range_in_use(). Only once open.
     HeldSlice slice_now(SlicePlane plane) const;
     /// The fovea the client last sent, in voxel coordinates (γ).
     const common::FoveaPoint<3>& fovea() const { return m_fovea; }
@@ -136,6 +151,7 @@ class Player {
     /// Draws the annotations of the current view, fovea and stream figures onto `image`.
     void annotate_frame(Image& image) const;
     void bake_tf();
+    bool spans_display_range() const;
 
     PlayerOptions m_options;
     CoefficientStore m_store;
@@ -157,5 +173,9 @@ class Player {
     nlohmann::json m_log = nlohmann::json::array();
     Image m_last;
 };
+
+/// "LO..HI (where from)": the player's tf_range_in_use and tf_range_origin, 6 significant
+/// digits, for panels and logs.
+std::string tf_range_text(const Player& player);
 
 }  // namespace fovea::client

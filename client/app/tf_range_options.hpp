@@ -8,6 +8,7 @@
 #include <optional>
 #include <string>
 
+#include "client/app/player.hpp"
 #include "client/render/transfer_function.hpp"
 #include "common/util/errors.hpp"
 
@@ -20,8 +21,9 @@ struct TfRangeArgs {
     std::string window_preset;  ///< empty: none
     std::string labels;         ///< a label file, "distinct", or empty: not a label volume
 
-    /// The range asked for (none: the data's). Throws common::UsageError naming the flag for
-    /// a bad value or flags that contradict each other (see tf_range_from_options).
+    /// The range asked for (none: as default_range() says). Throws common::UsageError naming
+    /// the flag for a bad value or flags that contradict each other (see
+    /// tf_range_from_options).
     std::optional<TfRange> resolve() const {
         if (!window_preset.empty()) {
             if (window || level || !tf_range.empty()) {
@@ -31,7 +33,18 @@ struct TfRangeArgs {
             }
             return window_preset_range(window_preset);
         }
-        return tf_range_from_options(window, level, tf_range);
+        const bool keyword = tf_range == "full" || tf_range == "display";
+        if (keyword && window) {
+            throw common::UsageError("--tf-range " + tf_range +
+                                     " and --window/--level both set the range: give one");
+        }
+        return tf_range_from_options(window, level, keyword ? std::string() : tf_range);
+    }
+    /// What spans the transfer function when resolve() gives no range.
+    TfDefaultRange default_range() const {
+        if (tf_range == "full") return TfDefaultRange::full;
+        if (tf_range == "display") return TfDefaultRange::display;
+        return TfDefaultRange::automatic;
     }
     /// The transfer function to use: `tf` (a preset or ParaView file), or with --labels the
     /// label spec ("labels:FILE" / "labels:distinct", see TransferFunction::from_spec).
@@ -62,12 +75,15 @@ inline void add_tf_range_options(CLI::App& app, TfRangeArgs& args) {
     auto* window = app.add_option(
         "--window", args.window,
         "window width W: the transfer function spans [L - W/2, L + W/2] of the data values "
-        "(with --level L; default: the data's whole range)");
+        "(with --level L; default: see --tf-range)");
     auto* level = app.add_option("--level", args.level, "window centre L (with --window)");
-    auto* range = app.add_option("--tf-range", args.tf_range,
-                                 "LO,HI: the data values the transfer function spans (default: "
-                                 "the data's whole range; a ParaView file is rescaled onto it, "
-                                 "as ParaView does)");
+    auto* range = app.add_option(
+        "--tf-range", args.tf_range,
+        "LO,HI: the data values the transfer function spans; 'full': the data's whole range; "
+        "'display': its 1st-99th percentiles, which the server computes (default: 'display' "
+        "for a preset, so a float MRI is not drawn almost black; 'full' for a ParaView file, "
+        "rescaled onto it as ParaView's 'rescale to data range' does, so it looks as in "
+        "ParaView; 'full' also from an older server, which sends no percentiles)");
     auto* preset =
         app.add_option("--window-preset", args.window_preset,
                        "a CT window of 3D Slicer, in Hounsfield units: " + window_preset_list() +

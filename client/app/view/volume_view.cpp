@@ -83,7 +83,8 @@ struct Settings {
     RendererKind renderer = RendererKind::thick;
     bool reference_kept = false;  ///< the node set is kept: R can reach straightforward
     std::string tf = "mri-brain";
-    std::optional<TfRange> tf_range;  // --window/--level or --tf-range; none: the data's
+    std::optional<TfRange> tf_range;  // --window/--level or --tf-range; none: tf_default
+    TfDefaultRange tf_default = TfDefaultRange::automatic;
     Layout layout = Layout::volume;
     int canvas_side = 512;  // the square the panes share (every layout but the 3-D one)
     SliceConvention convention = SliceConvention::radiological;
@@ -122,6 +123,7 @@ struct Figures {
     std::uint32_t rate = 0;
     bool done = false;
     std::optional<Position3> fovea;
+    std::string tf_range;  // "LO..HI (where from)", once open
 };
 
 // What the three threads share; every field under `mutex`.
@@ -312,6 +314,7 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
     options.renderer = initial.renderer;
     options.tf = initial.tf;
     options.tf_range = initial.tf_range;
+    options.tf_default = initial.tf_default;
     options.slice_convention = initial.convention;
     Player player(options);
     Layout layout = initial.layout;
@@ -419,6 +422,7 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
             sh.figures.total_nodes = store.is_open() ? store.opened().total_nodes : 0;
             sh.figures.rate = store.complete_rate();
             sh.figures.done = player.done();
+            if (store.is_open()) sh.figures.tf_range = tf_range_text(player);
             sh.figures.fovea = fovea_voxel;
         } catch (const std::exception& e) {
             error = e.what();
@@ -1279,6 +1283,7 @@ class App {
         ImGui::Text("zoom       %.3g  pan %.1f, %.1f mm", s.render.view.zoom,
                     s.render.view.pan_right_mm, s.render.view.pan_up_mm);
         ImGui::Text("TF         %s", s.tf.c_str());
+        ImGui::Text("TF range   %s", fig.tf_range.c_str());
         if (s.tf.rfind(labels_spec_prefix, 0) == 0)
             ImGui::TextWrapped("labels: %s", labels_coarse_note);
         ImGui::Text("emphasis   %s", s.render.emphasis.any() ? "gain 3, radius 20 mm" : "off");
@@ -1413,6 +1418,7 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
     if (!args.fovea_mm.empty()) parse_vec3(args.fovea_mm, "--fovea-mm");  // fails early too
     check_transfer_function_spec(settings.tf);  // a preset name, or a ParaView file that loads
     settings.tf_range = args.tf_range.resolve();
+    settings.tf_default = args.tf_range.default_range();
     const Access access = args.access.resolve();
 
     // The display first: without one there is nothing to do, whatever the server says.
