@@ -7,6 +7,7 @@
 #include <iostream>
 #include <mutex>
 
+#include "common/util/command_line.hpp"
 #include "common/util/errors.hpp"
 #include "common/util/token_file.hpp"
 #include "server/server.hpp"
@@ -47,19 +48,18 @@ int main(int argc, char** argv) {
     app.add_option("--max-per-address", config.max_per_address,
                    "most concurrent sessions from one client address (default 16; 0 = no cap)")
         ->check(CLI::Range(0, 100000));
-    double idle_s = 120, stall_s = 30, hello_s = 10, frame_s = 10;
-    app.add_option("--idle-timeout", idle_s,
-                   "seconds a client may send no whole frame while nothing is sent (default 120)")
-        ->check(CLI::Range(0.05, 86400.0));
-    app.add_option("--stall-timeout", stall_s,
-                   "seconds a session with something to send may write nothing, pacing waits "
-                   "included (default 30)")
-        ->check(CLI::Range(0.05, 86400.0));
-    app.add_option("--hello-timeout", hello_s, "seconds from connect to Hello (default 10)")
-        ->check(CLI::Range(0.05, 86400.0));
-    app.add_option("--frame-timeout", frame_s,
-                   "seconds a client frame may take from its first byte to its last (default 10)")
-        ->check(CLI::Range(0.05, 86400.0));
+    // Durations as every program takes them: 250ms, 30s, 2min; a bare number is seconds.
+    std::string idle = "120s", stall = "30s", hello = "10s", frame = "10s";
+    app.add_option("--idle-timeout", idle,
+                   "how long a client may send no whole frame while nothing is sent (default "
+                   "120s; 50ms..24h)");
+    app.add_option("--stall-timeout", stall,
+                   "how long a session with something to send may write nothing, pacing waits "
+                   "included (default 30s)");
+    app.add_option("--hello-timeout", hello, "from connect to Hello (default 10s)");
+    app.add_option("--frame-timeout", frame,
+                   "how long a client frame may take from its first byte to its last (default "
+                   "10s)");
     std::string min_bandwidth = "64k";
     app.add_option("--min-bandwidth", min_bandwidth,
                    "smallest pace a client may ask in Open/SetLimits (default 64k bit/s)");
@@ -67,7 +67,10 @@ int main(int argc, char** argv) {
     app.add_option("--control-queue", control_bytes,
                    "unsent answer bytes above which a session stops reading (default 262144)")
         ->check(CLI::Range(std::size_t{4096}, std::size_t{1} << 30));
-    CLI11_PARSE(app, argc, argv);
+    if (const auto code = fovea::common::cli::parse(app, "fovea-server", argc, argv, std::cout,
+                                                    std::cerr)) {
+        return *code;
+    }
 
     std::mutex log_mutex;
     auto log = [&log_mutex](const std::string& line) {
@@ -82,12 +85,15 @@ int main(int argc, char** argv) {
         std::cerr << stamp << " fovea-server: " << line << std::endl;
     };
     try {
-        auto ms = [](double s) { return std::chrono::milliseconds(std::llround(s * 1000)); };
+        using namespace std::chrono_literals;
+        const auto duration = [](const std::string& text, const char* option) {
+            return fovea::common::cli::parse_duration_in(text, option, 50ms, 24h);
+        };
         config.modelled = encoding == "modelled";
-        config.limits.idle_timeout = ms(idle_s);
-        config.limits.stall_timeout = ms(stall_s);
-        config.limits.hello_timeout = ms(hello_s);
-        config.limits.frame_timeout = ms(frame_s);
+        config.limits.idle_timeout = duration(idle, "--idle-timeout");
+        config.limits.stall_timeout = duration(stall, "--stall-timeout");
+        config.limits.hello_timeout = duration(hello, "--hello-timeout");
+        config.limits.frame_timeout = duration(frame, "--frame-timeout");
         config.limits.min_bandwidth_bps = parse_bandwidth_bps(min_bandwidth);
         config.limits.control_soft_bytes = control_bytes;
         // The hard cap only has to hold one answer on top of the soft cap (the largest, a full

@@ -63,6 +63,16 @@ fovea_add_test(test_session_policy server/test_session_policy.cpp LABELS unit LI
 fovea_add_test(test_stream_builder server/test_stream_builder.cpp LABELS unit LIBS fovea::server)
 fovea_add_test(test_bandwidth     common/test_bandwidth.cpp     LABELS unit)
 fovea_add_test(test_log_text      common/test_log_text.cpp      LABELS unit)
+fovea_add_test(test_command_line  common/test_command_line.cpp  LABELS integration)
+target_compile_definitions(test_command_line PRIVATE
+  FOVEA_SERVER_PATH="$<TARGET_FILE:fovea-server>" FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>"
+  FOVEA_TOOL_PATH="$<TARGET_FILE:fovea-tool>")
+add_dependencies(test_command_line fovea-server fovea-client fovea-tool)
+if(TARGET fovea-view)
+  target_compile_definitions(test_command_line PRIVATE FOVEA_VIEW_PATH="$<TARGET_FILE:fovea-view>")
+  add_dependencies(test_command_line fovea-view)
+endif()
+
 
 fovea_add_test(test_thick_rays    client/test_thick_rays.cpp    LABELS unit LIBS fovea::client)
 fovea_add_test(test_view          client/test_view.cpp          LABELS unit LIBS fovea::client)

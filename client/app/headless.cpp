@@ -19,6 +19,7 @@
 #include "client/net/connection.hpp"
 #include "common/foveal/fovea.hpp"
 #include "common/util/bandwidth.hpp"
+#include "common/util/command_line.hpp"
 #include "common/util/errors.hpp"
 #include "proto/recording.hpp"
 
@@ -39,24 +40,6 @@ std::uint64_t unix_micros() {
     return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
                                           std::chrono::system_clock::now().time_since_epoch())
                                           .count());
-}
-
-std::chrono::milliseconds parse_duration(const std::string& text) {
-    std::size_t used = 0;
-    double v = -1;
-    try {
-        v = std::stod(text, &used);
-    } catch (const std::exception&) {
-    }
-    const std::string unit = text.substr(std::min(used, text.size()));
-    double ms = v;
-    if (unit == "s")
-        ms = v * 1000;
-    else if (unit != "ms" && !unit.empty())
-        v = -1;
-    if (!(v > 0))
-        throw UsageError("--every '" + text + "': expected a duration like 100ms or 0.5s");
-    return std::chrono::milliseconds(std::max<long long>(1, std::llround(ms)));
 }
 
 struct Until {
@@ -216,7 +199,8 @@ PlayerOptions resolve(CommonOptions& o) {
     p.render.oblique_tolerance = o.oblique_levels / 255.0;
     p.render.threads = o.threads;
     p.renderer = parse_renderer(o.renderer);
-    p.every = parse_duration(o.every);
+    p.every = cli::parse_duration(o.every, "--every");
+    if (p.every.count() <= 0) throw UsageError("--every '" + o.every + "': must be longer than 0");
     if (o.cut != "ticks" && o.cut != "rates") {
         throw UsageError("--cut '" + o.cut + "': expected ticks or rates");
     }
@@ -589,7 +573,7 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
                    "in the periphery when it interpolates (default 16; an eighth of it near the "
                    "fovea; 0: only between rays that agree exactly)")
         ->check(CLI::Range(0.0, 255.0));
-    app.add_option("--every", o.every, "at most one frame per interval (default 100ms)");
+    app.add_option("--every", o.every, "at most one frame per interval (default 100ms; a bare number is seconds)");
     app.add_option("--cut", o.cut,
                    "when frames are cut: ticks (default: every --every) or rates (also as soon "
                    "as a rate completes; recorded, so a replay cuts there too)");
@@ -639,13 +623,7 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
         "It also takes --server, --dataset, --fovea LON,LAT (degrees), --size, --out, --annotate "
         "(the fovea marked, the fisheye's scale) and the "
         "access options (--tls, --ca, --token-file) of fovea-client (see fovea-client --help).");
-    try {
-        app.parse(argc, argv);
-    } catch (const CLI::CallForHelp& e) {
-        return app.exit(e, out, err);
-    } catch (const CLI::ParseError& e) {
-        return app.exit(e, out, err) == 0 ? 0 : 2;
-    }
+    if (const auto code = cli::parse(app, "fovea-client", argc, argv, out, err)) return *code;
     try {
         if (list->parsed()) {
             if (server.empty()) throw UsageError("list needs --server HOST:PORT");
@@ -692,6 +670,9 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     } catch (const UsageError& e) {
         err << "fovea-client: " << e.what() << "\n";
         return 2;
+    } catch (const NetError& e) {
+        err << "fovea-client: " << e.what() << "\n";
+        return refused_as_usage(e) ? 2 : 1;
     } catch (const std::exception& e) {
         err << "fovea-client: " << e.what() << "\n";
         return 1;

@@ -31,6 +31,21 @@ class NetError : public std::runtime_error {
     bool m_timed_out = false;
 };
 
+/// True when the server refused a value the user gave — a data set name, a fovea, another
+/// argument — so the front ends exit 2 (usage), as for a bad option, not 1 (failure).
+inline bool refused_as_usage(const NetError& e) {
+    if (!e.code()) return false;
+    switch (*e.code()) {
+        case proto::ErrorCode::unknown_dataset:
+        case proto::ErrorCode::invalid_name:
+        case proto::ErrorCode::bad_fovea:
+        case proto::ErrorCode::bad_argument:
+            return true;
+        default:
+            return false;
+    }
+}
+
 /// How a client reaches a server beyond its address.
 struct TlsOptions {
     bool enabled = false;  ///< TLS (1.2 or later) instead of plain TCP

@@ -8,6 +8,7 @@
 
 #include "common/foveal/fovea.hpp"
 #include "common/foveal/foveal_scheduler.hpp"
+#include "common/util/command_line.hpp"
 #include "common/util/errors.hpp"
 #include "common/volume/phantom.hpp"
 #include "common/volume/volume_io.hpp"
@@ -191,13 +192,7 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
                      "with --slice")
         ->required();
 
-    try {
-        app.parse(argc, argv);
-    } catch (const CLI::CallForHelp& e) {
-        return app.exit(e, out, err);
-    } catch (const CLI::ParseError& e) {
-        return app.exit(e, out, err) == 0 ? 0 : 2;
-    }
+    if (const auto code = common::cli::parse(app, "fovea-tool", argc, argv, out, err)) return *code;
 
     try {
         if (foveate_cmd->parsed() && fovea_voxel.empty() && fovea_mm.empty()) {

@@ -27,8 +27,8 @@ TEST(ViewLayout, NamesRoundTripAndLCyclesThroughAll) {
 }
 
 TEST(ViewLayout, PanesTileTheCanvasWithoutOverlap) {
-    for (const Layout l : {Layout::volume, Layout::four_up, Layout::axial, Layout::coronal,
-                           Layout::sagittal}) {
+    for (const Layout l :
+         {Layout::volume, Layout::four_up, Layout::axial, Layout::coronal, Layout::sagittal}) {
         for (const int side : {1, 2, 255, 256, 513}) {
             const auto panes = layout_panes(l, side);
             ASSERT_FALSE(panes.empty());

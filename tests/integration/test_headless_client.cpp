@@ -392,21 +392,23 @@ TEST_F(HeadlessClient, FailuresAreOneClearLineAndANonZeroExit) {
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.err.find("cannot connect to fovea-server at 127.0.0.1:1"), std::string::npos)
         << r.err;
+    // The server's refusal of a name or a fovea the user gave is a usage error, as a bad
+    // option is: exit 2 in every program.
     r = client(server_arg(*s_server) + " --dataset nope --fovea 1,1,1 --out " +
                tmp.path().string());
-    EXPECT_EQ(r.code, 1);
+    EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("no data set named 'nope'"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("`fovea-client list` names them all"), std::string::npos) << r.err;
     r = client(server_arg(*s_server) + " --dataset ch3 --fovea 1,1,1 --out " +
                tmp.path().string());
-    EXPECT_EQ(r.code, 1);
+    EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("no data set named 'ch3'; the closest: ch2"), std::string::npos) << r.err;
     r = client(server_arg(*s_server) + " --dataset ch2 --fovea 1,1 --out " + tmp.path().string());
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("--fovea '1,1'"), std::string::npos) << r.err;
     r = client(server_arg(*s_server) + " --dataset ch2 --fovea 500,1,1 --out " +
                tmp.path().string());
-    EXPECT_EQ(r.code, 1);
+    EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("not a voxel of the volume"), std::string::npos) << r.err;
     r = client(server_arg(*s_server) + " --dataset ch2 --fovea 1,1,1 --view az=10 --out " +
                tmp.path().string());
@@ -442,7 +444,7 @@ TEST_F(HeadlessClient, AWorldFoveaStreamsExactlyAsItsVoxel) {
     const ClientRun outside =
         client(server_arg(*s_server) + " --dataset ch2 --fovea-mm 0,-900,20 --out " +
                (tmp / "x").string());
-    EXPECT_EQ(outside.code, 1);
+    EXPECT_EQ(outside.code, 2) << "the server's refusal of the user's fovea: a usage error";
     EXPECT_NE(outside.err.find("outside the volume"), std::string::npos) << outside.err;
     const ClientRun both =
         client(server_arg(*s_server) + " --dataset ch2 --fovea 1,1,1 --fovea-mm 0,0,0 --out " +

@@ -103,7 +103,8 @@ namespace {
 
 template <class Copy>
 void paint_with(Canvas& canvas, const Fit& fit, Copy&& copy) {
-    for (int cy = std::max(0, fit.y); cy < std::min(canvas.height, fit.y + fit.shown_height); ++cy) {
+    for (int cy = std::max(0, fit.y); cy < std::min(canvas.height, fit.y + fit.shown_height);
+         ++cy) {
         for (int cx = std::max(0, fit.x); cx < std::min(canvas.width, fit.x + fit.shown_width);
              ++cx) {
             const auto s = fit.source(cx, cy);

@@ -52,7 +52,7 @@ std::vector<Pane> layout_panes(Layout layout, int side);
 struct Fit {
     int x = 0, y = 0;
     double scale = 1;
-    int width = 0, height = 0;  ///< the picture's own size
+    int width = 0, height = 0;              ///< the picture's own size
     int shown_width = 0, shown_height = 0;  ///< canvas pixels it covers (rounded up)
     /// The picture pixel a canvas pixel (cx, cy) shows; nullopt outside the picture.
     std::optional<std::pair<int, int>> source(int cx, int cy) const;

@@ -21,6 +21,7 @@
 #include "client/map/map_view.hpp"
 #include "client/net/connection.hpp"
 #include "common/foveal/fovea.hpp"
+#include "common/util/command_line.hpp"
 #include "common/util/errors.hpp"
 
 namespace fovea::client::view::detail {
@@ -325,13 +326,7 @@ int run_map_view(int argc, const char* const* argv, std::ostream& out, std::ostr
         ->check(CLI::Range(64, 4096));
     app.add_option("--script", a.script, "play timed input from FILE");
     app.add_flag("--no-panel", a.no_panel, "no panel: the window is the map");
-    try {
-        app.parse(argc, argv);
-    } catch (const CLI::CallForHelp& e) {
-        return app.exit(e, out, err);
-    } catch (const CLI::ParseError& e) {
-        return app.exit(e, out, err) == 0 ? 0 : 2;
-    }
+    if (const auto code = common::cli::parse(app, "fovea-view map", argc, argv, out, err)) return *code;
     try {
         const Vec3 ll = parse_vec3(a.fovea + ",0", "--fovea");
         if (ll[0] < -180 || ll[0] > 180 || ll[1] < -90 || ll[1] > 90) {
@@ -369,6 +364,9 @@ int run_map_view(int argc, const char* const* argv, std::ostream& out, std::ostr
     } catch (const UsageError& e) {
         err << "fovea-view: " << e.what() << "\n";
         return 2;
+    } catch (const NetError& e) {
+        err << "fovea-view: " << e.what() << "\n";
+        return refused_as_usage(e) ? 2 : 1;
     } catch (const std::exception& e) {
         err << "fovea-view: " << e.what() << "\n";
         return 1;

@@ -6,6 +6,7 @@
 
 #include "client/app/view/map_view.hpp"
 #include "client/app/view/volume_view.hpp"
+#include "common/util/command_line.hpp"
 #include "common/util/errors.hpp"
 
 namespace fovea::client::view {
@@ -47,18 +48,15 @@ int run_view(int argc, const char* const* argv, std::ostream& out, std::ostream&
                  "on the left, as a film is read)");
     app.add_flag("--no-panel", a.no_panel, "no ImGui panel: the window is the picture");
     app.add_option("--script", a.script, "play timed input from FILE");
-    try {
-        app.parse(argc, argv);
-    } catch (const CLI::CallForHelp& e) {
-        return app.exit(e, out, err);
-    } catch (const CLI::ParseError& e) {
-        return app.exit(e, out, err) == 0 ? 0 : 2;
-    }
+    if (const auto code = common::cli::parse(app, "fovea-view", argc, argv, out, err)) return *code;
     try {
         return detail::stream_view(a, out, err);
     } catch (const UsageError& e) {
         err << "fovea-view: " << e.what() << "\n";
         return 2;
+    } catch (const NetError& e) {
+        err << "fovea-view: " << e.what() << "\n";
+        return refused_as_usage(e) ? 2 : 1;
     } catch (const std::exception& e) {
         err << "fovea-view: " << e.what() << "\n";
         return 1;
