@@ -13,6 +13,7 @@
 
 #include "client/app/access_options.hpp"
 #include "client/app/map_command.hpp"
+#include "client/app/picture_options.hpp"
 #include "client/app/player.hpp"
 #include "client/app/tf_range_options.hpp"
 #include "client/io/recording_file.hpp"
@@ -63,13 +64,6 @@ Until parse_until(const std::string& text) {
     if (key == "rate" && v > 0) return {Until::rate, v};
     if (key == "bytes" && v > 0) return {Until::bytes, v};
     throw UsageError("--until '" + text + "': expected done, rate=R (> 0) or bytes=B (> 0)");
-}
-
-std::array<float, 3> parse_color(const std::string& text) {
-    const Vec3 v = parse_vec3(text, "--background");
-    for (double c : v)
-        if (c < 0 || c > 1) throw UsageError("--background '" + text + "': components in [0, 1]");
-    return {float(v[0]), float(v[1]), float(v[2])};
 }
 
 proto::FoveaSpec voxel_spec(const Position3& v) {
@@ -179,11 +173,9 @@ struct CommonOptions {
     PlayerOptions player;
     std::string view = "+x";
     std::string every = "100ms";
-    std::string background = "0,0,0";
-    std::string emphasis;
+    PictureArgs picture;  // --background, --emphasis, --post-filter, as fovea-view takes them
     std::string renderer = "thick";
     std::string cut = "ticks";
-    bool post_filter = false;
     double oblique_levels = 16;  // 8-bit levels
     int threads = 0;
     TfRangeArgs tf_range;
@@ -193,9 +185,7 @@ struct CommonOptions {
 PlayerOptions resolve(CommonOptions& o) {
     PlayerOptions p = o.player;
     p.render.view = parse_world_view(o.view);
-    p.render.background = parse_color(o.background);
-    if (!o.emphasis.empty()) p.render.emphasis = parse_emphasis(o.emphasis);
-    p.render.post_filter = o.post_filter;
+    o.picture.apply(p.render);
     p.render.oblique_tolerance = o.oblique_levels / 255.0;
     p.render.threads = o.threads;
     p.renderer = parse_renderer(o.renderer);
@@ -548,13 +538,10 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     add_tf_range_options(app, o.tf_range);
     app.add_option("--opacity-unit", o.player.opacity_unit,
                    "length of material a point's opacity refers to (default: smallest spacing)");
-    app.add_option("--background", o.background, "background r,g,b in [0, 1] (default 0,0,0)");
+    add_picture_options(app, o.picture);
     app.add_option("--renderer", o.renderer,
                    "thick (default: thick rays, adaptive exact rays off-axis), exact, "
                    "leaves or straightforward");
-    app.add_option("--emphasis", o.emphasis,
-                   "fovea emphasis: gain=G,radius=MM,translucent[=F],cutaway[=MM] or on/off");
-    app.add_flag("--post-filter", o.post_filter, "low-pass filter following super-voxel size");
     app.add_flag("--slices", o.player.slices,
                  "also write the axial, coronal and sagittal slices through the fovea each frame "
                  "(slice_axial_00001.png …; patient's right on the left unless --neurological)");

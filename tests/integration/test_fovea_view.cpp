@@ -623,6 +623,35 @@ TEST_F(FoveaView, AScreenshotOnASlowLinkWaitsWithoutBlockingTheWindow) {
     EXPECT_TRUE(fs::exists(tmp / "a.png"));
 }
 
+// One dialect: the window takes fovea-client's picture flags, and its E key is what
+// `--emphasis on` means, so what the window shows fovea-client writes with the same words.
+TEST_F(FoveaView, ThePictureFlagsAndTheEKeyMeanWhatFoveaClientsDo) {
+    ASSERT_TRUE(s_xvfb->running()) << "Xvfb could not start (Debian package xvfb)";
+    TempDir tmp;
+    std::ofstream(tmp / "script") << "wait done\nkey E\nscreenshot " << (tmp / "a.png").string()
+                                  << "\nquit\n";
+    const std::string flags = " --background 0.2,0.1,0.3 --post-filter --size 128";
+    const ProcessRun r =
+        run_view("--dataset ch2 --fovea 60,120,90 --no-panel" + flags, tmp / "script");
+    ASSERT_EQ(r.code, 0) << r.out << r.err;
+    TempDir out;
+    const ProcessRun headless =
+        run_process("", std::string(FOVEA_CLIENT_PATH) + " " + server_arg() +
+                            " --dataset ch2 --fovea 60,120,90 --emphasis on" + flags + " --out " +
+                            out.path().string());
+    ASSERT_EQ(headless.code, 0) << headless.err;
+    const client::Image a = client::read_image(tmp / "a.png");
+    EXPECT_LE(worst_difference(a, client::read_image(out / "final.png")), 1);
+    // And not trivially: without the emphasis the picture differs.
+    TempDir plain;
+    ASSERT_EQ(run_process("", std::string(FOVEA_CLIENT_PATH) + " " + server_arg() +
+                                  " --dataset ch2 --fovea 60,120,90" + flags + " --out " +
+                                  plain.path().string())
+                  .code,
+              0);
+    EXPECT_TRUE(pictures_differ(a, client::read_image(plain / "final.png")));
+}
+
 // --fovea-mm: the world position becomes the voxel it falls in, through the data set's
 // affine; with --fovea too it is a usage error.
 TEST_F(FoveaView, FoveaMmIsConvertedWithTheAffine) {

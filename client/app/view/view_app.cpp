@@ -38,6 +38,7 @@ int run_view(int argc, const char* const* argv, std::ostream& out, std::ostream&
                    "hot) or a ParaView JSON file (default mri-brain)");
     add_tf_range_options(app, a.tf_range);
     app.add_option("--renderer", a.renderer, "thick (default), straightforward or leaves");
+    add_picture_options(app, a.picture);
     app.add_option("--bandwidth", a.bandwidth, "ask the server for at most this rate, e.g. 100M");
     app.add_option("--layout", a.layout,
                    "3d (default), four-up (3D Slicer's: axial, 3-D, sagittal, coronal), axial, "

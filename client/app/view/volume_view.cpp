@@ -860,13 +860,8 @@ class App {
                 break;
             case Key::emphasis:
                 change([](Settings& s) {
-                    if (s.render.emphasis.any()) {
-                        s.render.emphasis = Emphasis{};
-                    } else {
-                        s.render.emphasis.enabled = true;
-                        s.render.emphasis.gain = 3;
-                        s.render.emphasis.radius_mm = 20;
-                    }
+                    // Off, or what --emphasis on means.
+                    s.render.emphasis = s.render.emphasis.any() ? Emphasis{} : default_emphasis();
                 });
                 break;
             case Key::filter:
@@ -1286,7 +1281,13 @@ class App {
         ImGui::Text("TF range   %s", fig.tf_range.c_str());
         if (s.tf.rfind(labels_spec_prefix, 0) == 0)
             ImGui::TextWrapped("labels: %s", labels_coarse_note);
-        ImGui::Text("emphasis   %s", s.render.emphasis.any() ? "gain 3, radius 20 mm" : "off");
+        if (s.render.emphasis.any()) {
+            ImGui::Text("emphasis   gain %g, radius %g mm%s%s", s.render.emphasis.gain,
+                        s.render.emphasis.radius_mm, s.render.emphasis.translucent ? ", translucent" : "",
+                        s.render.emphasis.cutaway ? ", cut-away" : "");
+        } else {
+            ImGui::Text("emphasis   off");
+        }
         ImGui::Text("filter     %s", s.render.post_filter ? "on" : "off");
         ImGui::Text("renderer   %s", to_string(s.renderer).c_str());
         if (m_stop_rate > 0)
@@ -1395,6 +1396,7 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
     Settings settings;
     settings.render.view = parse_world_view(args.view);
     settings.render.size = args.size;
+    args.picture.apply(settings.render);
     settings.renderer = parse_renderer(args.renderer);
     settings.reference_kept = settings.renderer == RendererKind::straightforward;
     settings.tf = args.tf_range.tf_spec(args.tf);  // --labels

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "client/app/access_options.hpp"
+#include "client/app/picture_options.hpp"
 #include "client/app/tf_range_options.hpp"
 
 namespace fovea::client::view::detail {
@@ -17,6 +18,7 @@ struct ViewArgs {
     std::string server, dataset, fovea, fovea_mm, view = "+x", tf = "mri-brain", renderer = "thick";
     std::string bandwidth, script;
     TfRangeArgs tf_range;  ///< --window/--level or --tf-range
+    PictureArgs picture;   ///< --background, --emphasis, --post-filter (as fovea-client)
     std::string layout = "3d";  ///< 3d, four-up, axial, coronal, sagittal
     bool neurological = false;  ///< slices: the patient's right on the screen's right
     int size = 0;
