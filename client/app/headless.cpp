@@ -13,6 +13,7 @@
 
 #include "client/app/access_options.hpp"
 #include "client/app/map_command.hpp"
+#include "client/app/map_options.hpp"
 #include "client/app/picture_options.hpp"
 #include "client/app/player.hpp"
 #include "client/app/tf_range_options.hpp"
@@ -578,25 +579,14 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     CLI::App* map_cmd =
         app.add_subcommand("map", "stream a map and draw it through the fisheye, smoothed");
     MapCommandOptions map_options;
+    MapViewArgs map_args;  // --d, --gamma, --extent-km, --layers, --where, as fovea-view map
     std::string map_extent;
-    map_cmd->add_option("--d", map_options.distortion, "fisheye distortion factor (default 3)")
-        ->check(CLI::Range(0.0, 100.0));
-    map_cmd
-        ->add_option("--gamma", map_options.smoothing.gamma,
-                     "largest relative area change of a region (default 0.01)")
-        ->check(CLI::Range(1e-9, 0.5));
-    map_cmd->add_option("--layers", map_options.layers, "layers to keep, comma-separated");
-    map_cmd->add_option("--where", map_options.where,
-                        "features to keep: KEY=V, KEY^=PREFIX or KEY!=V, comma-separated");
+    add_map_options(*map_cmd, map_args);
     map_cmd->add_option("--fill", map_options.fill,
                         "fill regions by a property's value (id, layer, a feature property such "
                         "as name; region: one colour per region)");
     map_cmd->add_option("--names", map_options.names,
                         "write a property's value (e.g. name) inside each region that has room");
-    map_cmd
-        ->add_option("--extent-km", map_options.extent_km,
-                     "ground radius shown in the window's circle (default 150)")
-        ->check(CLI::Range(0.001, 20000.0));
     CLI::App* replay_cmd = app.add_subcommand("replay", "render a recording, no server needed");
     replay_cmd->add_option("file", replay_file, "the .fvs recording")->required();
     // The picture options live on the main command (they mean the same everywhere): say so
@@ -625,6 +615,11 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
             if (pos[0] < -180 || pos[0] > 180 || pos[1] < -90 || pos[1] > 90) {
                 throw UsageError("--fovea '" + fovea + "': expected LON,LAT in degrees");
             }
+            map_options.distortion = map_args.distortion;
+            map_options.smoothing.gamma = map_args.gamma;
+            map_options.extent_km = map_args.extent_km;
+            map_options.layers = map_args.layers;
+            map_options.where = map_args.where;
             map_options.server = server;
             map_options.access = access_args.resolve();
             map_options.dataset = dataset;

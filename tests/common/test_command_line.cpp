@@ -100,6 +100,26 @@ TEST(CommandLine, AValueOutOfItsRangeIsAUsageError) {
     EXPECT_NE(r.err.find("--every '5parsecs'"), std::string::npos) << r.err;
 }
 
+// The two map commands share their flags: a distortion out of range is refused by both alike,
+// before anything connects.
+TEST(CommandLine, BothMapCommandsCheckTheirFlagsTheSameWay) {
+    std::vector<std::string> maps{std::string(FOVEA_CLIENT_PATH) + " map"};
+#ifdef FOVEA_VIEW_PATH
+    maps.push_back(std::string(FOVEA_VIEW_PATH) + " map");
+#endif
+    for (const std::string& map : maps) {
+        for (const char* bad : {" --d 500", " --gamma 0.9", " --extent-km 0"}) {
+            const ProgramRun r =
+                run(map + " --server 127.0.0.1:1 --dataset states-10m --fovea -72,41" + bad);
+            EXPECT_EQ(r.code, 2) << map << bad << "\n" << r.err;
+            EXPECT_NE(r.err.find(std::string(bad).substr(1, std::string(bad).find(' ', 1) - 1)),
+                      std::string::npos)
+                << map << bad << "\n"
+                << r.err;
+        }
+    }
+}
+
 // docs/command-lines.md is what the programs' --help says today: made again from this build, it
 // is the committed file byte for byte (rerun scripts/command-lines.sh after changing an option).
 TEST(CommandLine, TheOptionsTableIsTheProgramsOwnHelp) {

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "client/app/access_options.hpp"
+#include "client/app/map_options.hpp"
 #include "client/app/view/script.hpp"
 #include "client/app/view/view_common.hpp"
 #include "client/app/view/window.hpp"
@@ -31,9 +32,8 @@ using namespace std::chrono_literals;
 
 namespace {
 
-struct MapViewArgs {
-    std::string server, dataset, fovea, layers, where, script;
-    double distortion = 3, gamma = 0.01, extent_km = 150;
+struct MapWindowArgs : MapViewArgs {
+    std::string server, dataset, fovea, script;
     int size = 512;
     bool no_panel = false;
     AccessArgs access;
@@ -43,7 +43,7 @@ constexpr int map_panel_width_px = 320;
 
 class MapView {
   public:
-    MapView(const MapViewArgs& args, Window& window, Connection& connection, Log& log,
+    MapView(const MapWindowArgs& args, Window& window, Connection& connection, Log& log,
             std::ostream& err, geo::LonLat fovea)
         : m_args(args),
           m_window(window),
@@ -291,7 +291,7 @@ class MapView {
         }
     }
 
-    MapViewArgs m_args;
+    MapWindowArgs m_args;
     Window& m_window;
     Connection& m_connection;
     Log& m_log;
@@ -312,16 +312,12 @@ class MapView {
 
 int run_map_view(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
     CLI::App app{"fovea-view map: a fisheye map from fovea-server in a window"};
-    MapViewArgs a;
+    MapWindowArgs a;
     app.add_option("--server", a.server, "HOST:PORT of fovea-server")->required();
     add_access_options(app, a.access);
     app.add_option("--dataset", a.dataset, "map data set name")->required();
     app.add_option("--fovea", a.fovea, "map fovea LON,LAT in degrees")->required();
-    app.add_option("--d", a.distortion, "fisheye distortion factor (default 3)");
-    app.add_option("--gamma", a.gamma, "largest relative area change (default 0.01)");
-    app.add_option("--layers", a.layers, "layers to keep, comma-separated");
-    app.add_option("--where", a.where, "features to keep: KEY=V, KEY^=PREFIX, KEY!=V");
-    app.add_option("--extent-km", a.extent_km, "ground radius in the circle (default 150)");
+    add_map_options(app, a);  // the same flags and ranges as fovea-client map
     app.add_option("--size", a.size, "window side in pixels (default 512)")
         ->check(CLI::Range(64, 4096));
     app.add_option("--script", a.script, "play timed input from FILE");
