@@ -13,14 +13,6 @@ using common::geo::GridPoint;
 
 namespace {
 
-void put_varint(std::vector<std::uint8_t>& out, std::uint64_t v) {
-    while (v >= 0x80) {
-        out.push_back(static_cast<std::uint8_t>(v | 0x80));
-        v >>= 7;
-    }
-    out.push_back(static_cast<std::uint8_t>(v));
-}
-
 std::uint64_t zigzag64(std::int64_t v) { return (std::uint64_t(v) << 1) ^ std::uint64_t(v >> 63); }
 
 // Moves a coordinate in [0, extent) by a zigzag-coded step; false when the result would leave
@@ -39,13 +31,13 @@ bool step_in_grid(std::uint64_t from, std::uint64_t zigzag, std::uint64_t extent
 }
 
 void put_text(std::vector<std::uint8_t>& out, const std::string& s) {
-    put_varint(out, s.size());
+    append_varint(out, s.size());
     out.insert(out.end(), s.begin(), s.end());
 }
 
 void put_refs(std::vector<std::uint8_t>& out, const std::vector<ArcRef>& refs) {
-    put_varint(out, refs.size());
-    for (const auto& r : refs) put_varint(out, (std::uint64_t(r.arc) << 1) | (r.reversed ? 1 : 0));
+    append_varint(out, refs.size());
+    for (const auto& r : refs) append_varint(out, (std::uint64_t(r.arc) << 1) | (r.reversed ? 1 : 0));
 }
 
 // A reader whose every count is checked against the bytes left, so no count can make it
@@ -131,26 +123,26 @@ class Reader {
 
 std::vector<std::uint8_t> encode_map_topology(const MapTopology& t, int zstd_level) {
     std::vector<std::uint8_t> raw;
-    put_varint(raw, t.layers.size());
+    append_varint(raw, t.layers.size());
     for (const auto& l : t.layers) put_text(raw, l);
-    put_varint(raw, t.arc_points.size());
-    for (auto n : t.arc_points) put_varint(raw, n);
-    put_varint(raw, t.features.size());
+    append_varint(raw, t.arc_points.size());
+    for (auto n : t.arc_points) append_varint(raw, n);
+    append_varint(raw, t.features.size());
     for (const Feature& f : t.features) {
         const auto layer = std::find(t.layers.begin(), t.layers.end(), f.layer) - t.layers.begin();
-        put_varint(raw, static_cast<std::uint64_t>(layer));
+        append_varint(raw, static_cast<std::uint64_t>(layer));
         put_text(raw, f.id);
-        put_varint(raw, f.properties.size());
+        append_varint(raw, f.properties.size());
         for (const auto& [k, v] : f.properties) {
             put_text(raw, k);
             put_text(raw, v);
         }
-        put_varint(raw, f.polygons.size());
+        append_varint(raw, f.polygons.size());
         for (const auto& p : f.polygons) {
-            put_varint(raw, p.rings.size());
+            append_varint(raw, p.rings.size());
             for (const auto& r : p.rings) put_refs(raw, r.arcs);
         }
-        put_varint(raw, f.lines.size());
+        append_varint(raw, f.lines.size());
         for (const auto& l : f.lines) put_refs(raw, l);
     }
     return zstd_compress(raw, zstd_level);
@@ -240,17 +232,17 @@ std::vector<std::uint8_t> encode_tiles(std::span<const TileContent> tiles, int z
     std::vector<std::uint8_t> raw;
     for (const auto& tile : tiles) {
         raw.push_back(static_cast<std::uint8_t>(tile.key.zoom));
-        put_varint(raw, static_cast<std::uint64_t>(tile.key.x));
-        put_varint(raw, static_cast<std::uint64_t>(tile.key.y));
-        put_varint(raw, tile.runs.size());
+        append_varint(raw, static_cast<std::uint64_t>(tile.key.x));
+        append_varint(raw, static_cast<std::uint64_t>(tile.key.y));
+        append_varint(raw, tile.runs.size());
         for (const auto& run : tile.runs) {
-            put_varint(raw, run.arc);
-            put_varint(raw, run.vertices.size());
+            append_varint(raw, run.arc);
+            append_varint(raw, run.vertices.size());
             std::int64_t index = -1, x = 0, y = 0;
             for (std::size_t i = 0; i < run.vertices.size(); ++i) {
-                put_varint(raw, static_cast<std::uint64_t>(run.vertices[i] - index));
-                put_varint(raw, zigzag64(run.points[i].x - x));
-                put_varint(raw, zigzag64(run.points[i].y - y));
+                append_varint(raw, static_cast<std::uint64_t>(run.vertices[i] - index));
+                append_varint(raw, zigzag64(run.points[i].x - x));
+                append_varint(raw, zigzag64(run.points[i].y - y));
                 index = run.vertices[i];
                 x = run.points[i].x;
                 y = run.points[i].y;
