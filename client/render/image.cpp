@@ -22,4 +22,11 @@ std::vector<std::uint8_t> to_rgb8(const Image& image) {
     return bytes;
 }
 
+Image from_rgb8(int width, int height, const std::vector<std::uint8_t>& rgb) {
+    Image image(width, height);
+    FOVEA_CHECK(rgb.size() == image.rgb.size());
+    for (std::size_t i = 0; i < rgb.size(); ++i) image.rgb[i] = float(rgb[i]) / 255.f;
+    return image;
+}
+
 }  // namespace fovea::client

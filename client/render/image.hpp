@@ -36,5 +36,8 @@ struct Image {
 
 /// 8-bit quantisation used for PNG output: round(clamp(v, 0, 1) · 255), no gamma.
 std::vector<std::uint8_t> to_rgb8(const Image& image);
+/// The other way: 8-bit RGB (row 0 on top, 3 · w · h bytes) as v / 255, which to_rgb8 gives
+/// back exactly (screenshots of a window or a canvas go out through the image writers).
+Image from_rgb8(int width, int height, const std::vector<std::uint8_t>& rgb);
 
 }  // namespace fovea::client

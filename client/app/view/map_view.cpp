@@ -136,9 +136,10 @@ class MapView {
         if (m_dirty) redraw();
         try {
             if (m_args.no_panel) {
-                client::Image image(m_args.size, m_args.size);
-                for (std::size_t i = 0; i < m_rgb.size(); ++i) image.rgb[i] = m_rgb[i] / 255.f;
-                write_image(image, file);
+                // Before the first picture: the blank canvas.
+                write_image(m_rgb.empty() ? client::Image(m_args.size, m_args.size)
+                                          : client::from_rgb8(m_args.size, m_args.size, m_rgb),
+                            file);
                 return;
             }
             Capture capture;
@@ -146,10 +147,7 @@ class MapView {
             fovea_marker();
             panel();
             m_window.end_frame(&capture);
-            client::Image image(capture.width, capture.height);
-            for (std::size_t i = 0; i < capture.rgb.size(); ++i)
-                image.rgb[i] = float(capture.rgb[i]) / 255.f;
-            write_image(image, file);
+            write_image(client::from_rgb8(capture.width, capture.height, capture.rgb), file);
         } catch (const std::exception& e) {
             m_err << "fovea-view: screenshot " << file << ": " << e.what() << "\n";
         }

@@ -1000,18 +1000,12 @@ class App {
                     write_image(m_frame->image, file);  // the exact floats
                 } else {
                     const Canvas& c = m_frame->canvas;
-                    Image image(c.width, c.height);
-                    for (std::size_t i = 0; i < c.rgb.size(); ++i)
-                        image.rgb[i] = float(c.rgb[i]) / 255.f;
-                    write_image(image, file);
+                    write_image(from_rgb8(c.width, c.height, c.rgb), file);
                 }
             } else {
                 Capture capture;
                 draw(&capture);
-                Image image(capture.width, capture.height);
-                for (std::size_t i = 0; i < capture.rgb.size(); ++i)
-                    image.rgb[i] = float(capture.rgb[i]) / 255.f;
-                write_image(image, file);
+                write_image(from_rgb8(capture.width, capture.height, capture.rgb), file);
             }
         } catch (const std::exception& e) {
             m_err << "fovea-view: screenshot " << file << ": " << e.what() << "\n";
