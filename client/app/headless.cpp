@@ -9,11 +9,14 @@
 #include <filesystem>
 #include <iostream>
 #include <mutex>
+#include <optional>
 #include <thread>
+#include <type_traits>
 
 #include "client/app/access_options.hpp"
 #include "client/app/map_command.hpp"
 #include "client/app/map_options.hpp"
+#include "client/app/opening_fovea.hpp"
 #include "client/app/picture_options.hpp"
 #include "client/app/player.hpp"
 #include "client/app/tf_range_options.hpp"
@@ -65,10 +68,6 @@ Until parse_until(const std::string& text) {
     if (key == "rate" && v > 0) return {Until::rate, v};
     if (key == "bytes" && v > 0) return {Until::bytes, v};
     throw UsageError("--until '" + text + "': expected done, rate=R (> 0) or bytes=B (> 0)");
-}
-
-proto::FoveaSpec voxel_spec(const Position3& v) {
-    return {proto::FoveaKind::voxel, {double(v[0]), double(v[1]), double(v[2])}};
 }
 
 // What the receiving thread and the rendering thread share.
@@ -331,8 +330,9 @@ class ProgressLine {
     Clock::time_point m_last{};
 };
 
+// `fovea` nullopt: the volume's centre, from the catalog (as fovea-view opens).
 int stream(const std::string& server, const Access& access, const std::string& dataset,
-           const proto::FoveaSpec& fovea, const Until& until, std::uint64_t bandwidth_bps,
+           const std::optional<proto::FoveaSpec>& fovea, const Until& until, std::uint64_t bandwidth_bps,
            double quantize, const std::string& record_path, PlayerOptions options, bool progress,
            std::istream& in, std::ostream& out, std::ostream& err) {
     ProgressLine progress_line(progress, err);
@@ -366,19 +366,38 @@ int stream(const std::string& server, const Access& access, const std::string& d
         if (const auto* e = std::get_if<proto::Error>(&m)) throw NetError(e->sentence, e->code);
         return m;
     };
+    // The reply a request must get, as expect_message checks it, but recorded and fed.
+    auto receive_reply = [&]<class T>(std::type_identity<T>) {
+        proto::Message m = receive();
+        if (!std::holds_alternative<T>(m)) {
+            throw NetError(std::string("unexpected ") +
+                           proto::message_type_name(proto::message_type(m)) + " from the server");
+        }
+        return std::get<T>(std::move(m));
+    };
 
     send(proto::Hello{proto::min_protocol_version, proto::protocol_version, "fovea-client",
                       access.token});
-    receive();
+    receive_reply(std::type_identity<proto::Welcome>{});
     proto::Open open;
     open.dataset = dataset;
-    open.fovea = fovea;
+    if (fovea) {
+        open.fovea = *fovea;
+    } else {
+        // Recorded like every message, so a replay feeds the same records (the player
+        // ignores the list).
+        send(proto::ListDatasets{});
+        const auto centre =
+            centre_voxel(receive_reply(std::type_identity<proto::DatasetList>{}), dataset);
+        // A name the catalog lacks still goes to Open: the server's refusal names the
+        // closest names.
+        open.fovea = voxel_spec(centre.value_or(Position3{0, 0, 0}));
+    }
     open.bandwidth_bps = bandwidth_bps;
     open.quantization_step = quantize;
     if (until.kind == Until::rate) open.stop_rate = until.value;
     send(open);
-    const proto::Message opened = receive();
-    const Dims3 dims = std::get<proto::Opened>(opened).dims;
+    const Dims3 dims = receive_reply(std::type_identity<proto::Opened>{}).dims;
 
     Channel ch;
     std::thread receiver(receive_loop, std::ref(*connection), std::ref(ch), t0,
@@ -520,7 +539,7 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     AccessArgs access_args;
     add_access_options(app, access_args);
     app.add_option("--dataset", dataset, "data set name (see list)");
-    app.add_option("--fovea", fovea, "fovea voxel i,j,k");
+    app.add_option("--fovea", fovea, "fovea voxel i,j,k (default: the centre)");
     app.add_option("--fovea-mm", fovea_mm,
                    "fovea in world mm x,y,z (RAS; the nearest voxel under the data set's affine)");
     app.add_option("--turntable", o.player.turntable,
@@ -632,19 +651,22 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
         }
         PlayerOptions options = resolve(o);
         if (replay_cmd->parsed()) return replay(replay_file, options, out, err);
-        if (server.empty() || dataset.empty() || (fovea.empty() == fovea_mm.empty())) {
+        if (server.empty() || dataset.empty()) {
+            throw UsageError("streaming needs --server HOST:PORT and --dataset NAME");
+        }
+        if (!fovea.empty() && !fovea_mm.empty()) {
             throw UsageError(
-                "streaming needs --server HOST:PORT, --dataset NAME and one of --fovea i,j,k or "
-                "--fovea-mm x,y,z");
+                "give at most one of --fovea i,j,k or --fovea-mm x,y,z (default: the centre)");
         }
         const Until until = parse_until(until_text);
         const std::uint64_t bps = bandwidth.empty() ? 0 : parse_bandwidth_bps(bandwidth);
         // A world fovea goes to the server as it is (PROTOCOL.md §3.5, kind 2): the server
         // and the player both resolve it through the data set's affine.
-        const proto::FoveaSpec spec =
-            fovea_mm.empty()
-                ? voxel_spec(parse_voxel(fovea, "--fovea"))
-                : proto::FoveaSpec{proto::FoveaKind::world_mm, parse_vec3(fovea_mm, "--fovea-mm")};
+        std::optional<proto::FoveaSpec> spec;
+        if (!fovea.empty()) spec = voxel_spec(parse_voxel(fovea, "--fovea"));
+        if (!fovea_mm.empty()) {
+            spec = proto::FoveaSpec{proto::FoveaKind::world_mm, parse_vec3(fovea_mm, "--fovea-mm")};
+        }
         // On a terminal unless --quiet; --progress asks for it anywhere (logs, tests).
         const bool progress = !quiet && (force_progress || isatty(STDERR_FILENO));
         return stream(server, access_args.resolve(), dataset, spec, until, bps, quantize, record,

@@ -454,6 +454,44 @@ TEST_F(HeadlessClient, AWorldFoveaStreamsExactlyAsItsVoxel) {
         << both.err;
 }
 
+TEST_F(HeadlessClient, WithoutAFoveaItOpensAtTheCentreAsFoveaViewDoesAndReplaysSo) {
+    // ch2 is 181 x 217 x 181: its centre voxel, each index halved, is 90,108,90.
+    TempDir tmp;
+    const std::string opts = " --dataset ch2 --until rate=4 --cut rates --size 96 --emphasis on";
+    const ClientRun centre = client(server_arg(*s_server) + opts + " --record " +
+                                    (tmp / "c.fvs").string() + " --out " + (tmp / "c").string());
+    ASSERT_EQ(centre.code, 0) << centre.err;
+    const ClientRun named = client(server_arg(*s_server) + opts + " --fovea 90,108,90 --out " +
+                                   (tmp / "n").string());
+    ASSERT_EQ(named.code, 0) << named.err;
+    EXPECT_EQ(slurp(tmp / "c" / "final.png"), slurp(tmp / "n" / "final.png"));
+    const auto a = nlohmann::json::parse(slurp(tmp / "c" / "frames.json"));
+    const auto b = nlohmann::json::parse(slurp(tmp / "n" / "frames.json"));
+    EXPECT_EQ(a.back()["nodes"], b.back()["nodes"]);
+    // The catalog the client asked for is in the recording; a replay passes over it and cuts
+    // the same frames.
+    const std::string bytes = slurp(tmp / "c.fvs");
+    const std::vector<std::uint8_t> raw(bytes.begin(), bytes.end());
+    proto::RecordingReader reader(raw);
+    proto::RecordedFrame record;
+    std::vector<proto::MessageType> first;
+    while (first.size() < 4 && reader.next(record)) {
+        proto::Message m;
+        if (record.kind != proto::RecordKind::frame) continue;
+        ASSERT_EQ(proto::decode_message(record.frame, m), proto::DecodeStatus::ok);
+        first.push_back(proto::message_type(m));
+    }
+    EXPECT_EQ(first, (std::vector<proto::MessageType>{
+                         proto::MessageType::hello, proto::MessageType::welcome,
+                         proto::MessageType::list_datasets, proto::MessageType::dataset_list}));
+    const ClientRun replay = client("replay " + (tmp / "c.fvs").string() +
+                                    " --cut rates --size 96 --emphasis on --out " +
+                                    (tmp / "r").string());
+    ASSERT_EQ(replay.code, 0) << replay.err;
+    EXPECT_EQ(cut_log(tmp / "c"), cut_log(tmp / "r"));
+    EXPECT_EQ(slurp(tmp / "c" / "final.png"), slurp(tmp / "r" / "final.png"));
+}
+
 TEST_F(HeadlessClient, ATurntableCirclesTheFinalVolumeAboutTheUpAxis) {
     TempDir tmp;
     const ClientRun r = client(server_arg(*s_server) +
