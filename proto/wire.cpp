@@ -11,6 +11,7 @@
 #include "common/util/errors.hpp"
 #include "common/wavelet/wavelet_layout.hpp"
 #include "proto/byte_io.hpp"
+#include "proto/map_codec.hpp"
 #include "proto/node_codec.hpp"
 
 namespace fovea::proto {
@@ -353,10 +354,27 @@ void put_display_range(ByteWriter& w, const std::optional<DisplayRange>& d, doub
     w.f64(r.hi);
 }
 
+DatasetInfo map_in_volume_slots(const DatasetInfo& map) {
+    const MapFacts& f = map.map;
+    DatasetInfo d;
+    d.name = map.name;
+    d.kind = DatasetKind::map;
+    d.dims = {f.finest_tiles_per_side, f.finest_tiles_per_side, 1};
+    d.type = common::ScalarType::u8;
+    d.spacing = {f.finest_tile_deg, f.finest_tile_deg, 1};
+    d.levels = f.zooms;
+    d.value_min = 0;
+    d.value_max = double(f.features);
+    return d;
+}
+
 void encode_payload(ByteWriter& w, const DatasetList& m, std::uint16_t version) {
     FOVEA_CHECK(m.datasets.size() <= max_datasets);
     w.u32(static_cast<std::uint32_t>(m.datasets.size()));
-    for (const DatasetInfo& d : m.datasets) {
+    for (const DatasetInfo& entry : m.datasets) {
+        // A map rides in the volume slots (PROTOCOL.md §3.4): its finest tiles as dims, its
+        // zooms as levels, its feature count as value_max.
+        const DatasetInfo d = entry.kind == DatasetKind::map ? map_in_volume_slots(entry) : entry;
         put_string(w, d.name);
         w.u8(static_cast<std::uint8_t>(d.kind));
         put_dims(w, d.dims);
@@ -488,6 +506,25 @@ constexpr std::size_t min_dataset_entry_bytes = 2 + 1 + 12 + 1 + 24 + 1 + 16;
 /// The same from version 3, with the display range.
 constexpr std::size_t min_dataset_entry_bytes_v3 = min_dataset_entry_bytes + 16;
 
+// Moves a map entry's facts out of the volume slots they ride in (PROTOCOL.md §3.4) into
+// DatasetInfo::map, leaving the volume fields at their defaults.
+bool take_map_facts(PayloadReader& r, DatasetInfo& d) {
+    if (d.value_min != 0 || !(d.value_max <= double(max_map_features)) ||
+        d.value_max != std::floor(d.value_max)) {
+        return r.fail("value_max", "a map's feature count " + number_text(d.value_max) +
+                                       " is not an integer in [0, " +
+                                       std::to_string(max_map_features) + "] (value_min " +
+                                       number_text(d.value_min) + ")");
+    }
+    DatasetInfo facts;
+    facts.name = std::move(d.name);
+    facts.kind = DatasetKind::map;
+    facts.map = {d.levels, static_cast<std::uint32_t>(d.dims[0]), d.spacing[0],
+                 static_cast<std::uint64_t>(d.value_max)};
+    d = std::move(facts);
+    return true;
+}
+
 bool decode_payload(PayloadReader& r, DatasetList& m) {
     std::uint32_t count = 0;
     if (!r.read("count", count)) return false;
@@ -529,6 +566,7 @@ bool decode_payload(PayloadReader& r, DatasetList& m) {
             !r.display_range(d.display, d.value_min, d.value_max)) {
             return false;
         }
+        if (d.kind == DatasetKind::map && !take_map_facts(r, d)) return false;
     }
     r.set_prefix("");
     return r.finish();

@@ -192,6 +192,18 @@ struct DisplayRange {
 };
 
 /// One catalog entry of a DatasetList.
+/// A map's catalog facts. On the wire they ride in a volume entry's slots (PROTOCOL.md §3.4);
+/// here they have names of their own.
+struct MapFacts {
+    std::uint8_t zooms = 0;                  ///< zoom levels of its tile pyramid, 1 .. 16
+    std::uint32_t finest_tiles_per_side = 0;  ///< 2^(zooms − 1)
+    double finest_tile_deg = 0;              ///< side of a finest tile, degrees
+    std::uint64_t features = 0;              ///< features (regions and lines), ≤ 2^18
+    bool operator==(const MapFacts&) const = default;
+};
+
+/// One catalog entry. A volume's facts are the fields from `dims` to `display`; a map's are
+/// `map` (and those volume fields stay at their defaults).
 struct DatasetInfo {
     std::string name;
     DatasetKind kind = DatasetKind::volume;
@@ -204,6 +216,7 @@ struct DatasetInfo {
     /// Sent from version 3 (encoded as [value_min, value_max] when unset); nullopt from a
     /// version-1/2 peer.
     std::optional<DisplayRange> display;
+    MapFacts map;  ///< kind == map only
     bool operator==(const DatasetInfo&) const = default;
 };
 

@@ -378,17 +378,13 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
             const auto it = m_context->maps.find(entry.name);
             if (it == m_context->maps.end()) continue;
             const auto& p = *it->second;
-            // A map's "dims" are its finest zoom's tiles per side; its levels are the zooms.
-            const std::int64_t tiles = std::int64_t{1} << (p.zooms() - 1);
-            const double tile_deg = p.opened().side_deg / double(tiles);
-            list.datasets.push_back({entry.name,
-                                     proto::DatasetKind::map,
-                                     {tiles, tiles, 1},
-                                     ScalarType::u8,
-                                     {tile_deg, tile_deg, 1},
-                                     static_cast<std::uint8_t>(p.zooms()),
-                                     0,
-                                     double(it->second->topology().features.size())});
+            const std::uint32_t tiles = std::uint32_t{1} << (p.zooms() - 1);
+            proto::DatasetInfo info;
+            info.name = entry.name;
+            info.kind = proto::DatasetKind::map;
+            info.map = {static_cast<std::uint8_t>(p.zooms()), tiles,
+                        p.opened().side_deg / double(tiles), p.topology().features.size()};
+            list.datasets.push_back(std::move(info));
         }
         send(list);
     }

@@ -218,10 +218,8 @@ int list_datasets(const std::string& server, const Access& access, std::ostream&
     c->send(proto::ListDatasets{});
     for (const auto& d : expect_message<proto::DatasetList>(*c, 10s).datasets) {
         if (d.kind == proto::DatasetKind::map) {
-            // A map's entry carries its tiles in dims and its features in value_max
-            // (PROTOCOL.md §3.4): say it in a map's terms.
-            out << d.name << "  map  " << static_cast<long long>(d.value_max) << " features, "
-                << int(d.levels) << " zooms, finest tiles " << d.spacing[0]
+            out << d.name << "  map  " << d.map.features << " features, " << int(d.map.zooms)
+                << " zooms, finest tiles " << d.map.finest_tile_deg
                 << "°  (fovea-client map --dataset " << d.name << " --fovea LON,LAT)\n";
             continue;
         }

@@ -33,7 +33,7 @@ TEST(MapStreaming, TheStreamHoldsExactlyThePyramidAndAFoveaMoveRepeatsNothing) {
     const auto list = expect_message<proto::DatasetList>(*c);
     ASSERT_EQ(list.datasets.size(), 1u);
     EXPECT_EQ(list.datasets[0].kind, proto::DatasetKind::map);
-    EXPECT_EQ(list.datasets[0].value_max, 3231 + 56 + 1) << "its features";
+    EXPECT_EQ(list.datasets[0].map.features, 3231u + 56 + 1) << "its features";
 
     c->send(open_map("counties-10m", -72.6851, 41.7637));  // Hartford, Connecticut
     client::map::MapStore store;

@@ -64,15 +64,10 @@ DatasetList sample_dataset_list() {
                                         0,
                                         255,
                                         DisplayRange{0, 164}});
-    list.datasets.push_back(DatasetInfo{"brain \xc3\xbc",
-                                        DatasetKind::map,
-                                        {4096, 2048, 1},
-                                        common::ScalarType::f32,
-                                        {0.5, 0.25, 2},
-                                        8,
-                                        -3.5,
-                                        1e6,
-                                        DisplayRange{-3.5, -3.5}});
+    DatasetInfo map{"brain \xc3\xbc"};
+    map.kind = DatasetKind::map;
+    map.map = {8, 128, 0.25, 3288};
+    list.datasets.push_back(map);
     return list;
 }
 
@@ -570,7 +565,7 @@ TEST(Messages, RefusesWelcomeLimitsOutsideTheProtocol) {
 
 TEST(Messages, RefusesNanSpacing) {
     DatasetList list = sample_dataset_list();
-    list.datasets[1].spacing[1] = std::numeric_limits<double>::quiet_NaN();
+    list.datasets[1].map.finest_tile_deg = std::numeric_limits<double>::quiet_NaN();
     EXPECT_EQ(why_of(MessageType::dataset_list, payload_of(list)),
               "DatasetList.datasets[1].spacing: nan is not finite");
     Opened o = sample_opened();
@@ -579,6 +574,48 @@ TEST(Messages, RefusesNanSpacing) {
     o = sample_opened();
     o.affine[5] = std::numeric_limits<double>::infinity();
     EXPECT_EQ(why_of(MessageType::opened, payload_of(o)), "Opened.affine: inf is not finite");
+}
+
+TEST(Messages, AMapsFactsRideInTheVolumeSlotsAsProtocolSectionThreeFourSays) {
+    DatasetList list;
+    DatasetInfo map{"counties"};
+    map.kind = DatasetKind::map;
+    map.map = {8, 128, 0.25, 3288};
+    list.datasets.push_back(map);
+    // The entry as a volume would be written: dims (128, 128, 1), u8, spacing (0.25, 0.25, 1),
+    // levels 8, values [0, 3288] and, from version 3, the display range [0, 3288].
+    for (const std::uint16_t version : {1, 2, 3}) {
+        Bytes expected;
+        ByteWriter w(expected);
+        w.u32(1);
+        w.str("counties");
+        w.u8(1);
+        for (std::uint32_t side : {128, 128, 1}) w.u32(side);
+        w.u8(0);
+        for (double s : {0.25, 0.25, 1.0}) w.f64(s);
+        w.u8(8);
+        w.f64(0);
+        w.f64(3288);
+        if (version >= 3) {
+            w.f64(0);
+            w.f64(3288);
+        }
+        EXPECT_EQ(payload_of(list, version), expected) << "version " << version;
+        Frame f{MessageType::dataset_list, expected};
+        Message m;
+        ASSERT_EQ(decode_message(f, m, nullptr, version), DecodeStatus::ok);
+        EXPECT_EQ(std::get<DatasetList>(m), list) << "the volume fields stay at their defaults";
+    }
+    // A feature count that is not a count is refused, naming the slot it rides in.
+    for (const double bad : {0.5, 1e7}) {
+        Bytes p = payload_of(list);
+        put_f64_at(p, 4 + 2 + 8 + 1 + 12 + 1 + 24 + 1 + 8, bad);
+        put_f64_at(p, p.size() - 8, bad);
+        EXPECT_NE(why_of(MessageType::dataset_list, p)
+                      .find("DatasetList.datasets[0].value_max: a map's feature count"),
+                  std::string::npos)
+            << why_of(MessageType::dataset_list, p);
+    }
 }
 
 TEST(Messages, RefusesZeroAndOversizedDims) {
