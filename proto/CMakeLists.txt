@@ -1,5 +1,7 @@
 # fovea::proto — frames, messages, coefficient codec, recordings. No I/O (no sockets, no files).
 add_library(fovea_proto
+  frame.cpp
+  payload_reader.cpp
   wire.cpp
   node_codec.cpp
   node_stream_codec.cpp

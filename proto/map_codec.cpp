@@ -4,6 +4,7 @@
 
 #include "proto/byte_io.hpp"
 #include "proto/node_codec.hpp"
+#include "proto/payload_reader.hpp"
 
 namespace fovea::proto {
 
@@ -40,52 +41,31 @@ void put_refs(std::vector<std::uint8_t>& out, const std::vector<ArcRef>& refs) {
     for (const auto& r : refs) append_varint(out, (std::uint64_t(r.arc) << 1) | (r.reversed ? 1 : 0));
 }
 
-// A reader whose every count is checked against the bytes left, so no count can make it
-// allocate more than the input could describe, and against a budget of parts (properties,
-// polygons, rings, lines, arc references) shared by the whole block.
-class Reader {
+// A block's reader: the shared field reader plus a budget of parts (properties, polygons,
+// rings, lines, arc references) shared by the whole block, so that many small counts cannot
+// add up to more than the limit either.
+class BlockReader : public FieldReader {
   public:
-    Reader(std::span<const std::uint8_t> bytes, std::string* why) : m_in(bytes), m_why(why) {}
+    BlockReader(std::span<const std::uint8_t> bytes, const char* block, std::string* why)
+        : FieldReader(bytes, block, why, Naming::part_and_byte) {}
 
-    bool fail(const std::string& what) {
-        if (m_why && !m_failed) *m_why = what + " (at byte " + std::to_string(m_in.offset()) + ")";
-        m_failed = true;
-        return false;
-    }
-    bool varint(std::uint64_t& v, const char* field) {
-        if (!m_in.varint(v)) return fail(std::string(field) + ": truncated varint");
-        return true;
-    }
-    // A count of items each taking at least `min_bytes`, and at most `limit` of them.
-    bool count(std::uint64_t& n, const char* field, std::uint64_t min_bytes = 1,
-               std::uint64_t limit = UINT64_MAX) {
-        if (!varint(n, field)) return false;
-        if (n > limit) {
-            return fail(std::string(field) + ": " + std::to_string(n) + " is over the limit of " +
-                        std::to_string(limit));
-        }
-        if (n > m_in.remaining() / std::max<std::uint64_t>(1, min_bytes)) {
-            return fail(std::string(field) + ": " + std::to_string(n) +
-                        " is more than the rest holds");
-        }
-        return true;
-    }
     // A count of parts, charged to the block's budget before anything is sized by it.
     bool parts(std::uint64_t& n, const char* field, std::uint64_t min_bytes = 1) {
-        if (!count(n, field, min_bytes)) return false;
+        if (!count(field, n, min_bytes)) return false;
         if (n > max_map_parts - m_parts) {
-            return fail(std::string(field) + ": " + std::to_string(n) + " more parts after " +
-                        std::to_string(m_parts) + " is over the limit of " +
-                        std::to_string(max_map_parts));
+            return fail(field, std::to_string(n) + " more parts after " +
+                                   std::to_string(m_parts) + " is over the limit of " +
+                                   std::to_string(max_map_parts));
         }
         m_parts += n;
         return true;
     }
     bool text(std::string& s, const char* field, std::uint64_t limit = max_map_text_bytes) {
         std::uint64_t n = 0;
-        if (!count(n, field, 1, limit)) return false;
         std::span<const std::uint8_t> b;
-        m_in.bytes(static_cast<std::size_t>(n), b);
+        if (!count(field, n, 1, limit) || !take(field, static_cast<std::size_t>(n), b)) {
+            return false;
+        }
         s.assign(b.begin(), b.end());
         return true;
     }
@@ -95,27 +75,17 @@ class Reader {
         out.resize(static_cast<std::size_t>(n));
         for (auto& r : out) {
             std::uint64_t v = 0;
-            if (!varint(v, field)) return false;
+            if (!varint(field, v)) return false;
             if ((v >> 1) >= arcs) {
-                return fail(std::string(field) + ": arc " + std::to_string(v >> 1) +
-                            " out of range (" + std::to_string(arcs) + " arcs)");
+                return fail(field, "arc " + std::to_string(v >> 1) + " out of range (" +
+                                       std::to_string(arcs) + " arcs)");
             }
             r = {static_cast<std::uint32_t>(v >> 1), (v & 1) != 0};
         }
         return true;
     }
-    bool done() {
-        if (m_failed) return false;
-        if (m_in.remaining() != 0)
-            return fail(std::to_string(m_in.remaining()) + " bytes left over");
-        return true;
-    }
-    std::size_t remaining() const { return m_in.remaining(); }
 
   private:
-    ByteReader m_in;
-    std::string* m_why;
-    bool m_failed = false;
     std::uint64_t m_parts = 0;
 };
 
@@ -157,45 +127,41 @@ DecodeStatus decode_map_topology(std::span<const std::uint8_t> payload, MapTopol
         if (why) *why = "MapOpened.topology: " + zwhy;
         return z;
     }
-    std::string local;
-    Reader r(raw, &local);
+    BlockReader r(raw, "MapOpened.topology", why);
     MapTopology t;
-    auto fail = [&] {
-        if (why) *why = "MapOpened.topology: " + local;
-        return DecodeStatus::malformed;
-    };
+    auto fail = [] { return DecodeStatus::malformed; };
     std::uint64_t n = 0;
-    if (!r.count(n, "layers", 1, max_map_layers)) return fail();
+    if (!r.count("layers", n, 1, max_map_layers)) return fail();
     t.layers.resize(static_cast<std::size_t>(n));
     for (auto& l : t.layers)
         if (!r.text(l, "layer name", max_layer_name_bytes)) return fail();
     // Each arc has at least 2 points, so the point limit bounds the arc count before the
     // counts are stored; their sum is checked as it grows, with no add that could wrap.
-    if (!r.count(n, "arcs", 1, max_map_points / 2)) return fail();
+    if (!r.count("arcs", n, 1, max_map_points / 2)) return fail();
     t.arc_points.resize(static_cast<std::size_t>(n));
     std::uint64_t points = 0;
     for (auto& a : t.arc_points) {
         std::uint64_t v = 0;
-        if (!r.varint(v, "arc points")) return fail();
+        if (!r.varint("arc points", v)) return fail();
         if (v < 2 || v > max_arc_points) {
-            r.fail("arc points: " + std::to_string(v) + " is not in 2..2^30");
+            r.fail("arc points", std::to_string(v) + " is not in 2..2^30");
             return fail();
         }
         if (v > max_map_points - points) {
-            r.fail("arc points: " + std::to_string(v) + " more after " + std::to_string(points) +
+            r.fail("arc points", std::to_string(v) + " more after " + std::to_string(points) +
                    " is over the map's limit of " + std::to_string(max_map_points) + " points");
             return fail();
         }
         points += v;
         a = static_cast<std::uint32_t>(v);
     }
-    if (!r.count(n, "features", 5, max_map_features)) return fail();
+    if (!r.count("features", n, 5, max_map_features)) return fail();
     t.features.resize(static_cast<std::size_t>(n));
     for (auto& f : t.features) {
         std::uint64_t layer = 0;
-        if (!r.varint(layer, "feature layer")) return fail();
+        if (!r.varint("feature layer", layer)) return fail();
         if (layer >= t.layers.size()) {
-            r.fail("feature layer " + std::to_string(layer) + " out of range");
+            r.fail("", "feature layer " + std::to_string(layer) + " out of range");
             return fail();
         }
         f.layer = t.layers[static_cast<std::size_t>(layer)];
@@ -223,7 +189,7 @@ DecodeStatus decode_map_topology(std::span<const std::uint8_t> payload, MapTopol
         for (auto& l : f.lines)
             if (!r.refs(l, t.arc_points.size(), "line")) return fail();
     }
-    if (!r.done()) return fail();
+    if (!r.finish()) return fail();
     out = std::move(t);
     return DecodeStatus::ok;
 }
@@ -274,16 +240,12 @@ DecodeStatus decode_tiles(std::span<const std::uint8_t> payload, std::uint32_t e
         if (why) *why = "TileBatch.payload: " + zwhy;
         return z;
     }
-    std::string local;
-    Reader r(raw, &local);
-    auto fail = [&] {
-        if (why) *why = "TileBatch.payload: " + local;
-        return DecodeStatus::malformed;
-    };
+    BlockReader r(raw, "TileBatch.payload", why);
+    auto fail = [] { return DecodeStatus::malformed; };
     // A tile takes at least 4 bytes (zoom, x, y, run count): refuse a count the block cannot
     // hold before the tiles are allocated.
     if (std::uint64_t{expected_count} > raw.size() / 4) {
-        r.fail("tile_count " + std::to_string(expected_count) + " tiles cannot fit in " +
+        r.fail("", "tile_count " + std::to_string(expected_count) + " tiles cannot fit in " +
                std::to_string(raw.size()) + " bytes");
         return fail();
     }
@@ -292,30 +254,30 @@ DecodeStatus decode_tiles(std::span<const std::uint8_t> payload, std::uint32_t e
     for (auto& tile : tiles) {
         std::uint64_t zoom = 0, x = 0, y = 0, runs = 0;
         // The zoom is one byte: read it as a varint below 128, which is the same byte.
-        if (!r.varint(zoom, "tile zoom") || !r.varint(x, "tile x") || !r.varint(y, "tile y")) {
+        if (!r.varint("tile zoom", zoom) || !r.varint("tile x", x) || !r.varint("tile y", y)) {
             return fail();
         }
         if (zoom >= std::uint64_t(zooms) || x >= (1ull << zoom) || y >= (1ull << zoom)) {
-            r.fail("tile (" + std::to_string(zoom) + "; " + std::to_string(x) + "," +
+            r.fail("", "tile (" + std::to_string(zoom) + "; " + std::to_string(x) + "," +
                    std::to_string(y) + ") is outside the pyramid");
             return fail();
         }
         tile.key = {int(zoom), std::int64_t(x), std::int64_t(y)};
         // A run takes at least 5 bytes: arc, count and one vertex's three varints.
-        if (!r.count(runs, "runs", 5)) return fail();
+        if (!r.count("runs", runs, 5)) return fail();
         tile.runs.resize(static_cast<std::size_t>(runs));
         for (auto& run : tile.runs) {
             std::uint64_t arc = 0, n = 0;
-            if (!r.varint(arc, "run arc")) return fail();
+            if (!r.varint("run arc", arc)) return fail();
             if (arc >= topology.arc_points.size()) {
-                r.fail("run arc " + std::to_string(arc) + " out of range");
+                r.fail("", "run arc " + std::to_string(arc) + " out of range");
                 return fail();
             }
             run.arc = static_cast<std::uint32_t>(arc);
             const std::uint64_t points = topology.arc_points[run.arc];
-            if (!r.count(n, "run vertices", 3, points)) return fail();
+            if (!r.count("run vertices", n, 3, points)) return fail();
             if (n == 0) {
-                r.fail("run vertices of arc " + std::to_string(arc) + ": an empty run");
+                r.fail("", "run vertices of arc " + std::to_string(arc) + ": an empty run");
                 return fail();
             }
             run.vertices.resize(static_cast<std::size_t>(n));
@@ -326,12 +288,12 @@ DecodeStatus decode_tiles(std::span<const std::uint8_t> payload, std::uint32_t e
             std::uint64_t next = 0, px = 0, py = 0;
             for (std::size_t i = 0; i < n; ++i) {
                 std::uint64_t di = 0, dx = 0, dy = 0;
-                if (!r.varint(di, "vertex") || !r.varint(dx, "vertex x") ||
-                    !r.varint(dy, "vertex y")) {
+                if (!r.varint("vertex", di) || !r.varint("vertex x", dx) ||
+                    !r.varint("vertex y", dy)) {
                     return fail();
                 }
                 if (di == 0 || di - 1 >= points - next) {
-                    r.fail("vertex index delta " + std::to_string(di) + " of arc " +
+                    r.fail("", "vertex index delta " + std::to_string(di) + " of arc " +
                            std::to_string(arc) + " is out of order or range (the arc has " +
                            std::to_string(points) + " points)");
                     return fail();
@@ -339,7 +301,7 @@ DecodeStatus decode_tiles(std::span<const std::uint8_t> payload, std::uint32_t e
                 const std::uint64_t index = next + (di - 1);
                 next = index + 1;
                 if (!step_in_grid(px, dx, extent, px) || !step_in_grid(py, dy, extent, py)) {
-                    r.fail("vertex " + std::to_string(index) + " of arc " + std::to_string(arc) +
+                    r.fail("", "vertex " + std::to_string(index) + " of arc " + std::to_string(arc) +
                            " is outside the grid");
                     return fail();
                 }
@@ -348,7 +310,7 @@ DecodeStatus decode_tiles(std::span<const std::uint8_t> payload, std::uint32_t e
             }
         }
     }
-    if (!r.done()) return fail();
+    if (!r.finish()) return fail();
     out = std::move(tiles);
     return DecodeStatus::ok;
 }

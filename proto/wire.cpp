@@ -1,7 +1,5 @@
 #include "proto/wire.hpp"
 
-#include <zlib.h>
-
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -13,125 +11,22 @@
 #include "proto/byte_io.hpp"
 #include "proto/map_codec.hpp"
 #include "proto/node_codec.hpp"
+#include "proto/payload_reader.hpp"
 
 namespace fovea::proto {
 
 namespace {
 
-std::uint32_t crc32_of(std::span<const std::uint8_t> bytes) {
-    // zlib takes uInt lengths; payloads are <= 16 MiB, so one call always suffices.
-    return static_cast<std::uint32_t>(
-        ::crc32(::crc32(0L, Z_NULL, 0), bytes.data(), static_cast<uInt>(bytes.size())));
-}
-
-std::uint32_t load_u32(const std::uint8_t* p) {
-    return std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 |
-           std::uint32_t(p[3]) << 24;
-}
-std::uint16_t load_u16(const std::uint8_t* p) {
-    return static_cast<std::uint16_t>(p[0] | p[1] << 8);
-}
-void store_u32(std::uint8_t* p, std::uint32_t v) {
-    for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
-}
-
-/// A number as a short text for a refusal: "-1", "0.5", "nan", "inf". The shortest form that
-/// reads back exactly, so a refusal never shows 360.0000004 as "360".
-std::string number_text(double v) {
-    char buf[64];
-    const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
-    return ec == std::errc() ? std::string(buf, end) : std::string("?");
-}
-
-/// "1 byte", "5 bytes".
-std::string bytes_text(std::size_t n) { return std::to_string(n) + (n == 1 ? " byte" : " bytes"); }
-
-/// Length of the valid UTF-8 prefix of `s` (RFC 3629: no overlongs, no surrogates, <= U+10FFFF).
-std::size_t valid_utf8_prefix(std::string_view s) {
-    const auto* p = reinterpret_cast<const unsigned char*>(s.data());
-    const std::size_t n = s.size();
-    std::size_t i = 0;
-    while (i < n) {
-        const unsigned char c = p[i];
-        if (c < 0x80) {
-            ++i;
-            continue;
-        }
-        std::size_t len = 0;
-        unsigned lo = 0x80, hi = 0xbf;  // allowed range of the second byte
-        if (c >= 0xc2 && c <= 0xdf) {
-            len = 2;
-        } else if (c >= 0xe0 && c <= 0xef) {
-            len = 3;
-            if (c == 0xe0) lo = 0xa0;
-            if (c == 0xed) hi = 0x9f;
-        } else if (c >= 0xf0 && c <= 0xf4) {
-            len = 4;
-            if (c == 0xf0) lo = 0x90;
-            if (c == 0xf4) hi = 0x8f;
-        } else {
-            return i;
-        }
-        if (n - i < len) return i;
-        if (p[i + 1] < lo || p[i + 1] > hi) return i;
-        for (std::size_t k = 2; k < len; ++k) {
-            if ((p[i + k] & 0xc0) != 0x80) return i;
-        }
-        i += len;
-    }
-    return n;
-}
-
-/// Reads a message's fields in order; the first failure writes "Message.field: reason" to
-/// `why` and every later read fails too, so a decoder can chain reads and test once.
-class PayloadReader {
+/// A message's reader: the shared field reader plus the protocol's own field kinds (finite
+/// numbers, UTF-8 strings, dims, foveas, display ranges) and the session's version, which
+/// picks the layout of Opened and DatasetList.
+class MessageReader : public FieldReader {
   public:
-    PayloadReader(std::span<const std::uint8_t> bytes, const char* message, std::string* why,
+    MessageReader(std::span<const std::uint8_t> bytes, const char* message, std::string* why,
                   std::uint16_t version)
-        : m_in(bytes), m_message(message), m_why(why), m_version(version) {}
+        : FieldReader(bytes, message, why, Naming::member_path), m_version(version) {}
 
-    /// The session's protocol version, which picks the layout of Opened and DatasetList.
     std::uint16_t version() const { return m_version; }
-
-    /// Prefix put before field names, e.g. "datasets[3]." inside a list.
-    void set_prefix(std::string prefix) { m_prefix = std::move(prefix); }
-
-    bool fail(std::string_view field, const std::string& reason) {
-        if (m_failed) return false;
-        m_failed = true;
-        if (m_why) {
-            *m_why = m_message;
-            if (!field.empty()) {
-                *m_why += '.';
-                *m_why += m_prefix;
-                *m_why += field;
-            }
-            *m_why += ": ";
-            *m_why += reason;
-        }
-        return false;
-    }
-    bool failed() const { return m_failed; }
-
-    template <class T>
-    bool read(std::string_view field, T& v) {
-        if (m_failed) return false;
-        bool got = false;
-        if constexpr (std::is_same_v<T, std::uint8_t>) {
-            got = m_in.u8(v);
-        } else if constexpr (std::is_same_v<T, std::uint16_t>) {
-            got = m_in.u16(v);
-        } else if constexpr (std::is_same_v<T, std::uint32_t>) {
-            got = m_in.u32(v);
-        } else if constexpr (std::is_same_v<T, std::uint64_t>) {
-            got = m_in.u64(v);
-        } else {
-            static_assert(std::is_same_v<T, double>);
-            got = m_in.f64(v);
-        }
-        if (!got) return short_of(field, sizeof(T));
-        return true;
-    }
 
     /// A finite f64.
     bool finite(std::string_view field, double& v) {
@@ -161,7 +56,7 @@ class PayloadReader {
                                    std::to_string(max_string_bytes) + "-byte limit");
         }
         std::span<const std::uint8_t> bytes;
-        if (!m_in.bytes(length, bytes)) return short_of(field, length);
+        if (!take(field, length, bytes)) return false;
         s.assign(reinterpret_cast<const char*>(bytes.data()), bytes.size());
         const std::size_t good = valid_utf8_prefix(s);
         if (good != s.size()) {
@@ -175,7 +70,7 @@ class PayloadReader {
     bool tail_bytes(std::string_view field, std::vector<std::uint8_t>& out, std::size_t after = 0) {
         std::uint32_t length = 0;
         if (!read(field, length)) return false;
-        const std::size_t left = m_in.remaining();
+        const std::size_t left = remaining();
         if (left < after) {
             return fail(field, std::to_string(left) + " bytes follow, too few for the " +
                                    std::to_string(after) + " bytes of the fields after it");
@@ -188,7 +83,7 @@ class PayloadReader {
                                           : std::string()));
         }
         std::span<const std::uint8_t> bytes;
-        m_in.bytes(length, bytes);
+        take(field, length, bytes);
         out.assign(bytes.begin(), bytes.end());
         return true;
     }
@@ -263,36 +158,13 @@ class PayloadReader {
         return true;
     }
 
-    /// Succeeds when every byte was consumed and no read failed.
-    bool finish() {
-        if (m_failed) return false;
-        if (m_in.remaining() != 0) {
-            const std::size_t n = m_in.remaining();
-            return fail("", bytes_text(n) + " left after the last field");
-        }
-        return true;
-    }
-
     /// Succeeds for an empty payload (ListDatasets, Pause, Resume, Close).
     bool empty() {
-        if (m_in.remaining() == 0) return true;
-        return fail("", "payload must be empty, got " + bytes_text(m_in.remaining()));
+        if (remaining() == 0) return true;
+        return fail("", "payload must be empty, got " + bytes_text(remaining()));
     }
-
-    std::size_t remaining() const { return m_in.remaining(); }
 
   private:
-    bool short_of(std::string_view field, std::size_t need) {
-        return fail(field, "payload ends early: " + bytes_text(need) + " needed at byte " +
-                               std::to_string(m_in.offset()) + ", " +
-                               std::to_string(m_in.remaining()) + " left");
-    }
-
-    ByteReader m_in;
-    const char* m_message;
-    std::string* m_why;
-    std::string m_prefix;
-    bool m_failed = false;
     std::uint16_t m_version;
 };
 
@@ -470,7 +342,7 @@ void encode_payload(ByteWriter& w, const M& m, std::uint16_t) {
 // ---------------------------------------------------------------------------------------------
 // Payload decoders
 
-bool decode_payload(PayloadReader& r, Hello& m) {
+bool decode_payload(MessageReader& r, Hello& m) {
     r.read("min_version", m.min_version) && r.read("max_version", m.max_version);
     if (r.failed()) return false;
     if (m.min_version < 1) return r.fail("min_version", "0 is not a protocol version");
@@ -482,7 +354,7 @@ bool decode_payload(PayloadReader& r, Hello& m) {
     return r.finish();
 }
 
-bool decode_payload(PayloadReader& r, Welcome& m) {
+bool decode_payload(MessageReader& r, Welcome& m) {
     if (!r.read("version", m.version)) return false;
     if (m.version < 1) return r.fail("version", "0 is not a protocol version");
     if (!r.str("server_name", m.server_name)) return false;
@@ -508,7 +380,7 @@ constexpr std::size_t min_dataset_entry_bytes_v3 = min_dataset_entry_bytes + 16;
 
 // Moves a map entry's facts out of the volume slots they ride in (PROTOCOL.md §3.4) into
 // DatasetInfo::map, leaving the volume fields at their defaults.
-bool take_map_facts(PayloadReader& r, DatasetInfo& d) {
+bool take_map_facts(MessageReader& r, DatasetInfo& d) {
     if (d.value_min != 0 || !(d.value_max <= double(max_map_features)) ||
         d.value_max != std::floor(d.value_max)) {
         return r.fail("value_max", "a map's feature count " + number_text(d.value_max) +
@@ -525,7 +397,7 @@ bool take_map_facts(PayloadReader& r, DatasetInfo& d) {
     return true;
 }
 
-bool decode_payload(PayloadReader& r, DatasetList& m) {
+bool decode_payload(MessageReader& r, DatasetList& m) {
     std::uint32_t count = 0;
     if (!r.read("count", count)) return false;
     if (count > max_datasets) {
@@ -572,14 +444,14 @@ bool decode_payload(PayloadReader& r, DatasetList& m) {
     return r.finish();
 }
 
-bool decode_payload(PayloadReader& r, Open& m) {
+bool decode_payload(MessageReader& r, Open& m) {
     r.str("dataset", m.dataset) && r.fovea(m.fovea) && r.read("bandwidth_bps", m.bandwidth_bps) &&
         r.non_negative("stop_rate", m.stop_rate) &&
         r.non_negative("quantization_step", m.quantization_step);
     return r.finish();
 }
 
-bool decode_payload(PayloadReader& r, Opened& m) {
+bool decode_payload(MessageReader& r, Opened& m) {
     if (!r.dims("dims", m.dims)) return false;
     common::Dims3 padded{};
     for (int i = 0; i < 3; ++i) {
@@ -650,7 +522,7 @@ bool decode_payload(PayloadReader& r, Opened& m) {
     return r.finish();
 }
 
-bool decode_payload(PayloadReader& r, NodeBatch& m) {
+bool decode_payload(MessageReader& r, NodeBatch& m) {
     if (!r.read("shell", m.shell) || !r.read("complete_rate", m.complete_rate) ||
         !r.read("node_count", m.node_count)) {
         return false;
@@ -678,22 +550,22 @@ bool decode_payload(PayloadReader& r, NodeBatch& m) {
     return r.finish();
 }
 
-bool decode_payload(PayloadReader& r, SetFovea& m) {
+bool decode_payload(MessageReader& r, SetFovea& m) {
     r.fovea(m.fovea);
     return r.finish();
 }
 
-bool decode_payload(PayloadReader& r, ListDatasets&) { return r.empty(); }
-bool decode_payload(PayloadReader& r, Pause&) { return r.empty(); }
-bool decode_payload(PayloadReader& r, Resume&) { return r.empty(); }
-bool decode_payload(PayloadReader& r, Close&) { return r.empty(); }
+bool decode_payload(MessageReader& r, ListDatasets&) { return r.empty(); }
+bool decode_payload(MessageReader& r, Pause&) { return r.empty(); }
+bool decode_payload(MessageReader& r, Resume&) { return r.empty(); }
+bool decode_payload(MessageReader& r, Close&) { return r.empty(); }
 
-bool decode_payload(PayloadReader& r, Done& m) {
+bool decode_payload(MessageReader& r, Done& m) {
     r.read("nodes_sent", m.nodes_sent) && r.read("complete_rate", m.complete_rate);
     return r.finish();
 }
 
-bool decode_payload(PayloadReader& r, Error& m) {
+bool decode_payload(MessageReader& r, Error& m) {
     // Any code is accepted: a newer peer may know codes this one does not.
     std::uint16_t code = 0;
     r.read("code", code) && r.str("sentence", m.sentence);
@@ -701,7 +573,7 @@ bool decode_payload(PayloadReader& r, Error& m) {
     return r.finish();
 }
 
-bool decode_payload(PayloadReader& r, MapOpened& m) {
+bool decode_payload(MessageReader& r, MapOpened& m) {
     if (!r.finite("west", m.west) || !r.finite("south", m.south) ||
         !r.finite("side_deg", m.side_deg)) {
         return false;
@@ -725,7 +597,7 @@ bool decode_payload(PayloadReader& r, MapOpened& m) {
     return r.finish();
 }
 
-bool decode_payload(PayloadReader& r, TileBatch& m) {
+bool decode_payload(MessageReader& r, TileBatch& m) {
     if (!r.read("shell", m.shell) || !r.read("complete_rate", m.complete_rate) ||
         !r.read("tile_count", m.tile_count)) {
         return false;
@@ -738,7 +610,7 @@ bool decode_payload(PayloadReader& r, TileBatch& m) {
     return r.finish();
 }
 
-bool decode_payload(PayloadReader& r, SetLimits& m) {
+bool decode_payload(MessageReader& r, SetLimits& m) {
     if (!r.read("bandwidth_bps", m.bandwidth_bps) || !r.finite("stop_rate", m.stop_rate)) {
         return false;
     }
@@ -750,7 +622,7 @@ template <class M>
 DecodeStatus decode_as(const Frame& frame, Message& message, std::string* why,
                        std::uint16_t version) {
     M m;
-    PayloadReader reader(frame.payload, message_type_name(frame.type), why, version);
+    MessageReader reader(frame.payload, message_type_name(frame.type), why, version);
     if (!decode_payload(reader, m)) return DecodeStatus::malformed;
     message = std::move(m);
     return DecodeStatus::ok;
@@ -801,121 +673,34 @@ const char* message_type_name(MessageType type) {
     return "unknown";
 }
 
-const char* to_string(DecodeStatus status) {
-    switch (status) {
-        case DecodeStatus::ok:
-            return "ok";
-        case DecodeStatus::need_more:
-            return "need_more";
-        case DecodeStatus::bad_magic:
-            return "bad_magic";
-        case DecodeStatus::bad_version:
-            return "bad_version";
-        case DecodeStatus::too_large:
-            return "too_large";
-        case DecodeStatus::bad_checksum:
-            return "bad_checksum";
-        case DecodeStatus::unknown_type:
-            return "unknown_type";
-        case DecodeStatus::malformed:
-            return "malformed";
-    }
-    return "unknown";
-}
-
-ErrorCode error_code_for(DecodeStatus status) {
-    switch (status) {
-        case DecodeStatus::bad_version:
-            return ErrorCode::unsupported_version;
-        case DecodeStatus::too_large:
-            return ErrorCode::frame_too_large;
-        case DecodeStatus::bad_checksum:
-            return ErrorCode::bad_checksum;
-        case DecodeStatus::unknown_type:
-            return ErrorCode::unknown_message;
-        case DecodeStatus::need_more:  // a peer that stops mid-frame sent a broken frame
-        case DecodeStatus::bad_magic:
-        case DecodeStatus::malformed:
-            return ErrorCode::malformed_frame;
-        case DecodeStatus::ok:
-            break;
-    }
-    return ErrorCode::internal;
-}
-
-void append_frame(std::vector<std::uint8_t>& out, MessageType type,
-                  std::span<const std::uint8_t> payload) {
-    FOVEA_CHECK(payload.size() <= max_payload_bytes);
-    ByteWriter w(out);
-    w.bytes(frame_magic);
-    w.u16(frame_version);
-    w.u16(static_cast<std::uint16_t>(type));
-    w.u32(static_cast<std::uint32_t>(payload.size()));
-    w.u32(crc32_of(payload));
-    w.bytes(payload);
-}
-
-DecodeStatus decode_frame(std::span<const std::uint8_t> bytes, std::uint32_t max_payload,
-                          Frame& frame, std::size_t& consumed) {
-    const std::size_t have = bytes.size();
-    // Judge each header field as soon as its bytes are in: garbage is refused at its first
-    // byte and an oversized length before any payload is buffered.
-    for (std::size_t i = 0; i < std::min<std::size_t>(have, 4); ++i) {
-        if (bytes[i] != frame_magic[i]) return DecodeStatus::bad_magic;
-    }
-    if (have < 6) return DecodeStatus::need_more;
-    if (load_u16(&bytes[4]) != frame_version) return DecodeStatus::bad_version;
-    if (have < 8) return DecodeStatus::need_more;
-    const std::uint16_t type = load_u16(&bytes[6]);
-    if (have < 12) return DecodeStatus::need_more;
-    const std::uint32_t length = load_u32(&bytes[8]);
-    if (length > max_payload) return DecodeStatus::too_large;
-    if (!is_known_message_type(type)) return DecodeStatus::unknown_type;
-    if (have < frame_header_bytes + length) return DecodeStatus::need_more;
-    const auto payload = bytes.subspan(frame_header_bytes, length);
-    if (crc32_of(payload) != load_u32(&bytes[12])) return DecodeStatus::bad_checksum;
-    frame.type = static_cast<MessageType>(type);
-    frame.payload.assign(payload.begin(), payload.end());
-    consumed = frame_header_bytes + length;
-    return DecodeStatus::ok;
-}
-
-FrameDecoder::FrameDecoder(std::uint32_t max_payload)
-    : m_max_payload(std::min(max_payload, max_payload_bytes)) {}
-
-void FrameDecoder::feed(std::span<const std::uint8_t> bytes) {
-    // A failed decoder keeps nothing more: the session is ending.
-    if (m_failure) return;
-    // Drop what next() has consumed. The unread tail is at most a part of one frame, and each
-    // byte is moved at most once, so compaction costs O(bytes fed).
-    if (m_start > 0) {
-        m_buffer.erase(m_buffer.begin(), m_buffer.begin() + static_cast<std::ptrdiff_t>(m_start));
-        m_start = 0;
-    }
-    m_buffer.insert(m_buffer.end(), bytes.begin(), bytes.end());
-}
-
-DecodeStatus FrameDecoder::next(Frame& frame) {
-    if (m_failure) return *m_failure;
-    std::size_t consumed = 0;
-    const auto unread = std::span<const std::uint8_t>(m_buffer).subspan(m_start);
-    const DecodeStatus status = decode_frame(unread, m_max_payload, frame, consumed);
-    if (status == DecodeStatus::ok) {
-        m_start += consumed;
-        if (m_start == m_buffer.size()) {
-            m_buffer.clear();
-            m_start = 0;
-        }
-    } else if (status != DecodeStatus::need_more) {
-        m_failure = status;
-    }
-    return status;
-}
-
 std::optional<std::uint16_t> negotiate_version(const Hello& hello) {
     const std::uint16_t highest = std::min(hello.max_version, protocol_version);
     if (highest < std::max(hello.min_version, min_protocol_version)) return std::nullopt;
     return highest;
+}
+
+Hello make_hello(std::string client_name, std::string token) {
+    return {min_protocol_version, protocol_version, std::move(client_name), std::move(token)};
+}
+
+namespace {
+std::string spoken_versions() {
+    return std::to_string(min_protocol_version) + "–" + std::to_string(protocol_version);
+}
+}  // namespace
+
+std::string version_refusal(const Hello& hello) {
+    return "the client speaks versions " + std::to_string(hello.min_version) + "–" +
+           std::to_string(hello.max_version) + ", this server speaks " + spoken_versions();
+}
+
+bool speaks_version(std::uint16_t version) {
+    return version >= min_protocol_version && version <= protocol_version;
+}
+
+std::string welcome_refusal(std::uint16_t version) {
+    return "the server chose protocol version " + std::to_string(version) +
+           ", which this client did not offer (it speaks " + spoken_versions() + ")";
 }
 
 MessageType message_type(const Message& message) {
@@ -926,23 +711,13 @@ MessageType message_type(const Message& message) {
 }
 
 void append_message(std::vector<std::uint8_t>& out, const Message& message, std::uint16_t version) {
-    // Write the payload in place after a header placeholder, then fill in length and CRC:
-    // no second copy of a large NodeBatch.
+    // Write the payload in place after a header placeholder, then seal it: no second copy
+    // of a large NodeBatch.
     const std::size_t header_at = out.size();
     out.resize(header_at + frame_header_bytes);
     ByteWriter w(out);
     std::visit([&](const auto& m) { encode_payload(w, m, version); }, message);
-    const std::size_t length = out.size() - header_at - frame_header_bytes;
-    FOVEA_CHECK(length <= max_payload_bytes);
-    std::uint8_t* h = out.data() + header_at;
-    std::copy(frame_magic.begin(), frame_magic.end(), h);
-    h[4] = static_cast<std::uint8_t>(frame_version);
-    h[5] = static_cast<std::uint8_t>(frame_version >> 8);
-    const auto type = static_cast<std::uint16_t>(message_type(message));
-    h[6] = static_cast<std::uint8_t>(type);
-    h[7] = static_cast<std::uint8_t>(type >> 8);
-    store_u32(h + 8, static_cast<std::uint32_t>(length));
-    store_u32(h + 12, crc32_of(std::span<const std::uint8_t>(h + frame_header_bytes, length)));
+    seal_frame(out, header_at, message_type(message));
 }
 
 DecodeStatus decode_message(const Frame& frame, Message& message, std::string* why,

@@ -127,6 +127,11 @@ struct Frame {
 void append_frame(std::vector<std::uint8_t>& out, MessageType type,
                   std::span<const std::uint8_t> payload);
 
+/// Writes the header of the frame whose payload is everything in `out` after the
+/// frame_header_bytes reserved at `header_at`: how a message is written in place, with no
+/// second copy of its payload.
+void seal_frame(std::vector<std::uint8_t>& out, std::size_t header_at, MessageType type);
+
 /// Decodes the one frame that starts at bytes[0]: ok (frame filled, `consumed` = header +
 /// payload), need_more for a valid prefix, or the failure. Header fields are judged as soon as
 /// their bytes are present (magic, version, length, type), before any payload arrives.
@@ -365,9 +370,25 @@ using Message =
     std::variant<Hello, Welcome, ListDatasets, DatasetList, Open, Opened, NodeBatch, SetFovea,
                  Pause, Resume, Close, Done, Error, MapOpened, TileBatch, SetLimits>;
 
+// Versions (PROTOCOL.md §7.2), decided here for both sides: the client offers every version
+// this build speaks, the server picks the highest both speak, the client holds it to that.
+
+/// The Hello this build sends: every version it speaks, min_protocol_version..protocol_version.
+Hello make_hello(std::string client_name, std::string token);
+
 /// The protocol version a server speaks with a client that sent `hello`: the highest version
-/// both know, or nullopt (answer Error unsupported_version).
+/// both know, or nullopt (answer Error unsupported_version with version_refusal(hello)).
 std::optional<std::uint16_t> negotiate_version(const Hello& hello);
+
+/// Why no version suits `hello`: "the client speaks versions 4–5, this server speaks 1–3".
+std::string version_refusal(const Hello& hello);
+
+/// Whether a Welcome's version is one make_hello offered; a client refuses any other.
+bool speaks_version(std::uint16_t version);
+
+/// Why a Welcome's version is refused: "the server chose protocol version 9; this client
+/// speaks 1–3".
+std::string welcome_refusal(std::uint16_t version);
 
 /// The MessageType of the alternative a Message holds.
 MessageType message_type(const Message& message);

@@ -294,11 +294,7 @@ class Session final : public SessionRegistry::Handle, public std::enable_shared_
         if (m_hello) return fail(proto::ErrorCode::unexpected_message, "Hello sent twice");
         const std::optional<std::uint16_t> version = proto::negotiate_version(hello);
         if (!version) {
-            return fail(proto::ErrorCode::unsupported_version,
-                        "the client speaks versions " + std::to_string(hello.min_version) + "–" +
-                            std::to_string(hello.max_version) + ", this server speaks " +
-                            std::to_string(proto::min_protocol_version) + "–" +
-                            std::to_string(proto::protocol_version));
+            return fail(proto::ErrorCode::unsupported_version, proto::version_refusal(hello));
         }
         if (!token_matches(hello.token)) {
             return fail(proto::ErrorCode::unauthorized,

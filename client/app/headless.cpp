@@ -275,7 +275,13 @@ int replay(const std::string& file, PlayerOptions options, std::ostream& out, st
                               why);
         }
         // A recording of a version-1/2 session reads in that version's layouts.
-        if (const auto* welcome = std::get_if<proto::Welcome>(&message)) version = welcome->version;
+        if (const auto* welcome = std::get_if<proto::Welcome>(&message)) {
+            if (!proto::speaks_version(welcome->version)) {
+                throw FormatError(file + ": record at byte " + std::to_string(reader.offset()) +
+                                  ": " + proto::welcome_refusal(welcome->version));
+            }
+            version = welcome->version;
+        }
         player.feed(
             {t, sent, std::move(message), proto::frame_header_bytes + record.frame.payload.size()});
         last_t = t;
@@ -374,8 +380,7 @@ int stream(const std::string& server, const Access& access, const std::string& d
         return std::get<T>(std::move(m));
     };
 
-    send(proto::Hello{proto::min_protocol_version, proto::protocol_version, "fovea-client",
-                      access.token});
+    send(proto::make_hello("fovea-client", access.token));
     receive_reply(std::type_identity<proto::Welcome>{});
     proto::Open open;
     open.dataset = dataset;

@@ -112,6 +112,9 @@ class AsioConnection final : public Connection {
         }
         // The session's version picks the layout of what follows (PROTOCOL.md §7.2).
         if (const auto* welcome = std::get_if<proto::Welcome>(&message)) {
+            if (!proto::speaks_version(welcome->version)) {
+                throw NetError(m_where + ": " + proto::welcome_refusal(welcome->version));
+            }
             m_version = welcome->version;
         }
         if (raw_frame) {

@@ -105,7 +105,7 @@ T expect_message(Connection& c, std::chrono::milliseconds timeout = std::chrono:
 /// Sends Hello (this protocol version, `client_name`, `token`) and returns the Welcome.
 inline proto::Welcome say_hello(Connection& c, const std::string& client_name,
                                 const std::string& token = "") {
-    c.send(proto::Hello{proto::min_protocol_version, proto::protocol_version, client_name, token});
+    c.send(proto::make_hello(client_name, token));
     return expect_message<proto::Welcome>(c, std::chrono::seconds(10));
 }
 

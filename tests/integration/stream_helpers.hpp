@@ -17,7 +17,7 @@ using namespace std::chrono_literals;
 inline std::unique_ptr<client::Connection> connect_and_hello(std::uint16_t port,
                                                              const std::string& token = "") {
     auto c = client::Connection::connect("127.0.0.1", port, 5s);
-    c->send(proto::Hello{proto::min_protocol_version, proto::protocol_version, "test", token});
+    c->send(proto::make_hello("test", token));
     return c;
 }
 

@@ -128,6 +128,19 @@ ClientRun run_volume_client(std::uint16_t port, const fs::path& out) {
     return r;
 }
 
+TEST(HostileServer, AWelcomeInAVersionTheClientNeverOfferedEndsIt) {
+    // Read in a layout it does not know, every later message would be misread: the client
+    // stops at the Welcome and says why.
+    for (const std::uint16_t version : {std::uint16_t(proto::protocol_version + 1),
+                                        std::uint16_t(0xffff)}) {
+        TempDir tmp;
+        FakeServer server({small_volume_opened()}, version);
+        expect_refused(run_volume_client(server.port(), tmp / "out"),
+                       {"the server chose protocol version " + std::to_string(version),
+                        "it speaks 1–" + std::to_string(proto::protocol_version)});
+    }
+}
+
 TEST(HostileServer, ANodeWhoseParentNeverCameEndsTheVolumeClient) {
     TempDir tmp;
     // Level 1 before its level-0 parent: the encoder allows the block, the order is the attack.

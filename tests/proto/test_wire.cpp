@@ -328,6 +328,19 @@ TEST(Messages, VersionNegotiationPicksTheCommonVersion) {
     EXPECT_EQ(negotiate_version(Hello{3, 5, "c", ""}), std::optional<std::uint16_t>(3));
     EXPECT_EQ(negotiate_version(Hello{4, 5, "c", ""}), std::nullopt);
     EXPECT_EQ(negotiate_version(Hello{0, 0, "c", ""}), std::nullopt);
+    // The client's side of the same rule: it offers all it speaks and takes nothing else.
+    const Hello offered = make_hello("c", "t");
+    EXPECT_EQ(offered, (Hello{min_protocol_version, protocol_version, "c", "t"}));
+    for (std::uint32_t v = 0; v <= 0xffff; ++v) {
+        const auto version = static_cast<std::uint16_t>(v);
+        EXPECT_EQ(speaks_version(version), negotiate_version(Hello{version, version, "c", ""}) ==
+                                               std::optional<std::uint16_t>(version))
+            << v;
+    }
+    EXPECT_EQ(version_refusal(Hello{4, 5, "c", ""}),
+              "the client speaks versions 4–5, this server speaks 1–3");
+    EXPECT_EQ(welcome_refusal(9), "the server chose protocol version 9, which this client did "
+                                  "not offer (it speaks 1–3)");
 }
 
 TEST(Messages, DecodeFailuresMapToTheirWireCodes) {

@@ -49,12 +49,14 @@ inline void send_all(int fd, const std::vector<std::uint8_t>& bytes) {
     }
 }
 
-/// One-connection fake server on 127.0.0.1: answers Hello with Welcome and Open with
-/// `after_open`, then keeps the connection open until the client closes it.
+/// One-connection fake server on 127.0.0.1: answers Hello with a Welcome naming
+/// `welcome_version` and Open with `after_open`, then keeps the connection open until the
+/// client closes it.
 class FakeServer {
   public:
-    explicit FakeServer(std::vector<std::vector<std::uint8_t>> after_open)
-        : m_after_open(std::move(after_open)) {
+    explicit FakeServer(std::vector<std::vector<std::uint8_t>> after_open,
+                        std::uint16_t welcome_version = 1)
+        : m_after_open(std::move(after_open)), m_welcome_version(welcome_version) {
         m_listener = ::socket(AF_INET, SOCK_STREAM, 0);
         sockaddr_in a{};
         a.sin_family = AF_INET;
@@ -80,7 +82,7 @@ class FakeServer {
         if (fd < 0) return;
         if (read_frame(fd) == 1) {  // Hello
             HandBytes welcome;
-            welcome.u16(1).str("hostile").u32(16u << 20).u32(0);
+            welcome.u16(m_welcome_version).str("hostile").u32(16u << 20).u32(0);
             send_all(fd, hand_frame(2, welcome.data()));
             if (read_frame(fd) == 5) {  // Open
                 for (const auto& frame : m_after_open) send_all(fd, frame);
@@ -92,6 +94,7 @@ class FakeServer {
     }
 
     std::vector<std::vector<std::uint8_t>> m_after_open;
+    std::uint16_t m_welcome_version;
     int m_listener = -1;
     std::uint16_t m_port = 0;
     std::thread m_thread;
