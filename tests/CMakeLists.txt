@@ -192,6 +192,12 @@ if(TARGET fovea-view)
     FOVEA_CLIENT_PATH="$<TARGET_FILE:fovea-client>")
   add_dependencies(test_fovea_view fovea-server fovea-view fovea-client)
   fovea_add_test(test_view_layout client/test_view_layout.cpp LABELS unit LIBS fovea::view_app)
+  fovea_add_test(test_view_picking client/test_view_picking.cpp LABELS unit
+                 LIBS fovea::view_app fovea::client_app fovea::client fovea::proto)
+  fovea_add_test(test_view_gesture client/test_view_gesture.cpp LABELS unit LIBS fovea::view_app
+                 fovea::client)
+  fovea_add_test(test_view_screenshot_wait client/test_view_screenshot_wait.cpp LABELS unit
+                 LIBS fovea::view_app)
 endif()
 
 # The multiscale pyramid bench_e2e compares against (issue 11): a header in tests/bench,
