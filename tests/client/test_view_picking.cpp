@@ -135,7 +135,8 @@ Expected slice_expected(const Rect& pane, SlicePlane plane, SliceConvention conv
     const int w = int(std::lround((r_hi - r_lo) / finest));
     const int h = int(std::lround((u_hi - u_lo) / finest));
     const double scale = std::min(double(pane.w) / w, double(pane.h) / h);
-    const int shown_w = int(std::ceil(w * scale - 1e-9)), shown_h = int(std::ceil(h * scale - 1e-9));
+    const int shown_w = int(std::ceil(w * scale - 1e-9)),
+              shown_h = int(std::ceil(h * scale - 1e-9));
     const int x0 = pane.x + (pane.w - shown_w) / 2, y0 = pane.y + (pane.h - shown_h) / 2;
     Expected e;
     e.plane = plane;
@@ -156,8 +157,8 @@ Expected slice_expected(const Rect& pane, SlicePlane plane, SliceConvention conv
     EXPECT_TRUE(g);
     e.kind = Expected::Kind::slice_voxel;
     for (int k = 0; k < 3; ++k)
-        e.voxel[k] = std::clamp<std::int64_t>(std::int64_t(std::floor((*g)[k] + 0.5)), 0,
-                                              dims[k] - 1);
+        e.voxel[k] =
+            std::clamp<std::int64_t>(std::int64_t(std::floor((*g)[k] + 0.5)), 0, dims[k] - 1);
     return e;
 }
 

@@ -52,8 +52,7 @@ std::shared_ptr<Frame> compose(Player& player, Layout layout, int canvas_side,
             frame->render = player.options().render;
             if (frame->image.width == 0) continue;
             frame->volume_pane = pane;
-            frame->volume_fit =
-                fit_in(pane.rect, frame->image.width, frame->image.height, false);
+            frame->volume_fit = fit_in(pane.rect, frame->image.width, frame->image.height, false);
             paint(frame->canvas, frame->volume_fit, to_rgb8(frame->image));
         } else {
             HeldSlice held = player.slice_now(pane.plane);

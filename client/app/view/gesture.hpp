@@ -28,8 +28,8 @@ struct GestureStep {
         turn,        ///< turn the view by a drag of (dx, dy) window pixels (turned_by_drag)
         pan,         ///< pan the view by (dx, dy) window pixels (panned_by_drag)
     } kind = Kind::none;
-    double x = 0, y = 0;    ///< slice_pick: the window point
-    double dx = 0, dy = 0;  ///< turn, pan: window pixels since the last step
+    double x = 0, y = 0;      ///< slice_pick: the window point
+    double dx = 0, dy = 0;    ///< turn, pan: window pixels since the last step
     bool drag_began = false;  ///< this move left the click slop: the gesture is now a drag
     bool drag_ended = false;  ///< this release ended a drag (a turn or a pan, not a click)
 };

@@ -20,7 +20,8 @@ CanvasPick pick_at(const Frame& frame, int cx, int cy) {
         p.kind = CanvasPick::Kind::slice;
         p.slice = sp;
         p.slice_pixel = sp->fit.source(cx, cy);
-        if (p.slice_pixel) p.voxel = sp->sampling.voxel(p.slice_pixel->first, p.slice_pixel->second);
+        if (p.slice_pixel)
+            p.voxel = sp->sampling.voxel(p.slice_pixel->first, p.slice_pixel->second);
         return p;
     }
     if (!frame.volume_pane || frame.image.width == 0) return p;

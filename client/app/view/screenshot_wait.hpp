@@ -25,9 +25,9 @@ struct ShotProgress {
     std::uint64_t applied = 0;  ///< of them, applied in finished render rounds (Shared::applied)
     std::uint64_t desired_generation = 0;   ///< the settings asked for
     std::uint64_t rendered_generation = 0;  ///< the settings the last finished round applied
-    bool click_waiting = false;   ///< a click the render thread has not taken (Shared::pick)
-    bool click_picking = false;   ///< one it holds, its SetFovea not yet queued
-    bool sends_waiting = false;   ///< messages not yet sent (Shared::to_send non-empty)
+    bool click_waiting = false;  ///< a click the render thread has not taken (Shared::pick)
+    bool click_picking = false;  ///< one it holds, its SetFovea not yet queued
+    bool sends_waiting = false;  ///< messages not yet sent (Shared::to_send non-empty)
     bool quit = false, ended = false;
 };
 
@@ -51,9 +51,7 @@ class ScreenshotWait {
     /// counted (the log line names them).
     Poll poll(const ShotProgress& progress, Clock::time_point now);
     /// The message count the waiting screenshot waits for, once fixed.
-    std::optional<std::uint64_t> target() const {
-        return m_shot ? m_shot->target : std::nullopt;
-    }
+    std::optional<std::uint64_t> target() const { return m_shot ? m_shot->target : std::nullopt; }
 
   private:
     struct Shot {

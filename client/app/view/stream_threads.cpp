@@ -144,9 +144,9 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
             // At once, not after the render: the UI steps slices from where the fovea is.
             const auto& g = player.fovea();
             std::lock_guard lock(sh.mutex);
-            sh.figures.fovea = Position3{std::int64_t(std::floor(g[0])),
-                                         std::int64_t(std::floor(g[1])),
-                                         std::int64_t(std::floor(g[2]))};
+            sh.figures.fovea =
+                Position3{std::int64_t(std::floor(g[0])), std::int64_t(std::floor(g[1])),
+                          std::int64_t(std::floor(g[2]))};
         } catch (const std::exception& e) {
             {
                 std::lock_guard lock(sh.mutex);

@@ -133,9 +133,8 @@ void App::pull_frame() {
     m_frame = frame;
     if (!frame || frame->canvas.width == 0) return;
     if (!m_area_fixed) {
-        const int side = m_args.size > 0
-                             ? m_args.size
-                             : std::max(frame->canvas.width, frame->canvas.height);
+        const int side =
+            m_args.size > 0 ? m_args.size : std::max(frame->canvas.width, frame->canvas.height);
         m_window.set_image_size(side, side);
         m_area_fixed = true;
         // The other layouts share that square too.

@@ -20,8 +20,7 @@ using namespace fovea::common;
 namespace {
 
 // Text with a shadow, centred on (cx, cy) (left-aligned at cx when `left`).
-void label(ImDrawList* dl, float cx, float cy, const char* text, ImU32 colour,
-                  bool left = false) {
+void label(ImDrawList* dl, float cx, float cy, const char* text, ImU32 colour, bool left = false) {
     const ImVec2 size = ImGui::CalcTextSize(text);
     const ImVec2 at(std::round(left ? cx : cx - 0.5f * size.x), std::round(cy - 0.5f * size.y));
     dl->AddText(ImVec2(at.x + 1, at.y + 1), IM_COL32(0, 0, 0, 200), text);
@@ -30,8 +29,8 @@ void label(ImDrawList* dl, float cx, float cy, const char* text, ImU32 colour,
 
 // Letters at the edges of a picture occupying window rectangle [x0, x1] × [y0, y1].
 // `top_inset` leaves room for a pane's title above the top letter.
-void edge_letters(ImDrawList* dl, float x0, float y0, float x1, float y1,
-                         const Vec3& right, const Vec3& up, float top_inset = 10) {
+void edge_letters(ImDrawList* dl, float x0, float y0, float x1, float y1, const Vec3& right,
+                  const Vec3& up, float top_inset = 10) {
     const ImU32 text_colour = IM_COL32(255, 235, 120, 255);
     const Vec3 minus_right{-right[0], -right[1], -right[2]};
     const Vec3 minus_up{-up[0], -up[1], -up[2]};
@@ -65,11 +64,10 @@ void colour_bar(ImDrawList* dl, const Frame& frame, float x0, float, float x1, f
     dl->AddRect(ImVec2(float(bx0 - 1), float(by0 - 1)), ImVec2(float(bx1 + 1), float(by1 + 1)),
                 IM_COL32(200, 200, 200, 255));
     for (int x = 0; x < width; ++x) {
-        const int i = std::min(colour_bar_samples - 1,
-                               int((x + 0.5) / width * colour_bar_samples));
+        const int i = std::min(colour_bar_samples - 1, int((x + 0.5) / width * colour_bar_samples));
         const auto& c = frame.bar[std::size_t(i)];
-        dl->AddRectFilled(ImVec2(float(bx0 + x), float(by0)), ImVec2(float(bx0 + x + 1), float(by1)),
-                          IM_COL32(c[0], c[1], c[2], 255));
+        dl->AddRectFilled(ImVec2(float(bx0 + x), float(by0)),
+                          ImVec2(float(bx0 + x + 1), float(by1)), IM_COL32(c[0], c[1], c[2], 255));
     }
     char lo[32], hi[32];
     std::snprintf(lo, sizeof lo, "%g", frame.tf_range.lo);
@@ -194,8 +192,7 @@ void App::slice_overlay(const Placement& p, const SlicePane& sp) {
     const auto [x1, y1] = p.to_window(fit.x + fit.shown_width, fit.y + fit.shown_height);
     edge_letters(dl, float(x0), float(y0), float(x1), float(y1),
                  column(axes.right_axis, axes.right_reversed),
-                 column(axes.up_axis, axes.up_reversed),
-                 float(std::max(10.0, py0 + 26 - y0)));
+                 column(axes.up_axis, axes.up_reversed), float(std::max(10.0, py0 + 26 - y0)));
     const int n = axes.normal_axis;
     Vec3 centre{double(m_frame->fovea[0]), double(m_frame->fovea[1]), double(m_frame->fovea[2])};
     const Vec3 mm = m_affine.apply(centre);
@@ -207,8 +204,8 @@ void App::slice_overlay(const Placement& p, const SlicePane& sp) {
                                                          : mm[0]);
     label(dl, float(px0) + 6, float(py0) + 10, title, colour, true);
     // Slice pixels are square, the finer in-plane spacing on a side.
-    const double pixel_mm = std::min(m_opened.spacing[axes.right_axis],
-                                     m_opened.spacing[axes.up_axis]);
+    const double pixel_mm =
+        std::min(m_opened.spacing[axes.right_axis], m_opened.spacing[axes.up_axis]);
     scale_bar(dl, float(px0) + 10, float(py1) - 14, float(px1 - px0),
               pixel_mm / (fit.scale * p.scale));
     const auto at = sp.sampling.pixel_of(m_frame->fovea);
@@ -240,8 +237,8 @@ void App::panel() {
     ImGui::SetNextWindowPos(ImVec2(float(m_window.image_width()), 0));
     ImGui::SetNextWindowSize(ImVec2(float(panel_width_px), 0));
     ImGui::Begin("fovea-view", nullptr,
-                 ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize |
-                     ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_AlwaysAutoResize);
+                 ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
+                     ImGuiWindowFlags_AlwaysAutoResize);
     ImGui::Text("%s  %s", m_args.dataset.c_str(), m_args.server.c_str());
     if (ended) {
         ImGui::TextColored(ImVec4(1, 0.4f, 0.3f, 1), "server lost");
@@ -265,8 +262,7 @@ void App::panel() {
     }
     if (fig.fovea) {
         const Position3& v = *fig.fovea;
-        const Vec3 mm =
-            Affine{m_opened.affine}.apply({double(v[0]), double(v[1]), double(v[2])});
+        const Vec3 mm = Affine{m_opened.affine}.apply({double(v[0]), double(v[1]), double(v[2])});
         ImGui::Text("fovea      %lld,%lld,%lld", static_cast<long long>(v[0]),
                     static_cast<long long>(v[1]), static_cast<long long>(v[2]));
         ImGui::Text("           %.1f, %.1f, %.1f mm", mm[0], mm[1], mm[2]);
@@ -286,7 +282,8 @@ void App::panel() {
         ImGui::TextWrapped("labels: %s", labels_coarse_note);
     if (s.render.emphasis.any()) {
         ImGui::Text("emphasis   gain %g, radius %g mm%s%s", s.render.emphasis.gain,
-                    s.render.emphasis.radius_mm, s.render.emphasis.translucent ? ", translucent" : "",
+                    s.render.emphasis.radius_mm,
+                    s.render.emphasis.translucent ? ", translucent" : "",
                     s.render.emphasis.cutaway ? ", cut-away" : "");
     } else {
         ImGui::Text("emphasis   off");

@@ -156,10 +156,10 @@ bool App::slice_pick(double wx, double wy) {
     if (!p.voxel) return true;  // the pane's margin: nothing there
     const Position3 v = *p.voxel;
     if (fovea_heading() != v)
-        m_log.line("slice " + to_string(p.slice->pane.plane) + " pixel=" +
-                   std::to_string(p.slice_pixel->first) + "," +
-                   std::to_string(p.slice_pixel->second) + " voxel=" + std::to_string(v[0]) +
-                   "," + std::to_string(v[1]) + "," + std::to_string(v[2]));
+        m_log.line("slice " + to_string(p.slice->pane.plane) +
+                   " pixel=" + std::to_string(p.slice_pixel->first) + "," +
+                   std::to_string(p.slice_pixel->second) + " voxel=" + std::to_string(v[0]) + "," +
+                   std::to_string(v[1]) + "," + std::to_string(v[2]));
     move_fovea(v);
     return true;
 }
@@ -179,9 +179,8 @@ void App::pick(double wx, double wy) {
     const CanvasPick p = pick_at(*m_frame, c->first, c->second);
     if (p.kind != CanvasPick::Kind::volume_pixel) return;
     const auto [x, y] = p.pixel;
-    m_log.line("pick pixel=" + std::to_string(x) + "," + std::to_string(y) +
-               " size=" + std::to_string(m_frame->render.size) + " view " +
-               view_text(m_frame->render.view));
+    m_log.line("pick pixel=" + std::to_string(x) + "," + std::to_string(y) + " size=" +
+               std::to_string(m_frame->render.size) + " view " + view_text(m_frame->render.view));
     std::lock_guard lock(m_sh.mutex);
     m_sh.pick = std::pair{x, y};
     m_sh.pick_render = m_frame->render;
@@ -236,12 +235,11 @@ void App::key(Key k) {
             // The straightforward reference needs the node set, which the player keeps
             // only when the window was started with it (it doubles the memory).
             change([](Settings& s) {
-                s.renderer = s.renderer == RendererKind::thick
-                                 ? (s.reference_kept ? RendererKind::straightforward
-                                                     : RendererKind::leaves)
-                             : s.renderer == RendererKind::straightforward
-                                 ? RendererKind::leaves
-                                 : RendererKind::thick;
+                s.renderer =
+                    s.renderer == RendererKind::thick
+                        ? (s.reference_kept ? RendererKind::straightforward : RendererKind::leaves)
+                    : s.renderer == RendererKind::straightforward ? RendererKind::leaves
+                                                                  : RendererKind::thick;
             });
             break;
         case Key::plus: {

@@ -53,7 +53,8 @@ void App::run_script() {
                 break;
             case Action::Kind::wait_done:
                 log_action(act.text);
-                m_waiting_done = Clock::now() + std::chrono::microseconds(std::llround(act.a * 1e3));
+                m_waiting_done =
+                    Clock::now() + std::chrono::microseconds(std::llround(act.a * 1e3));
                 if (!stream_done()) return;
                 m_waiting_done.reset();
                 break;

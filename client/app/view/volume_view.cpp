@@ -85,7 +85,8 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
         args.neurological ? SliceConvention::neurological : SliceConvention::radiological;
     if (args.size > 0) settings.canvas_side = args.size;
     if (settings.layout != Layout::volume && args.size > 0 && args.size < 16)
-        throw UsageError("--layout " + args.layout + " needs --size 16 or more (its panes share it)");
+        throw UsageError("--layout " + args.layout +
+                         " needs --size 16 or more (its panes share it)");
     if (args.size < 0 || args.size > 16384)
         throw UsageError("--size must be 0..16384 (0: one pixel per smallest voxel spacing)");
     const std::uint64_t bps = args.bandwidth.empty() ? 0 : parse_bandwidth_bps(args.bandwidth);
