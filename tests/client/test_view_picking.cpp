@@ -4,7 +4,8 @@
 // here from the definitions — the pane from Slicer's four-up, the slice pixel from the
 // centred nearest fit, then the slice pixel's world position on the volume's world box and
 // the voxel holding it through the affine's inverse; for the 3-D pane the picture pixel, whose
-// voxel must lie on that pixel's ray.
+// voxel must lie on that pixel's ray. And the canvas shows, at each pixel, the picture pixel
+// it picks: what is drawn and what is picked agree.
 
 #include <gtest/gtest.h>
 
@@ -215,6 +216,11 @@ TEST(ViewPicking, EveryCanvasPixelPicksWhatTheStraightforwardMappingSays) {
                 to_string(layout) +
                 (convention == SliceConvention::radiological ? " radiological" : " neurological");
             int volume_pixels = 0, voxels = 0, margins = 0, rays = 0;
+            // What is drawn where a pixel picks: the canvas shows the picked picture pixel.
+            const std::vector<std::uint8_t> picture = to_rgb8(frame->image);
+            const auto drawn = [&](int cx, int cy, int k) {
+                return frame->canvas.rgb[3 * (std::size_t(cy) * frame->canvas.width + cx) + k];
+            };
             for (int cy = -2; cy < frame->canvas.height + 2; ++cy) {
                 for (int cx = -2; cx < frame->canvas.width + 2; ++cx) {
                     Expected e;  // nothing, unless a pane holds the pixel
@@ -255,11 +261,25 @@ TEST(ViewPicking, EveryCanvasPixelPicksWhatTheStraightforwardMappingSays) {
                             EXPECT_EQ(got.slice->pane.plane, e.plane) << at;
                             ASSERT_TRUE(got.voxel) << at;
                             EXPECT_EQ(*got.voxel, e.voxel) << at;
+                            {
+                                const SliceImage slice = player.slice_now(e.plane).image;
+                                const auto [c, r] = *got.slice_pixel;
+                                EXPECT_EQ(drawn(cx, cy, 0),
+                                          slice.gray[std::size_t(r) * slice.width + c])
+                                    << at;
+                            }
                             break;
                         case Expected::Kind::volume_pixel: {
                             ++volume_pixels;
                             ASSERT_EQ(got.kind, CanvasPick::Kind::volume_pixel) << at;
                             EXPECT_EQ(got.pixel, e.pixel) << at;
+                            for (int k = 0; k < 3; ++k)
+                                EXPECT_EQ(
+                                    drawn(cx, cy, k),
+                                    picture[3 * (std::size_t(e.pixel.second) * frame->image.width +
+                                                 e.pixel.first) +
+                                            k])
+                                    << at;
                             // The voxel the render thread then picks lies on that pixel's ray,
                             // in the camera of the pane's size.
                             if ((cx + cy) % 5 != 0) break;
