@@ -56,21 +56,21 @@ struct Shared {
     // receiver → render thread
     std::deque<Arrival> arrivals;
     bool ended = false;
-    std::string failure;  // why the stream ended ("" for a normal close)
+    std::string failure;  ///< why the stream ended ("" for a normal close)
     // UI / render thread → receiver (which owns the socket)
     std::deque<proto::Message> to_send;
-    // The voxel of the newest SetFovea that left to_send: where the fovea is going, known
-    // before the render thread applies it.
+    /// The voxel of the newest SetFovea that left to_send: where the fovea is going, known
+    /// before the render thread applies it.
     std::optional<common::Position3> sent_fovea;
     // UI → render thread
     Settings desired;
     std::uint64_t desired_generation = 0;
-    std::optional<std::pair<int, int>> pick;  // image pixel of a click
-    bool picking = false;                     // the render thread holds a pick not yet sent
-    RenderSettings pick_render;               // the view of the picture clicked
+    std::optional<std::pair<int, int>> pick;  ///< image pixel of a click
+    bool picking = false;                     ///< the render thread holds a pick not yet sent
+    RenderSettings pick_render;               ///< the view of the picture clicked
     bool quit = false;
-    // The data could not be applied (a malformed message from the server): nothing after it
-    // can be trusted, so the stream stops, the window closes and fovea-view exits non-zero.
+    /// The data could not be applied (a malformed message from the server): nothing after it
+    /// can be trusted, so the stream stops, the window closes and fovea-view exits non-zero.
     bool broken = false;
     // render thread → UI
     std::shared_ptr<const Frame> frame;
@@ -79,10 +79,9 @@ struct Shared {
     bool busy = false;
     Figures figures;
     std::string render_error;
-    // Messages queued as arrivals so far, and how many of them the render thread has applied
-    // in rounds that have finished (their picture, if they changed it, published): a
-    // screenshot waits for what had arrived when it was asked for, not for a quiet moment,
-    // which a slow link never gives.
+    /// Messages queued as arrivals so far, and how many of them the render thread has applied
+    /// in rounds that have finished (their picture, if they changed it, published): a
+    /// screenshot waits for what had arrived when it was asked for (screenshot_wait.hpp).
     std::uint64_t arrived = 0;
     std::uint64_t applied = 0;
 };
