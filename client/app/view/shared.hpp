@@ -15,6 +15,8 @@
 #include <string>
 #include <utility>
 
+
+#include "client/app/opening_fovea.hpp"
 #include "client/app/player.hpp"
 #include "client/app/view/frame.hpp"
 #include "client/app/view/layout.hpp"
@@ -90,11 +92,6 @@ struct Shared {
 inline std::uint64_t micros_since(Clock::time_point t0) {
     return static_cast<std::uint64_t>(
         std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - t0).count());
-}
-
-/// A SetFovea's or an Open's fovea at voxel `v`.
-inline proto::FoveaSpec voxel_spec(const common::Position3& v) {
-    return {proto::FoveaKind::voxel, {double(v[0]), double(v[1]), double(v[2])}};
 }
 
 }  // namespace fovea::client::view::detail

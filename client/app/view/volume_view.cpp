@@ -40,14 +40,10 @@ proto::Opened open_stream(Connection& c, const ViewArgs& args, const std::string
     Position3 fovea{};
     if (args.fovea.empty()) {
         c.send(proto::ListDatasets{});
-        const auto list = expect_message<proto::DatasetList>(c, 10s);
-        bool found = false;
-        for (const auto& d : list.datasets) {
-            if (d.name != args.dataset) continue;
-            fovea = {d.dims[0] / 2, d.dims[1] / 2, d.dims[2] / 2};
-            found = true;
-        }
-        if (!found) throw UsageError("the server has no data set '" + args.dataset + "'");
+        // As fovea-client opens; a name the catalog lacks still goes to Open, whose refusal
+        // names the closest names.
+        fovea = centre_voxel(expect_message<proto::DatasetList>(c, 10s), args.dataset)
+                    .value_or(Position3{0, 0, 0});
     } else {
         fovea = parse_voxel(args.fovea, "--fovea");
     }
