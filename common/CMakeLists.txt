@@ -26,7 +26,7 @@ add_library(fovea_common
   wavelet/s_transform.cpp
   wavelet/wavelet_volume.cpp
   wavelet/node_set.cpp
-  wavelet/foveated_octree.cpp
+  wavelet/super_voxel_leaves.cpp
   foveal/fovea.cpp
   foveal/foveal_scheduler.cpp
   geo/map_data.cpp

@@ -75,12 +75,6 @@ bool FieldReader::fail(std::string_view field, const std::string& reason) {
     return false;
 }
 
-bool FieldReader::varint(std::string_view field, std::uint64_t& v) {
-    if (m_failed) return false;
-    if (!m_in.varint(v)) return fail(field, "truncated varint");
-    return true;
-}
-
 bool FieldReader::count(std::string_view field, std::uint64_t& n, std::uint64_t min_bytes,
                         std::uint64_t limit) {
     if (!varint(field, n)) return false;

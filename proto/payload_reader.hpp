@@ -69,8 +69,13 @@ class FieldReader {
         return true;
     }
 
-    /// An unsigned LEB128 varint (at most 10 bytes, fitting 64 bits).
-    bool varint(std::string_view field, std::uint64_t& v);
+    /// An unsigned LEB128 varint (at most 10 bytes, fitting 64 bits). Inline: a tile block
+    /// reads three a vertex.
+    bool varint(std::string_view field, std::uint64_t& v) {
+        if (m_failed) return false;
+        if (!m_in.varint(v)) return fail(field, "truncated varint");
+        return true;
+    }
 
     /// A varint count of items each taking at least `min_bytes`, at most `limit` of them: a
     /// count the rest of the payload cannot hold is refused before it sizes anything.

@@ -40,7 +40,7 @@ fovea_add_test(test_metaimage     common/test_metaimage.cpp     LABELS integrati
                LIBS ZLIB::ZLIB)
 fovea_add_test(test_s_transform   common/test_s_transform.cpp   LABELS unit
                LIBS nlohmann_json::nlohmann_json)
-fovea_add_test(test_foveated_octree common/test_foveated_octree.cpp LABELS unit)
+fovea_add_test(test_super_voxel_leaves common/test_super_voxel_leaves.cpp LABELS unit)
 fovea_add_test(test_foveal_scheduler common/test_foveal_scheduler.cpp LABELS unit)
 fovea_add_test(test_fovea         common/test_fovea.cpp         LABELS unit)
 fovea_add_test(test_reserved_array common/test_reserved_array.cpp LABELS unit)

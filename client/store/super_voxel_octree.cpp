@@ -4,7 +4,7 @@
 #include <bit>
 
 #include "common/util/errors.hpp"
-#include "common/wavelet/foveated_octree.hpp"
+#include "common/wavelet/super_voxel_leaves.hpp"
 
 namespace fovea::client {
 

@@ -12,7 +12,7 @@
 #include "common/util/errors.hpp"
 #include "common/volume/phantom.hpp"
 #include "common/volume/volume_io.hpp"
-#include "common/wavelet/foveated_octree.hpp"
+#include "common/wavelet/super_voxel_leaves.hpp"
 #include "common/wavelet/wavelet_volume.hpp"
 
 namespace fovea::tool {
@@ -126,7 +126,7 @@ Volume foveate(const WaveletVolume<C>& wv, const FoveaPoint<3>& fovea, double ra
     NodeSet<C> held;
     held.reserve(order.size());
     for (const auto& n : order) held.insert({n.level, n.position}, wv.node({n.level, n.position}));
-    const auto octree = FoveatedOctree<C>::build(wv.header(), wv.approximation(), held);
+    const auto octree = SuperVoxelLeaves<C>::build(wv.header(), wv.approximation(), held);
     out << "nodes: " << held.size() << " of " << scheduler.total_count() << "\n"
         << "super_voxels: " << octree.leaves().size() << "\n"
         << "coefficients: " << wv.approximation().size() + 7 * held.size() << " ("

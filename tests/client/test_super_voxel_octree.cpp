@@ -1,4 +1,4 @@
-// The client's incremental octree against the foundation's FoveatedOctree.
+// The client's incremental octree against the foundation's SuperVoxelLeaves.
 
 #include <gtest/gtest.h>
 
@@ -6,19 +6,19 @@
 
 #include "common/foveal/foveal_scheduler.hpp"
 #include "common/util/errors.hpp"
-#include "common/wavelet/foveated_octree.hpp"
+#include "common/wavelet/super_voxel_leaves.hpp"
 #include "tests/client/render_fixtures.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace fovea::client {
 namespace {
 
-TEST(SuperVoxelOctree, MatchesTheFoveatedOctreeAtEveryRate) {
+TEST(SuperVoxelOctree, MatchesTheLeafListAtEveryRate) {
     const auto v = test::random_volume({45, 30, 22}, common::ScalarType::u16, 3);
     const auto wv = common::WaveletVolume<std::int32_t>::forward(v);
     for (double rate : {0.5, 1.0, 2.0, 5.0, double(INFINITY)}) {
         const auto held = test::hold_rate_set(wv, {40, 3, 11}, rate);
-        const auto reference = common::FoveatedOctree<std::int32_t>::build(
+        const auto reference = common::SuperVoxelLeaves<std::int32_t>::build(
             held.header, held.approximation, held.nodes);
         EXPECT_EQ(held.octree.rasterize(), reference.rasterize()) << rate;
         std::size_t leaves = 0;
@@ -30,12 +30,12 @@ TEST(SuperVoxelOctree, MatchesTheFoveatedOctreeAtEveryRate) {
     EXPECT_EQ(test::hold_rate_set(wv, {0, 0, 0}, INFINITY).octree.rasterize(), v);
 }
 
-TEST(SuperVoxelOctree, MatchesTheFoveatedOctreeOnFloatCoefficients) {
+TEST(SuperVoxelOctree, MatchesTheLeafListOnFloatCoefficients) {
     const auto v = test::random_volume({33, 20, 27}, common::ScalarType::f32, 5);
     const auto wv = common::WaveletVolume<float>::forward(v);
     for (double rate : {1.0, 3.0, double(INFINITY)}) {
         const auto held = test::hold_rate_set(wv, {3, 19, 26}, rate);
-        const auto reference = common::FoveatedOctree<float>::build(held.header,
+        const auto reference = common::SuperVoxelLeaves<float>::build(held.header,
                                                                     held.approximation, held.nodes);
         EXPECT_EQ(held.octree.rasterize(), reference.rasterize()) << rate;
     }

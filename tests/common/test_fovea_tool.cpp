@@ -11,7 +11,7 @@
 #include "common/foveal/fovea.hpp"
 #include "common/foveal/foveal_scheduler.hpp"
 #include "common/volume/volume_io.hpp"
-#include "common/wavelet/foveated_octree.hpp"
+#include "common/wavelet/super_voxel_leaves.hpp"
 #include "common/wavelet/wavelet_volume.hpp"
 #include "tests/support/test_support.hpp"
 

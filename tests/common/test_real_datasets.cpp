@@ -8,7 +8,7 @@
 #include "common/foveal/foveal_scheduler.hpp"
 #include "common/volume/phantom.hpp"
 #include "common/volume/volume_io.hpp"
-#include "common/wavelet/foveated_octree.hpp"
+#include "common/wavelet/super_voxel_leaves.hpp"
 #include "common/wavelet/wavelet_volume.hpp"
 #include "tests/support/test_support.hpp"
 
@@ -24,7 +24,7 @@ void check_volume(const Volume& v, const Position3& fovea, int levels = -1) {
     for (double rate : {1.0, 2.0, 4.0, 8.0}) {
         const auto set = rate_set(wv, fovea, rate);
         const Volume octree =
-            FoveatedOctree<std::int32_t>::build(wv.header(), wv.approximation(), set).rasterize();
+            SuperVoxelLeaves<std::int32_t>::build(wv.header(), wv.approximation(), set).rasterize();
         const Volume full = reconstruct_volume<std::int32_t>(wv.header(), wv.approximation(), set);
         EXPECT_EQ(octree, full) << v.source() << " rate " << rate;
         // The fovea's own voxel is exact once the finest nodes around it are in.
@@ -34,7 +34,7 @@ void check_volume(const Volume& v, const Position3& fovea, int levels = -1) {
     }
     const auto all = rate_set(wv, fovea, INFINITY);
     EXPECT_EQ(all.size(), volume_level_grid(wv.layout()).total_nodes());
-    EXPECT_EQ(FoveatedOctree<std::int32_t>::build(wv.header(), wv.approximation(), all).rasterize(),
+    EXPECT_EQ(SuperVoxelLeaves<std::int32_t>::build(wv.header(), wv.approximation(), all).rasterize(),
               v)
         << v.source() << " rate infinity";
 }

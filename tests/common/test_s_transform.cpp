@@ -9,7 +9,7 @@
 #include "common/foveal/fovea.hpp"
 #include "common/foveal/foveal_scheduler.hpp"
 #include "common/util/errors.hpp"
-#include "common/wavelet/foveated_octree.hpp"
+#include "common/wavelet/super_voxel_leaves.hpp"
 #include "common/wavelet/s_transform.hpp"
 #include "common/wavelet/wavelet_volume.hpp"
 #include "tests/support/test_support.hpp"
@@ -106,7 +106,7 @@ TEST(STransform, FoveatedReconstructionsMatchIndependentVectors) {
             EXPECT_EQ(reconstruct_volume<std::int32_t>(wv.header(), wv.approximation(), held),
                       expected)
                 << "full grid, L=" << c["levels"] << " rate " << f["rate"];
-            EXPECT_EQ(FoveatedOctree<std::int32_t>::build(wv.header(), wv.approximation(), held)
+            EXPECT_EQ(SuperVoxelLeaves<std::int32_t>::build(wv.header(), wv.approximation(), held)
                           .rasterize(),
                       expected)
                 << "octree, L=" << c["levels"] << " rate " << f["rate"];

@@ -1,4 +1,4 @@
-// The super-voxel octree against the straightforward full-grid reconstruction (DESIGN.md §2).
+// SuperVoxelLeaves (the super-voxels of a node set) against the straightforward full-grid reconstruction (DESIGN.md §2).
 
 #include <gtest/gtest.h>
 
@@ -6,7 +6,7 @@
 
 #include "common/foveal/fovea.hpp"
 #include "common/foveal/foveal_scheduler.hpp"
-#include "common/wavelet/foveated_octree.hpp"
+#include "common/wavelet/super_voxel_leaves.hpp"
 #include "common/wavelet/wavelet_volume.hpp"
 #include "tests/support/test_support.hpp"
 
@@ -18,7 +18,7 @@ using test::rate_set;
 template <Coefficient C>
 void expect_octree_equals_full_grid(const WaveletVolume<C>& wv, const NodeSet<C>& set,
                                     const std::string& what) {
-    const auto octree = FoveatedOctree<C>::build(wv.header(), wv.approximation(), set);
+    const auto octree = SuperVoxelLeaves<C>::build(wv.header(), wv.approximation(), set);
     const Volume full = reconstruct_volume<C>(wv.header(), wv.approximation(), set);
     EXPECT_EQ(octree.rasterize(), full) << what;
     // The leaves tile the visible volume exactly once.
@@ -35,7 +35,7 @@ void expect_octree_equals_full_grid(const WaveletVolume<C>& wv, const NodeSet<C>
     EXPECT_EQ(covered, voxel_count(d)) << what;
 }
 
-TEST(FoveatedOctree, AgreesWithFullGridReconstructionAtEveryRate) {
+TEST(SuperVoxelLeaves, AgreesWithFullGridReconstructionAtEveryRate) {
     for (ScalarType type : {ScalarType::u8, ScalarType::i16, ScalarType::f32}) {
         const Volume source = test::random_volume({45, 38, 27}, type, 11);
         std::visit(
@@ -51,7 +51,7 @@ TEST(FoveatedOctree, AgreesWithFullGridReconstructionAtEveryRate) {
     }
 }
 
-TEST(FoveatedOctree, AgreesWithFullGridForArbitraryNodeSetsWithoutAncestors) {
+TEST(SuperVoxelLeaves, AgreesWithFullGridForArbitraryNodeSetsWithoutAncestors) {
     const Volume source = test::random_volume({32, 24, 20}, ScalarType::u16, 5);
     const auto wv = WaveletVolume<std::int32_t>::forward(source, 3);
     std::mt19937 rng(9);
@@ -69,32 +69,32 @@ TEST(FoveatedOctree, AgreesWithFullGridForArbitraryNodeSetsWithoutAncestors) {
     }
 }
 
-TEST(FoveatedOctree, RateInfinityReconstructsTheOriginalExactly) {
+TEST(SuperVoxelLeaves, RateInfinityReconstructsTheOriginalExactly) {
     const Volume source = test::random_volume({40, 33, 17}, ScalarType::u8, 21);
     const auto wv = WaveletVolume<std::int32_t>::forward(source, 3);
     const auto all = rate_set(wv, {1, 2, 3}, INFINITY);
-    EXPECT_EQ(FoveatedOctree<std::int32_t>::build(wv.header(), wv.approximation(), all).rasterize(),
+    EXPECT_EQ(SuperVoxelLeaves<std::int32_t>::build(wv.header(), wv.approximation(), all).rasterize(),
               source);
     EXPECT_EQ(reconstruct_volume<std::int32_t>(wv.header(), wv.approximation(), all), source);
 }
 
-TEST(FoveatedOctree, EachNodeAddsSevenLeaves) {
+TEST(SuperVoxelLeaves, EachNodeAddsSevenLeaves) {
     // No padding (dims a multiple of 2^L), so no leaf is dropped: leaves = cells + 7 m.
     const Volume source = test::random_volume({32, 32, 16}, ScalarType::u8, 2);
     const auto wv = WaveletVolume<std::int32_t>::forward(source, 3);
     for (double rate : {1.0, 2.0, 5.0}) {
         const auto set = rate_set(wv, {16, 16, 8}, rate);
         const auto octree =
-            FoveatedOctree<std::int32_t>::build(wv.header(), wv.approximation(), set);
+            SuperVoxelLeaves<std::int32_t>::build(wv.header(), wv.approximation(), set);
         EXPECT_EQ(octree.leaves().size(),
                   voxel_count(wv.layout().approximation_dims()) + 7 * set.size());
     }
 }
 
-TEST(FoveatedOctree, EmptySetIsTheApproximationBlownUp) {
+TEST(SuperVoxelLeaves, EmptySetIsTheApproximationBlownUp) {
     const Volume source = test::random_volume({20, 20, 20}, ScalarType::u8, 4);
     const auto wv = WaveletVolume<std::int32_t>::forward(source, 2);
-    const auto octree = FoveatedOctree<std::int32_t>::build(wv.header(), wv.approximation(),
+    const auto octree = SuperVoxelLeaves<std::int32_t>::build(wv.header(), wv.approximation(),
                                                             NodeSet<std::int32_t>{});
     const Volume v = octree.rasterize();
     for (std::int64_t z = 0; z < 20; ++z)

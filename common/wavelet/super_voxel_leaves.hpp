@@ -1,5 +1,8 @@
 #pragma once
-// FoveatedOctree: the piecewise-constant volume that a set of nodes defines (DESIGN.md §2).
+// SuperVoxelLeaves: the piecewise-constant volume that a set of nodes defines (DESIGN.md §2),
+// as the flat list of its super-voxels, built at once from a whole node set. It is the
+// straightforward form: fovea-tool rasterises with it, and the client's incremental
+// SuperVoxelOctree (client/store/, built node by node as a stream arrives) is checked against it.
 //
 // With all 7 details of a node zero, inverse lifting gives 8 children equal to their parent,
 // so the approximation plus any node set is exactly an octree whose leaves — the
@@ -43,12 +46,12 @@ void paint_cube(std::span<T> samples, const Dims3& dims, const Position3& origin
 }
 
 template <Coefficient C>
-class FoveatedOctree {
+class SuperVoxelLeaves {
   public:
     /// Builds the leaves from the level-0 approximation and any node set, in O(m · L) for m
     /// nodes (plus the approximation cells). Nodes outside the layout's node grids are an
     /// InvariantError.
-    static FoveatedOctree build(const WaveletHeader& header, std::span<const C> approximation,
+    static SuperVoxelLeaves build(const WaveletHeader& header, std::span<const C> approximation,
                                 const NodeSet<C>& nodes);
 
     const WaveletHeader& header() const { return m_header; }

@@ -1,4 +1,4 @@
-#include "common/wavelet/foveated_octree.hpp"
+#include "common/wavelet/super_voxel_leaves.hpp"
 
 #include <algorithm>
 #include <unordered_set>
@@ -44,7 +44,7 @@ struct Builder {
 }  // namespace
 
 template <Coefficient C>
-FoveatedOctree<C> FoveatedOctree<C>::build(const WaveletHeader& header,
+SuperVoxelLeaves<C> SuperVoxelLeaves<C>::build(const WaveletHeader& header,
                                            std::span<const C> approximation,
                                            const NodeSet<C>& nodes) {
     const WaveletLayout& layout = header.layout;
@@ -65,7 +65,7 @@ FoveatedOctree<C> FoveatedOctree<C>::build(const WaveletHeader& header,
         }
     });
 
-    FoveatedOctree octree;
+    SuperVoxelLeaves octree;
     octree.m_header = header;
     Builder<C> builder{header, nodes, split, octree.m_leaves};
     for (std::int64_t z = 0; z < n0[2]; ++z) {
@@ -79,7 +79,7 @@ FoveatedOctree<C> FoveatedOctree<C>::build(const WaveletHeader& header,
 }
 
 template <Coefficient C>
-Volume FoveatedOctree<C>::rasterize() const {
+Volume SuperVoxelLeaves<C>::rasterize() const {
     const Dims3& d = m_header.layout.dims();
     Volume out(d, m_header.type, m_header.spacing);
     out.set_affine(m_header.affine);
@@ -94,7 +94,7 @@ Volume FoveatedOctree<C>::rasterize() const {
     return out;
 }
 
-template class FoveatedOctree<std::int32_t>;
-template class FoveatedOctree<float>;
+template class SuperVoxelLeaves<std::int32_t>;
+template class SuperVoxelLeaves<float>;
 
 }  // namespace fovea::common
