@@ -61,6 +61,7 @@ fovea_add_test(test_served_volume server/test_served_volume.cpp LABELS unit LIBS
 fovea_add_test(test_served_map    server/test_served_map.cpp    LABELS integration LIBS fovea::server)
 fovea_add_test(test_session_policy server/test_session_policy.cpp LABELS unit LIBS fovea::server)
 fovea_add_test(test_stream_builder server/test_stream_builder.cpp LABELS unit LIBS fovea::server)
+fovea_add_test(test_server_options server/test_server_options.cpp LABELS unit LIBS fovea::server)
 fovea_add_test(test_bandwidth     common/test_bandwidth.cpp     LABELS unit)
 fovea_add_test(test_log_text      common/test_log_text.cpp      LABELS unit)
 fovea_add_test(test_command_line  common/test_command_line.cpp  LABELS integration)
