@@ -1,11 +1,15 @@
 #!/usr/bin/env bash
-# Writes docs/command-lines.md: every option of every program and subcommand, from the
-# programs' own --help (so it cannot drift: test_command_line checks the file against them).
+# Writes the README's table of every option of every program and subcommand (between its
+# "options:begin" and "options:end" markers), from the programs' own --help, so it cannot drift:
+# test_command_line checks the README against them.
 #   scripts/command-lines.sh [BUILD_DIR]    (default build/)
+#   FOVEA_COMMAND_LINES_OUT=FILE            write the table alone to FILE instead
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${1:-$root/build}"
-out="${FOVEA_COMMAND_LINES_OUT:-$root/docs/command-lines.md}"
+out="${FOVEA_COMMAND_LINES_OUT:-}"
+table="$(mktemp)"
+trap 'rm -f "$table"' EXIT
 
 # "PROGRAM ARGS" as the table names it, then the command that prints its help.
 commands=(
@@ -23,14 +27,6 @@ commands=(
 )
 
 {
-  echo "# Command lines"
-  echo
-  echo "Every option of every program, as its \`--help\` says (made by \`scripts/command-lines.sh\`;"
-  echo "the tests fail when a program has an option this table lacks). The rules all four share:"
-  echo "exit 0 ok, 1 failure (a file, a server, a stream), 2 usage (a bad option or value, or a"
-  echo "name or fovea the server refuses); one line on stderr naming the program and what is wrong;"
-  echo "durations with a unit (\`250ms\`, \`30s\`, \`2min\`, \`1h\`), a bare number meaning seconds."
-  echo
   echo "| program | option | meaning |"
   echo "|---|---|---|"
   for entry in "${commands[@]}"; do
@@ -57,5 +53,18 @@ commands=(
         spec = ""; meaning = ""
       }'
   done
-} > "$out"
-echo "command-lines: wrote $out"
+} > "$table"
+if [ -n "$out" ]; then
+  cp "$table" "$out"
+  echo "command-lines: wrote $out"
+  exit 0
+fi
+readme="$root/README.md"
+grep -q '^<!-- options:begin -->$' "$readme" && grep -q '^<!-- options:end -->$' "$readme" ||
+  { echo "command-lines: $readme has no options:begin/options:end markers" >&2; exit 1; }
+awk -v table="$table" '
+  /^<!-- options:begin -->$/ { print; while ((getline line < table) > 0) print line; skip = 1; next }
+  /^<!-- options:end -->$/ { skip = 0 }
+  !skip { print }' "$readme" > "$readme.new"
+mv "$readme.new" "$readme"
+echo "command-lines: wrote the options table in $readme"

@@ -120,8 +120,9 @@ TEST(CommandLine, BothMapCommandsCheckTheirFlagsTheSameWay) {
     }
 }
 
-// docs/command-lines.md is what the programs' --help says today: made again from this build, it
-// is the committed file byte for byte (rerun scripts/command-lines.sh after changing an option).
+// The README's options table is what the programs' --help says today: made again from this
+// build, it is the committed table byte for byte (rerun scripts/command-lines.sh after changing
+// an option).
 TEST(CommandLine, TheOptionsTableIsTheProgramsOwnHelp) {
     const std::filesystem::path source = std::filesystem::path(FOVEA_TEST_DATA_DIR) / ".." / "..";
     const std::filesystem::path build =
@@ -131,8 +132,13 @@ TEST(CommandLine, TheOptionsTableIsTheProgramsOwnHelp) {
         run("env FOVEA_COMMAND_LINES_OUT=" + (tmp / "table.md").string() + " bash " +
             (source / "scripts" / "command-lines.sh").string() + " " + build.string());
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_EQ(slurp(tmp / "table.md"), slurp(source / "docs" / "command-lines.md"))
-        << "docs/command-lines.md is stale: run scripts/command-lines.sh";
+    const std::string readme = slurp(source / "README.md");
+    const std::string begin = "<!-- options:begin -->\n", end = "<!-- options:end -->\n";
+    const std::size_t from = readme.find(begin), to = readme.find(end);
+    ASSERT_NE(from, std::string::npos);
+    ASSERT_NE(to, std::string::npos);
+    EXPECT_EQ(slurp(tmp / "table.md"), readme.substr(from + begin.size(), to - from - begin.size()))
+        << "the README's options table is stale: run scripts/command-lines.sh";
 }
 
 }  // namespace
