@@ -37,7 +37,8 @@ target_link_libraries(fovea_client PUBLIC fovea::proto
                               nlohmann_json::nlohmann_json PkgConfig::CAIRO)
 
 # The headless front end: a library the tests link, and a thin main.
-add_library(fovea_client_app app/player.cpp app/headless.cpp app/map_command.cpp)
+add_library(fovea_client_app app/player.cpp app/headless.cpp app/map_command.cpp app/layout.cpp
+            app/composition.cpp)
 add_library(fovea::client_app ALIAS fovea_client_app)
 target_link_libraries(fovea_client_app PUBLIC fovea::client
                       PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)

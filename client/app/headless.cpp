@@ -180,6 +180,7 @@ struct CommonOptions {
     int threads = 0;
     TfRangeArgs tf_range;
     bool neurological = false;
+    std::string layout = "3d";
 };
 
 PlayerOptions resolve(CommonOptions& o) {
@@ -208,6 +209,17 @@ PlayerOptions resolve(CommonOptions& o) {
     p.level = o.tf_range.level;
     p.slice_convention =
         o.neurological ? SliceConvention::neurological : SliceConvention::radiological;
+    p.layout = parse_layout_option(o.layout);
+    if (p.layout != Layout::volume) {
+        // fovea-view's canvas: the --size square (512 when none is given).
+        if (p.render.size > 0) p.canvas_side = p.render.size;
+        // The context drawn on a picture is drawn for the 3-D picture's pixels and mm;
+        // fovea-view draws its panes' own.
+        if (p.annotate) {
+            throw UsageError("--annotate draws on the 3-D picture; with --layout " + o.layout +
+                             " it is not available (use --layout 3d)");
+        }
+    }
     return p;
 }
 
@@ -568,6 +580,7 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     app.add_flag("--slices", o.player.slices,
                  "also write the axial, coronal and sagittal slices through the fovea each frame "
                  "(slice_axial_00001.png …; patient's right on the left unless --neurological)");
+    add_layout_option(app, o.layout, /*window=*/false);
     app.add_flag("--neurological", o.neurological,
                  "slices with the patient's right on the right (default: radiological)");
     app.add_flag("--annotate", o.player.annotate,
@@ -615,7 +628,7 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     // where a user looks first.
     replay_cmd->footer(
         "It also takes fovea-client's picture options, before or after `replay`: --out, "
-        "--view, --size, --tf, --window/--level, --window-preset, --tf-range, --labels, "
+        "--view, --size, --layout, --tf, --window/--level, --window-preset, --tf-range, --labels, "
         "--renderer, --emphasis, --post-filter, --background, --every, --format, --turntable, "
         "--slices, --annotate (see fovea-client --help).");
     map_cmd->footer(

@@ -36,6 +36,17 @@ struct PictureArgs {
     }
 };
 
+/// --layout, as both volume front ends take it (`window`: fovea-view's, whose L key cycles).
+inline void add_layout_option(CLI::App& app, std::string& layout, bool window) {
+    app.add_option("--layout", layout,
+                   std::string("3d (default), four-up (3D Slicer's: axial, 3-D, sagittal, "
+                               "coronal), axial, coronal or sagittal") +
+                       (window ? "; L cycles them. The panes share the --size square (512 with "
+                                 "--size 0 until the first picture sets it)"
+                               : ": each picture written is that layout's square canvas of "
+                                 "--size pixels (default 512), as fovea-view shows it"));
+}
+
 /// What `--emphasis on` and the window's E key both turn on.
 inline Emphasis default_emphasis() { return parse_emphasis("on"); }
 

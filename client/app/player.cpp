@@ -7,6 +7,7 @@
 #include <numbers>
 #include <utility>
 
+#include "client/app/composition.hpp"
 #include "client/io/image_io.hpp"
 #include "client/io/png_file.hpp"
 #include "client/render/annotations.hpp"
@@ -183,11 +184,23 @@ Image Player::render(RenderStats& stats) {
 void Player::write_frame(const std::string& name, std::uint64_t t_us, const char* cut) {
     RenderStats stats;
     const auto t0 = std::chrono::steady_clock::now();
-    keep(render(stats));
+    std::optional<Image> canvas;
+    if (m_options.layout != Layout::volume) {
+        // The canvas fovea-view shows for this layout; compose renders the 3-D pane (m_last)
+        // at its pane's size and leaves the render settings as they were.
+        const auto composed =
+            compose(*this, m_options.layout, m_options.canvas_side, m_options.render);
+        stats = composed->stats;
+        canvas = from_rgb8(composed->canvas.width, composed->canvas.height, composed->canvas.rgb);
+    } else {
+        keep(render(stats));
+    }
     const double render_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     const std::filesystem::path file = m_options.out_dir / (name + "." + m_options.format);
-    if (m_options.annotate) {
+    if (canvas) {
+        write_image(*canvas, file);
+    } else if (m_options.annotate) {
         // On a copy: m_last stays the renderer's picture (last_image(), the buffer reuse).
         Image shown = m_last;
         annotate_frame(shown);

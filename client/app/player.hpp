@@ -19,6 +19,7 @@
 #include <optional>
 #include <string>
 
+#include "client/app/layout.hpp"
 #include "client/render/render_view.hpp"
 #include "client/render/slices.hpp"
 #include "client/render/transfer_function.hpp"
@@ -52,6 +53,10 @@ struct PlayerOptions {
     std::chrono::milliseconds every{100};
     bool write_frames = true;  ///< false: only final.png (and frames.json)
     int turntable = 0;         ///< > 0: finish() also writes this many turn_NNN pictures
+    /// `--layout`: every picture is that layout's canvas of canvas_side² pixels (composition.hpp),
+    /// as fovea-view shows it; Layout::volume: the 3-D picture alone.
+    Layout layout = Layout::volume;
+    int canvas_side = 512;
     /// Each frame also writes the axial, coronal and sagittal slices through the fovea
     /// (slice_axial_00001.png …, slice_axial_final.png), gray over the TF's range.
     bool slices = false;

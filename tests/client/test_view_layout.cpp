@@ -1,4 +1,4 @@
-// fovea-view's layouts (client/app/view/layout.hpp): the panes tile the canvas without overlap,
+// fovea-view's layouts (client/app/layout.hpp): the panes tile the canvas without overlap,
 // Slicer's four-up order, the L cycle, and a fit whose pixels map back to the picture pixel
 // they were painted from.
 
@@ -6,7 +6,7 @@
 
 #include <set>
 
-#include "client/app/view/layout.hpp"
+#include "client/app/layout.hpp"
 
 namespace fovea::client::view {
 namespace {

@@ -14,7 +14,7 @@
 #include <optional>
 
 #include "client/app/player.hpp"
-#include "client/app/view/frame.hpp"
+#include "client/app/composition.hpp"
 #include "client/app/view/picking.hpp"
 #include "client/render/world_view.hpp"
 #include "common/wavelet/wavelet_volume.hpp"

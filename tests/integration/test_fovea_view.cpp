@@ -543,6 +543,18 @@ TEST_F(FoveaView, FourUpShowsTheSlicesAndAClickInOneMovesTheFovea) {
     const client::Image a = client::read_image(tmp / "a.png");
     ASSERT_EQ(a.width, 256);
     ASSERT_EQ(a.height, 256);
+    // fovea-client with the window's own words writes the very canvas the window showed.
+    TempDir canvas_out;
+    const ProcessRun canvas =
+        run_process("", std::string(FOVEA_CLIENT_PATH) + " " + server_arg() +
+                            " --dataset ch2 --fovea 90,108,90 --layout four-up --size 256 "
+                            "--emphasis off --out " + canvas_out.path().string());
+    ASSERT_EQ(canvas.code, 0) << canvas.err;
+    const client::Image written = client::read_image(canvas_out / "final.png");
+    ASSERT_EQ(written.width, 256);
+    ASSERT_EQ(written.height, 256);
+    EXPECT_EQ(pane_difference(a, written, PaneFit(0, 0, 256, 256, 256, 256, false)), 0)
+        << "fovea-client --layout four-up is the window's canvas";
     const client::Image volume = client::read_image(out / "final.png");
     EXPECT_EQ(pane_difference(a, volume, PaneFit(128, 0, 128, 128, volume.width, volume.height, false)), 0)
         << "the 3-D pane is fovea-client's picture at 128";

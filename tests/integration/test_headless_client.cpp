@@ -492,6 +492,48 @@ TEST_F(HeadlessClient, WithoutAFoveaItOpensAtTheCentreAsFoveaViewDoesAndReplaysS
     EXPECT_EQ(slurp(tmp / "c" / "final.png"), slurp(tmp / "r" / "final.png"));
 }
 
+TEST_F(HeadlessClient, ALayoutWritesItsCanvasAndRefusesWhatItCannotDraw) {
+    // --layout axial: the canvas is the axial slice of --slices, scaled up to fill the square
+    // (nearest, centred), as fovea-view shows it.
+    TempDir tmp;
+    const ClientRun r = client(server_arg(*s_server) + " --dataset ch2 --fovea 90,108,90 "
+                               "--until rate=4 --slices --layout axial --size 200 --out " +
+                               tmp.path().string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    const client::Image canvas = client::read_image(tmp / "final.png");
+    const client::Image slice = client::read_image(tmp / "slice_axial_final.png");
+    ASSERT_EQ(canvas.width, 200);
+    ASSERT_EQ(canvas.height, 200);
+    ASSERT_EQ(slice.width, 181);
+    ASSERT_EQ(slice.height, 217);
+    // Fitted by height, from the definitions: 217 rows onto 200 pixels, so 181 columns cover
+    // ceil(181 · 200 / 217) = 167 pixels, centred from x = 16; each canvas pixel shows the
+    // slice pixel under its centre, and the margins stay black.
+    const double scale = 200.0 / 217;
+    const int x0 = 16, shown = 167;
+    for (int y = 0; y < 200; ++y) {
+        for (int x = 0; x < 200; ++x) {
+            const bool inside = x >= x0 && x < x0 + shown;
+            const int sx = std::min(180, int((x - x0 + 0.5) / scale));
+            const int sy = std::min(216, int((y + 0.5) / scale));
+            for (int k = 0; k < 3; ++k) {
+                const float want = inside ? slice.rgb[3 * (std::size_t(sy) * 181 + sx) + k] : 0.f;
+                ASSERT_EQ(canvas.rgb[3 * (std::size_t(y) * 200 + x) + k], want) << x << "," << y;
+            }
+        }
+    }
+    ClientRun bad = client(server_arg(*s_server) + " --dataset ch2 --layout five --out " +
+                           (tmp / "x").string());
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_NE(bad.err.find("--layout 'five': expected 3d, four-up, axial, coronal or sagittal"),
+              std::string::npos)
+        << bad.err;
+    bad = client(server_arg(*s_server) + " --dataset ch2 --layout four-up --annotate --out " +
+                 (tmp / "y").string());
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_NE(bad.err.find("--annotate draws on the 3-D picture"), std::string::npos) << bad.err;
+}
+
 TEST_F(HeadlessClient, ATurntableCirclesTheFinalVolumeAboutTheUpAxis) {
     TempDir tmp;
     const ClientRun r = client(server_arg(*s_server) +

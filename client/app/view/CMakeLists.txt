@@ -18,9 +18,8 @@ if(NOT IMGUI_FOUND)
 endif()
 
 add_library(fovea_view_app STATIC window.cpp view_app.cpp volume_view.cpp stream_threads.cpp
-            frame.cpp volume_app.cpp volume_input.cpp volume_script.cpp volume_screenshot.cpp
-            volume_draw.cpp gesture.cpp screenshot_wait.cpp map_view.cpp script.cpp picking.cpp
-            layout.cpp)
+            volume_app.cpp volume_input.cpp volume_script.cpp volume_screenshot.cpp
+            volume_draw.cpp gesture.cpp screenshot_wait.cpp map_view.cpp script.cpp picking.cpp)
 add_library(fovea::view_app ALIAS fovea_view_app)
 target_link_libraries(fovea_view_app PUBLIC fovea::client_app
                       PRIVATE fovea::client CLI11::CLI11 Threads::Threads PkgConfig::IMGUI

@@ -6,14 +6,14 @@ namespace fovea::client::view::detail {
 
 using namespace fovea::common;
 
-const SlicePane* slice_pane_at(const Frame& frame, int cx, int cy) {
+const SlicePane* slice_pane_at(const ComposedFrame& frame, int cx, int cy) {
     if (cx < 0 || cy < 0 || cx >= frame.canvas.width || cy >= frame.canvas.height) return nullptr;
     for (const SlicePane& sp : frame.slices)
         if (sp.pane.rect.contains(cx, cy)) return &sp;
     return nullptr;
 }
 
-CanvasPick pick_at(const Frame& frame, int cx, int cy) {
+CanvasPick pick_at(const ComposedFrame& frame, int cx, int cy) {
     CanvasPick p;
     if (cx < 0 || cy < 0 || cx >= frame.canvas.width || cy >= frame.canvas.height) return p;
     if (const SlicePane* sp = slice_pane_at(frame, cx, cy)) {

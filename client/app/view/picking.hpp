@@ -2,12 +2,12 @@
 // Picking for the window: what a click on the canvas means, pane by pane. In a slice pane the
 // voxel its pixel shows (the slice's own index stays); in the 3-D pane the picture pixel, whose
 // voxel the render thread then finds along that pixel's ray (client/render/picking.hpp over
-// whichever octree the store holds). Pure lookups on a finished Frame: no window, no thread.
+// whichever octree the store holds). Pure lookups on a finished ComposedFrame: no window, no thread.
 
 #include <optional>
 #include <utility>
 
-#include "client/app/view/frame.hpp"
+#include "client/app/composition.hpp"
 #include "client/render/transfer_function.hpp"
 #include "client/render/view.hpp"
 #include "client/store/coefficient_store.hpp"
@@ -16,14 +16,14 @@
 
 namespace fovea::client::view::detail {
 
-/// What a canvas pixel of a Frame picks.
+/// What a canvas pixel of a ComposedFrame picks.
 struct CanvasPick {
     enum class Kind {
         nothing,      ///< off the canvas, or on no pane's picture
         slice,        ///< in a slice pane: `slice`, and `voxel` where its picture is
         volume_pixel  ///< on the 3-D picture: `pixel` is that picture's pixel
     } kind = Kind::nothing;
-    const SlicePane* slice = nullptr;  ///< the slice pane (kind slice), in the Frame
+    const SlicePane* slice = nullptr;  ///< the slice pane (kind slice), in the ComposedFrame
     /// The slice picture's pixel and the voxel it shows; nullopt in the pane's margin around
     /// the slice (a press there still begins a slice gesture).
     std::optional<std::pair<int, int>> slice_pixel;
@@ -32,11 +32,11 @@ struct CanvasPick {
 };
 
 /// The slice pane of `frame` holding canvas pixel (cx, cy), or null.
-const SlicePane* slice_pane_at(const Frame& frame, int cx, int cy);
+const SlicePane* slice_pane_at(const ComposedFrame& frame, int cx, int cy);
 
 /// What canvas pixel (cx, cy) of `frame` picks: slice panes first (they never overlap the 3-D
 /// pane), then the 3-D picture. Any integers; outside the canvas it is nothing.
-CanvasPick pick_at(const Frame& frame, int cx, int cy);
+CanvasPick pick_at(const ComposedFrame& frame, int cx, int cy);
 
 /// client::pick_voxel on the store's octree (the store must be open): the voxel picture pixel
 /// (px, py) of a 3-D picture rendered with `settings` picks along its ray.

@@ -18,8 +18,8 @@
 
 #include "client/app/opening_fovea.hpp"
 #include "client/app/player.hpp"
-#include "client/app/view/frame.hpp"
-#include "client/app/view/layout.hpp"
+#include "client/app/composition.hpp"
+#include "client/app/layout.hpp"
 #include "client/app/view/view_common.hpp"
 #include "client/render/slices.hpp"
 #include "client/render/view.hpp"
@@ -75,7 +75,7 @@ struct Shared {
     /// can be trusted, so the stream stops, the window closes and fovea-view exits non-zero.
     bool broken = false;
     // render thread → UI
-    std::shared_ptr<const Frame> frame;
+    std::shared_ptr<const ComposedFrame> frame;
     std::uint64_t frame_serial = 0;
     std::uint64_t rendered_generation = 0;
     bool busy = false;

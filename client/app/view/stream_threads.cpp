@@ -7,7 +7,7 @@
 #include <utility>
 #include <variant>
 
-#include "client/app/view/frame.hpp"
+#include "client/app/composition.hpp"
 #include "client/app/view/picking.hpp"
 #include "common/util/errors.hpp"
 
@@ -179,7 +179,7 @@ void render_loop(Shared& sh, Log& log, std::ostream& err, Settings initial) {
                     moved = refined_data = false;
                 }
             }
-            std::shared_ptr<Frame> frame;
+            std::shared_ptr<ComposedFrame> frame;
             const auto& g = player.fovea();
             const Position3 fovea_voxel{std::int64_t(std::floor(g[0])),
                                         std::int64_t(std::floor(g[1])),

@@ -2,7 +2,7 @@
 // The volume view's two worker threads. The receiver owns the socket: it queues what arrives
 // and sends what the UI and the render thread queued, between 50 ms receives. The render
 // thread owns the Player: it feeds what arrived, applies the settings and clicks the UI asked
-// for, composes a Frame when the picture changed and publishes it. They meet the UI only in
+// for, composes a ComposedFrame when the picture changed and publishes it. They meet the UI only in
 // Shared (shared.hpp).
 
 #include <ostream>

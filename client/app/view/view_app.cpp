@@ -40,10 +40,7 @@ int run_view(int argc, const char* const* argv, std::ostream& out, std::ostream&
     app.add_option("--renderer", a.renderer, "thick (default), straightforward or leaves");
     add_picture_options(app, a.picture);
     app.add_option("--bandwidth", a.bandwidth, "ask the server for at most this rate, e.g. 100M");
-    app.add_option("--layout", a.layout,
-                   "3d (default), four-up (3D Slicer's: axial, 3-D, sagittal, coronal), axial, "
-                   "coronal or sagittal; L cycles them. The panes share the --size square "
-                   "(512 with --size 0 until the first picture sets it)");
+    add_layout_option(app, a.layout, /*window=*/true);
     app.add_flag("--neurological", a.neurological,
                  "slices with the patient's right on the screen's right (default radiological: "
                  "on the left, as a film is read)");

@@ -123,7 +123,7 @@ void App::send_limits() {
 // picture (the --size side, or the first picture's longer side), so turning the view does
 // not resize the window; each picture is drawn centred in it.
 void App::pull_frame() {
-    std::shared_ptr<const Frame> frame;
+    std::shared_ptr<const ComposedFrame> frame;
     {
         std::lock_guard lock(m_sh.mutex);
         if (m_sh.frame_serial == m_shown_serial) return;

@@ -2,7 +2,7 @@
 // The volume view's UI thread: the App — the window's main loop, its input (volume_input.cpp:
 // clicks, gestures, wheel, keys), the --script player (volume_script.cpp), screenshots
 // (volume_screenshot.cpp) and the panel and overlays (volume_draw.cpp). It only writes the
-// wanted settings into Shared and shows whatever Frame finished last: a drag never waits for a
+// wanted settings into Shared and shows whatever ComposedFrame finished last: a drag never waits for a
 // render. Internal to fovea-view (see volume_view.hpp).
 
 #include <cstdint>
@@ -14,7 +14,7 @@
 #include <utility>
 #include <vector>
 
-#include "client/app/view/frame.hpp"
+#include "client/app/composition.hpp"
 #include "client/app/view/gesture.hpp"
 #include "client/app/view/screenshot_wait.hpp"
 #include "client/app/view/script.hpp"
@@ -104,7 +104,7 @@ class App {
     std::vector<Action> m_script;
     std::size_t m_next_action = 0;
     Clock::time_point m_resume = Clock::now();
-    std::shared_ptr<const Frame> m_frame;
+    std::shared_ptr<const ComposedFrame> m_frame;
     std::uint64_t m_shown_serial = 0;
     common::Affine m_affine;
     WorldView m_start_view;  // the --view, for key 0

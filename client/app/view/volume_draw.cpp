@@ -54,7 +54,7 @@ void crosshair(ImDrawList* dl, float cx, float cy, float gap, float reach, ImU32
 
 // The transfer function's colours over its range along the bottom right of a picture in
 // window rectangle [x0, x1] × [y0, y1], one window pixel a column, its ends labelled.
-void colour_bar(ImDrawList* dl, const Frame& frame, float x0, float, float x1, float y1) {
+void colour_bar(ImDrawList* dl, const ComposedFrame& frame, float x0, float, float x1, float y1) {
     if (frame.bar.empty()) return;
     const int bx0 = int(std::lround(x0 + 0.55f * (x1 - x0)));
     const int bx1 = int(std::lround(x0 + 0.95f * (x1 - x0)));

@@ -71,12 +71,7 @@ int stream_view(const ViewArgs& args, std::ostream& out, std::ostream& err) {
     settings.renderer = parse_renderer(args.renderer);
     settings.reference_kept = settings.renderer == RendererKind::straightforward;
     settings.tf = args.tf_range.tf_spec(args.tf);  // --labels
-    if (const auto layout = parse_layout(args.layout)) {
-        settings.layout = *layout;
-    } else {
-        throw UsageError("--layout '" + args.layout +
-                         "': expected 3d, four-up, axial, coronal or sagittal");
-    }
+    settings.layout = parse_layout_option(args.layout);
     settings.convention =
         args.neurological ? SliceConvention::neurological : SliceConvention::radiological;
     if (args.size > 0) settings.canvas_side = args.size;

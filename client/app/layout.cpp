@@ -1,11 +1,11 @@
-#include "client/app/view/layout.hpp"
+#include "client/app/layout.hpp"
 
 #include <algorithm>
 #include <cmath>
 
 #include "common/util/errors.hpp"
 
-namespace fovea::client::view {
+namespace fovea::client {
 
 namespace {
 
@@ -25,6 +25,12 @@ std::optional<Layout> parse_layout(std::string_view name) {
     for (const auto& n : names)
         if (name == n.name) return n.layout;
     return std::nullopt;
+}
+
+Layout parse_layout_option(const std::string& name) {
+    if (const auto layout = parse_layout(name)) return *layout;
+    throw common::UsageError("--layout '" + name +
+                             "': expected 3d, four-up, axial, coronal or sagittal");
 }
 
 std::string to_string(Layout layout) {
@@ -134,4 +140,4 @@ void paint(Canvas& canvas, const Fit& fit, const SliceImage& slice) {
     });
 }
 
-}  // namespace fovea::client::view
+}  // namespace fovea::client

@@ -1,9 +1,10 @@
 #pragma once
-// Frame composition for the volume view: one finished picture — the 3-D pane rendered at its
-// pane's size and the slices through the fovea scaled up to fill theirs, painted into the one
-// canvas the window shows — with what made it and where each pane lies, so that what is drawn
-// and what a click picks (picking.hpp) come from the same rectangles. No window: the render
-// thread composes, the UI only shows and reads.
+// Composition of a layout's picture, for fovea-view's window and fovea-client --layout alike:
+// one finished picture — the 3-D pane rendered at its pane's size and the slices through the
+// fovea scaled up to fill theirs, painted into one canvas — with what made it and where each
+// pane lies, so that what is drawn and what a click picks (view/picking.hpp) come from the same
+// rectangles. No window: fovea-view's render thread composes and its UI only shows and reads;
+// fovea-client writes the canvas.
 
 #include <array>
 #include <cstdint>
@@ -13,14 +14,14 @@
 #include <vector>
 
 #include "client/app/player.hpp"
-#include "client/app/view/layout.hpp"
+#include "client/app/layout.hpp"
 #include "client/render/image.hpp"
 #include "client/render/slices.hpp"
 #include "client/render/view.hpp"
 
-namespace fovea::client::view::detail {
+namespace fovea::client {
 
-/// Colours in a Frame's colour bar: the TF sampled evenly over its range.
+/// Colours in a ComposedFrame's colour bar: the TF sampled evenly over its range.
 inline constexpr int colour_bar_samples = 256;
 
 /// A slice pane of a finished picture: where its slice sits on the canvas and what each of its
@@ -32,7 +33,7 @@ struct SlicePane {
 };
 
 /// One finished picture and what made it.
-struct Frame {
+struct ComposedFrame {
     Image image;    ///< the 3-D picture (empty in a slice-only layout)
     Canvas canvas;  ///< what the window shows: the panes painted in
     Layout layout = Layout::volume;
@@ -53,7 +54,7 @@ struct Frame {
 /// view alone is its picture as rendered with `wanted` (the canvas is that picture, pixel for
 /// pixel); in the other layouts the 3-D pane is rendered at the pane's size and each slice is
 /// scaled up to fill its pane. Leaves player.options().render at `wanted`.
-std::shared_ptr<Frame> compose(Player& player, Layout layout, int canvas_side,
+std::shared_ptr<ComposedFrame> compose(Player& player, Layout layout, int canvas_side,
                                const RenderSettings& wanted);
 
-}  // namespace fovea::client::view::detail
+}  // namespace fovea::client

@@ -1,9 +1,9 @@
-#include "client/app/view/frame.hpp"
+#include "client/app/composition.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-namespace fovea::client::view::detail {
+namespace fovea::client {
 
 namespace {
 
@@ -14,9 +14,9 @@ std::uint8_t to_8bit(float v) {
 
 }  // namespace
 
-std::shared_ptr<Frame> compose(Player& player, Layout layout, int canvas_side,
+std::shared_ptr<ComposedFrame> compose(Player& player, Layout layout, int canvas_side,
                                const RenderSettings& wanted) {
-    auto frame = std::make_shared<Frame>();
+    auto frame = std::make_shared<ComposedFrame>();
     frame->layout = layout;
     const auto& g = player.fovea();
     frame->fovea = {std::int64_t(std::floor(g[0])), std::int64_t(std::floor(g[1])),
@@ -65,4 +65,4 @@ std::shared_ptr<Frame> compose(Player& player, Layout layout, int canvas_side,
     return frame;
 }
 
-}  // namespace fovea::client::view::detail
+}  // namespace fovea::client

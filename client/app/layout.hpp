@@ -1,5 +1,6 @@
 #pragma once
-// Layouts of fovea-view's image area: the 3-D view alone, 3D Slicer's "four-up" (axial top
+// Layouts of a volume picture, fovea-view's image area and fovea-client --layout alike: the
+// 3-D view alone, 3D Slicer's "four-up" (axial top
 // left, 3-D top right, sagittal bottom left, coronal bottom right), or one slice filling the
 // area. The window shows one picture, the canvas: the render thread paints each pane's picture
 // into it, and a click is mapped back through the same rectangles, so what is drawn and what
@@ -14,12 +15,14 @@
 
 #include "client/render/slices.hpp"
 
-namespace fovea::client::view {
+namespace fovea::client {
 
 enum class Layout { volume, four_up, axial, coronal, sagittal };
 
 /// "3d", "four-up", "axial", "coronal", "sagittal"; nullopt for anything else.
 std::optional<Layout> parse_layout(std::string_view name);
+/// parse_layout for a command line: throws common::UsageError naming --layout and the names.
+Layout parse_layout_option(const std::string& name);
 std::string to_string(Layout layout);
 /// The next layout in the order above (the L key), wrapping round.
 Layout next_layout(Layout layout);
@@ -83,4 +86,4 @@ void paint(Canvas& canvas, const Fit& fit, const std::vector<std::uint8_t>& rgb)
 /// Paints a gray slice into `canvas` at `fit`, nearest.
 void paint(Canvas& canvas, const Fit& fit, const SliceImage& slice);
 
-}  // namespace fovea::client::view
+}  // namespace fovea::client
