@@ -20,6 +20,7 @@
 #include "client/app/picture_options.hpp"
 #include "client/app/player.hpp"
 #include "client/app/tf_range_options.hpp"
+#include "client/app/volume_options.hpp"
 #include "client/io/recording_file.hpp"
 #include "client/net/connection.hpp"
 #include "common/foveal/fovea.hpp"
@@ -547,36 +548,20 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     app.fallthrough();
     app.require_subcommand(0, 1);
     CommonOptions o;
-    std::string server, dataset, fovea, fovea_mm, until_text = "done", record, bandwidth,
-                                                  replay_file;
+    VolumeArgs v;  // --server, --dataset, --fovea, --view, ... as fovea-view
+    std::string until_text = "done", record, replay_file;
     double quantize = 0;
-    app.add_option("--server", server, "HOST:PORT of fovea-server");
+    add_volume_options(app, v);
     AccessArgs access_args;
     add_access_options(app, access_args);
-    app.add_option("--dataset", dataset, "data set name (see list)");
-    app.add_option("--fovea", fovea, "fovea voxel i,j,k (default: the centre)");
-    app.add_option("--fovea-mm", fovea_mm,
-                   "fovea in world mm x,y,z (RAS; the nearest voxel under the data set's affine)");
     app.add_option("--turntable", o.player.turntable,
                    "after the stream, N pictures of the final volume turning once about the "
                    "view's up axis (turn_000.png …)")
         ->check(CLI::Range(0, 3600));
-    app.add_option("--view", o.view,
-                   "view in the world frame: left, right, anterior, posterior, superior, "
-                   "inferior, +x, -x, +y, -y, +z, -z or az=DEG,el=DEG[,roll=DEG] (default +x)");
-    app.add_option("--size", o.player.render.size,
-                   "longer image side in pixels (default: one "
-                   "pixel per voxel column)");
-    app.add_option("--tf", o.player.tf,
-                   "transfer function: a preset (grayscale, mri-brain, ct-bone, ct-soft-tissue, "
-                   "hot) or a ParaView JSON file (default mri-brain)");
     add_tf_range_options(app, o.tf_range);
     app.add_option("--opacity-unit", o.player.opacity_unit,
                    "length of material a point's opacity refers to (default: smallest spacing)");
     add_picture_options(app, o.picture);
-    app.add_option("--renderer", o.renderer,
-                   "thick (default: thick rays, adaptive exact rays off-axis), exact, "
-                   "leaves or straightforward");
     app.add_flag("--slices", o.player.slices,
                  "also write the axial, coronal and sagittal slices through the fovea each frame "
                  "(slice_axial_00001.png …; patient's right on the left unless --neurological)");
@@ -606,7 +591,6 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
     app.add_option("--record", record, "record the received frames to FILE.fvs");
     app.add_option("--save-volume", o.player.save_volume,
                    "write the held foveated volume (.nrrd, .nhdr, .nii, .nii.gz) at the end");
-    app.add_option("--bandwidth", bandwidth, "ask the server for at most this rate, e.g. 100M");
     app.add_option("--quantize", quantize, "lossy mode: quantisation step (default 0: lossless)")
         ->check(CLI::Range(0.0, 1e9));
     app.add_option("--threads", o.threads, "render threads (default: all cores)");
@@ -636,28 +620,32 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
         "(the fovea marked, the fisheye's scale) and the "
         "access options (--tls, --ca, --token-file) of fovea-client (see fovea-client --help).");
     if (const auto code = cli::parse(app, "fovea-client", argc, argv, out, err)) return *code;
+    o.view = v.view;
+    o.player.render.size = v.size;
+    o.player.tf = v.tf;
+    o.renderer = v.renderer;
     try {
         if (list->parsed()) {
-            if (server.empty()) throw UsageError("list needs --server HOST:PORT");
-            return list_datasets(server, access_args.resolve(), out);
+            if (v.server.empty()) throw UsageError("list needs --server HOST:PORT");
+            return list_datasets(v.server, access_args.resolve(), out);
         }
         if (map_cmd->parsed()) {
-            if (server.empty() || dataset.empty() || fovea.empty()) {
+            if (v.server.empty() || v.dataset.empty() || v.fovea.empty()) {
                 throw UsageError(
                     "map needs --server HOST:PORT, --dataset NAME and --fovea LON,LAT");
             }
-            const auto pos = parse_vec3(fovea + ",0", "--fovea");
+            const auto pos = parse_vec3(v.fovea + ",0", "--fovea");
             if (pos[0] < -180 || pos[0] > 180 || pos[1] < -90 || pos[1] > 90) {
-                throw UsageError("--fovea '" + fovea + "': expected LON,LAT in degrees");
+                throw UsageError("--fovea '" + v.fovea + "': expected LON,LAT in degrees");
             }
             map_options.distortion = map_args.distortion;
             map_options.smoothing.gamma = map_args.gamma;
             map_options.extent_km = map_args.extent_km;
             map_options.layers = map_args.layers;
             map_options.where = map_args.where;
-            map_options.server = server;
+            map_options.server = v.server;
             map_options.access = access_args.resolve();
-            map_options.dataset = dataset;
+            map_options.dataset = v.dataset;
             map_options.lon = pos[0];
             map_options.lat = pos[1];
             map_options.size_px = o.player.render.size > 0 ? o.player.render.size : 512;
@@ -667,25 +655,19 @@ int run_headless(int argc, const char* const* argv, std::istream& in, std::ostre
         }
         PlayerOptions options = resolve(o);
         if (replay_cmd->parsed()) return replay(replay_file, options, out, err);
-        if (server.empty() || dataset.empty()) {
-            throw UsageError("streaming needs --server HOST:PORT and --dataset NAME");
-        }
-        if (!fovea.empty() && !fovea_mm.empty()) {
-            throw UsageError(
-                "give at most one of --fovea i,j,k or --fovea-mm x,y,z (default: the centre)");
-        }
+        check_volume_stream(v);
         const Until until = parse_until(until_text);
-        const std::uint64_t bps = bandwidth.empty() ? 0 : parse_bandwidth_bps(bandwidth);
+        const std::uint64_t bps = v.bandwidth.empty() ? 0 : parse_bandwidth_bps(v.bandwidth);
         // A world fovea goes to the server as it is (PROTOCOL.md §3.5, kind 2): the server
         // and the player both resolve it through the data set's affine.
         std::optional<proto::FoveaSpec> spec;
-        if (!fovea.empty()) spec = voxel_spec(parse_voxel(fovea, "--fovea"));
-        if (!fovea_mm.empty()) {
-            spec = proto::FoveaSpec{proto::FoveaKind::world_mm, parse_vec3(fovea_mm, "--fovea-mm")};
+        if (!v.fovea.empty()) spec = voxel_spec(parse_voxel(v.fovea, "--fovea"));
+        if (!v.fovea_mm.empty()) {
+            spec = proto::FoveaSpec{proto::FoveaKind::world_mm, parse_vec3(v.fovea_mm, "--fovea-mm")};
         }
         // On a terminal unless --quiet; --progress asks for it anywhere (logs, tests).
         const bool progress = !quiet && (force_progress || isatty(STDERR_FILENO));
-        return stream(server, access_args.resolve(), dataset, spec, until, bps, quantize, record,
+        return stream(v.server, access_args.resolve(), v.dataset, spec, until, bps, quantize, record,
                       options, progress, in, out, err);
     } catch (const UsageError& e) {
         err << "fovea-client: " << e.what() << "\n";

@@ -20,26 +20,10 @@ int run_view(int argc, const char* const* argv, std::ostream& out, std::ostream&
         "fovea-view: stream a volume from fovea-server into a window (`fovea-view map --help`: "
         "a map through the fisheye)"};
     detail::ViewArgs a;
-    app.add_option("--server", a.server, "HOST:PORT of fovea-server")->required();
+    add_volume_options(app, a);  // --server, --dataset, --fovea, --view, ... as fovea-client
     add_access_options(app, a.access);
-    app.add_option("--dataset", a.dataset, "data set name")->required();
-    auto* fovea =
-        app.add_option("--fovea", a.fovea, "first fovea voxel i,j,k (default: the centre)");
-    app.add_option("--fovea-mm", a.fovea_mm,
-                   "first fovea as a world position x,y,z in mm (RAS), converted to the nearest "
-                   "voxel with the data set's affine once the stream is open")
-        ->excludes(fovea);
-    app.add_option("--view", a.view,
-                   "view in the world frame: left, right, anterior, posterior, superior, "
-                   "inferior, +x, -x, +y, -y, +z, -z or az=DEG,el=DEG[,roll=DEG] (default +x)");
-    app.add_option("--size", a.size, "longer image side in pixels (default: one per column)");
-    app.add_option("--tf", a.tf,
-                   "transfer function: a preset (grayscale, mri-brain, ct-bone, ct-soft-tissue, "
-                   "hot) or a ParaView JSON file (default mri-brain)");
     add_tf_range_options(app, a.tf_range);
-    app.add_option("--renderer", a.renderer, "thick (default), straightforward or leaves");
     add_picture_options(app, a.picture);
-    app.add_option("--bandwidth", a.bandwidth, "ask the server for at most this rate, e.g. 100M");
     add_layout_option(app, a.layout, /*window=*/true);
     app.add_flag("--neurological", a.neurological,
                  "slices with the patient's right on the screen's right (default radiological: "
@@ -48,6 +32,7 @@ int run_view(int argc, const char* const* argv, std::ostream& out, std::ostream&
     app.add_option("--script", a.script, "play timed input from FILE");
     if (const auto code = common::cli::parse(app, "fovea-view", argc, argv, out, err)) return *code;
     try {
+        check_volume_stream(a);
         return detail::stream_view(a, out, err);
     } catch (const UsageError& e) {
         err << "fovea-view: " << e.what() << "\n";

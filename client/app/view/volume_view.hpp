@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 
+#include "client/app/volume_options.hpp"
 #include "client/app/access_options.hpp"
 #include "client/app/picture_options.hpp"
 #include "client/app/tf_range_options.hpp"
@@ -14,14 +15,14 @@
 namespace fovea::client::view::detail {
 
 /// The volume view's command-line options (parsed by run_view).
-struct ViewArgs {
-    std::string server, dataset, fovea, fovea_mm, view = "+x", tf = "mri-brain", renderer = "thick";
-    std::string bandwidth, script;
+/// fovea-view's options: the stream and picture options fovea-client takes too, and the
+/// window's own.
+struct ViewArgs : VolumeArgs {
+    std::string script;
     TfRangeArgs tf_range;  ///< --window/--level or --tf-range
     PictureArgs picture;   ///< --background, --emphasis, --post-filter (as fovea-client)
     std::string layout = "3d";  ///< 3d, four-up, axial, coronal, sagittal
     bool neurological = false;  ///< slices: the patient's right on the screen's right
-    int size = 0;
     bool no_panel = false;
     AccessArgs access;  ///< --tls, --ca, --token-file, --allow-plaintext-token
 };
