@@ -25,6 +25,11 @@ add_library(fovea_client
   map/planar_map.cpp
   map/geometry.cpp
   map/line_smoothing.cpp
+  map/smoothing/segment_grid.cpp
+  map/smoothing/original_index.cpp
+  map/smoothing/line_network.cpp
+  map/smoothing/bezier_fit.cpp
+  map/smoothing/disc_problem.cpp
   map/fisheye.cpp
   map/map_view.cpp
   map/map_store.cpp
