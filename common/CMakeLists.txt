@@ -32,6 +32,7 @@ add_library(fovea_common
   geo/map_data.cpp
   geo/azimuthal.cpp
   geo/tile_pyramid.cpp
+  geo/segment_predicates.cpp
 )
 add_library(fovea::common ALIAS fovea_common)
 target_include_directories(fovea_common PUBLIC ${PROJECT_SOURCE_DIR})

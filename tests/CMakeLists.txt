@@ -103,6 +103,8 @@ fovea_add_test(test_image_io      client/test_image_io.cpp      LABELS unit
 fovea_add_test(test_map_data      common/test_map_data.cpp      LABELS integration)
 fovea_add_test(test_azimuthal     common/test_azimuthal.cpp     LABELS unit LIBS ${GEOGRAPHICLIB_LIBRARY})
 fovea_add_test(test_tile_pyramid  common/test_tile_pyramid.cpp  LABELS integration)
+fovea_add_test(test_segment_predicates common/test_segment_predicates.cpp LABELS unit
+               LIBS Boost::headers)
 fovea_add_test(test_map_codec     proto/test_map_codec.cpp      LABELS unit LIBS fovea::proto)
 fovea_add_test(test_map_store     client/test_map_store.cpp     LABELS unit LIBS fovea::client)
 fovea_add_test(test_fisheye       client/test_fisheye.cpp       LABELS unit LIBS fovea::client)

@@ -1,13 +1,9 @@
 #pragma once
 // Exact planar predicates for the line smoothing (thesis §4.3.2: a replacement is kept only if
 // it creates no intersection): the topology test must not be fooled by rounding, so every
-// yes/no answer here is exact for finite double coordinates.
-//
-// The orientation sign uses Shewchuk's filter: the plain double determinant decides when it is
-// clear of its error bound; otherwise the six products of the expanded determinant are formed
-// exactly with fma (TwoProduct) and summed exactly as a floating-point expansion, whose sign
-// is the sign of its largest component. Exact as long as no product underflows, which pixel
-// coordinates (|x| between 1e-150 and 1e150 or zero) never do.
+// yes/no answer here is exact for finite double coordinates. They are the shared templates of
+// common/geo/segment_predicates.hpp (which the tile pyramid uses for its integer grid) taken
+// at Point2; that header says how they stay exact.
 
 #include "client/map/planar_map.hpp"
 

@@ -6,6 +6,7 @@
 #include <set>
 #include <unordered_map>
 
+#include "common/geo/segment_predicates.hpp"
 #include "common/util/errors.hpp"
 
 namespace fovea::common::geo {
@@ -18,32 +19,10 @@ struct Segment {
     std::uint32_t index = 0;  // segment index within its line
 };
 
-int orientation(const GridPoint& p, const GridPoint& q, const GridPoint& r) {
-    // Coordinates stay below 2^31, so the cross product fits in 64 bits exactly.
-    const std::int64_t v = (q.x - p.x) * (r.y - p.y) - (q.y - p.y) * (r.x - p.x);
-    return (v > 0) - (v < 0);
-}
-
-bool on_segment(const GridPoint& p, const GridPoint& q, const GridPoint& r) {
-    return std::min(p.x, r.x) <= q.x && q.x <= std::max(p.x, r.x) && std::min(p.y, r.y) <= q.y &&
-           q.y <= std::max(p.y, r.y);
-}
-
-bool intersects(const GridPoint& a, const GridPoint& b, const GridPoint& c, const GridPoint& d) {
-    const int o1 = orientation(a, b, c), o2 = orientation(a, b, d);
-    const int o3 = orientation(c, d, a), o4 = orientation(c, d, b);
-    if (o1 != o2 && o3 != o4) return true;
-    if (o1 == 0 && on_segment(a, c, b)) return true;
-    if (o2 == 0 && on_segment(a, d, b)) return true;
-    if (o3 == 0 && on_segment(c, a, d)) return true;
-    if (o4 == 0 && on_segment(c, b, d)) return true;
-    return false;
-}
-
 // Two segments that meet only at one shared end point touch, they do not cross: that is how
 // consecutive segments of a line, and lines at a junction, meet.
 bool crosses(const Segment& s, const Segment& t) {
-    if (!intersects(s.a, s.b, t.a, t.b)) return false;
+    if (!segments_intersect(s.a, s.b, t.a, t.b)) return false;
     const GridPoint* shared = nullptr;
     if (s.a == t.a || s.a == t.b) shared = &s.a;
     if (s.b == t.a || s.b == t.b) shared = shared ? nullptr : &s.b;
@@ -51,11 +30,7 @@ bool crosses(const Segment& s, const Segment& t) {
     // They share exactly one end point: a crossing only when they also overlap along a line.
     const GridPoint& s_other = (*shared == s.a) ? s.b : s.a;
     const GridPoint& t_other = (*shared == t.a) ? t.b : t.a;
-    if (orientation(s.a, s.b, t_other) != 0) return false;
-    // Collinear: overlapping when the two other ends lie on the same side of the shared point.
-    const std::int64_t dot = (s_other.x - shared->x) * (t_other.x - shared->x) +
-                             (s_other.y - shared->y) * (t_other.y - shared->y);
-    return dot > 0;
+    return adjacent_segments_overlap(*shared, s_other, t_other);
 }
 
 // Every crossing pair's lines, through a uniform grid of cells over the segments' boxes.
@@ -170,6 +145,9 @@ TilePyramid TilePyramid::build(const MapData& map, const PyramidOptions& options
     if (options.zooms < 1 || options.zooms > 16 || options.units_per_tile < 16) {
         throw UsageError("tile pyramid: zooms must be 1..16 and units_per_tile >= 16");
     }
+    // The crossing checks are exact only on a grid within the predicates' bound.
+    if (options.units_per_tile > (max_exact_integer >> (options.zooms - 1)))
+        throw UsageError("tile pyramid: units_per_tile << (zooms - 1) must stay below 2^62");
     TilePyramid p;
     p.m_map = map;
     p.m_options = options;

@@ -48,9 +48,11 @@ struct TileRun {
 };
 
 struct PyramidOptions {
-    int zooms = 7;                       ///< zoom levels 0..zooms−1
-    std::int64_t units_per_tile = 4096;  ///< grid units across a finest-zoom tile
-    double pixels_per_tile = 256;        ///< the tolerance is about one of these pixels
+    int zooms = 7;  ///< zoom levels 0..zooms−1
+    /// Grid units across a finest-zoom tile, >= 16, with units_per_tile · 2^(zooms−1) below
+    /// 2^62 (the exact crossing checks need it; segment_predicates.hpp).
+    std::int64_t units_per_tile = 4096;
+    double pixels_per_tile = 256;  ///< the tolerance is about one of these pixels
 };
 
 class TilePyramid {
