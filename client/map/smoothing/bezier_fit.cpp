@@ -48,7 +48,7 @@ double max_segment(const std::vector<Point2>& pts) {
 }
 
 bool fit_bezier(Point2 in, Point2 out, Point2 t0, Point2 t1, int mode, double target, Point2 c,
-                std::vector<Point2>& pts) {
+                std::vector<Point2>& pts, BezierHandles* handles) {
     const double chord = dist(in, out);
     const double max_handle = max_handle_fraction * chord;
     auto area = [&](double alpha, double beta, int n) {
@@ -113,6 +113,7 @@ bool fit_bezier(Point2 in, Point2 out, Point2 t0, Point2 t1, int mode, double ta
         n = std::max(n + 1, static_cast<int>(std::ceil(n * longest / max_segment_px)));
         ok = false;
     }
+    if (ok && handles != nullptr) *handles = {alpha, beta};
     return ok;
 }
 

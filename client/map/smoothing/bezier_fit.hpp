@@ -43,12 +43,19 @@ void sample_bezier(Point2 p0, Point2 p3, Point2 t0, Point2 t1, double alpha, dou
 /// The longest segment of a polyline (pixels; 0 with fewer than two points).
 double max_segment(const std::vector<Point2>& pts);
 
+/// The two handle lengths of a fitted curve (pixels): p1 = in + alpha · t0, p2 = out − beta · t1.
+struct BezierHandles {
+    double alpha = 0;
+    double beta = 0;
+};
+
 /// Fits one curve from `in` to `out` (their distance, the chord, > 1e-6 px) with unit tangents
 /// t0, t1 and handle mode `mode` (see first_handle_mode) whose closed_area about `c` is
 /// `target`, with handles in [0, max_handle_fraction · chord] and segments of at most
-/// max_segment_px. Writes the samples (in first, out last) to `pts` and returns true; false
-/// when no such handles exist or the sampling does not settle within four refinements.
+/// max_segment_px. Writes the samples (in first, out last) to `pts`, and the handles to
+/// `handles` if given, and returns true; false when no such handles exist or the sampling does
+/// not settle within four refinements.
 bool fit_bezier(Point2 in, Point2 out, Point2 t0, Point2 t1, int mode, double target, Point2 c,
-                std::vector<Point2>& pts);
+                std::vector<Point2>& pts, BezierHandles* handles = nullptr);
 
 }  // namespace fovea::client::map::smoothing
