@@ -110,6 +110,12 @@ fovea_add_test(test_map_store     client/test_map_store.cpp     LABELS unit LIBS
 fovea_add_test(test_fisheye       client/test_fisheye.cpp       LABELS unit LIBS fovea::client)
 fovea_add_test(test_line_smoothing client/test_line_smoothing.cpp LABELS unit
                LIBS fovea::client GEOS::geos_c)
+# The smoothing's internal pieces (client/map/smoothing/), each alone.
+fovea_add_test(test_bezier_fit    client/test_bezier_fit.cpp    LABELS unit LIBS fovea::client)
+fovea_add_test(test_disc_problem  client/test_disc_problem.cpp  LABELS unit LIBS fovea::client)
+fovea_add_test(test_segment_grid  client/test_segment_grid.cpp  LABELS unit LIBS fovea::client)
+fovea_add_test(test_segment_grid_real client/test_segment_grid_real.cpp LABELS integration
+               LIBS fovea::client)
 fovea_add_test(test_map_drawing   client/test_map_drawing.cpp   LABELS unit
                LIBS fovea::client PkgConfig::CAIRO nlohmann_json::nlohmann_json)
 
