@@ -14,3 +14,11 @@ target_compile_definitions(bench_map PRIVATE FOVEA_DATASETS_DIR="${PROJECT_SOURC
 add_executable(bench_bytes bench_bytes.cpp)
 target_link_libraries(bench_bytes PRIVATE fovea::proto fovea::common zstd::libzstd_shared ZLIB::ZLIB)
 target_compile_definitions(bench_bytes PRIVATE FOVEA_DATASETS_DIR="${PROJECT_SOURCE_DIR}/datasets")
+
+# The smoother's segment queries: our grids against Boost.Geometry's R-tree, our orientation
+# against GEOS's (docs/performance.md).
+add_executable(bench_segment_index bench_segment_index.cpp)
+target_link_libraries(bench_segment_index PRIVATE fovea::client Boost::headers GEOS::geos_c
+                      benchmark::benchmark)
+target_compile_definitions(bench_segment_index PRIVATE FOVEA_DATASETS_DIR="${PROJECT_SOURCE_DIR}/datasets")
+
