@@ -9,18 +9,6 @@
 
 namespace fovea::client::map::smoothing {
 
-double vertex_energy(Point2 a, Point2 p, Point2 b, double d2, const SmoothingParams& params) {
-    const Point2 e1{p.x - a.x, p.y - a.y};
-    const Point2 e2{b.x - p.x, b.y - p.y};
-    const double l1 = std::hypot(e1.x, e1.y);
-    const double l2 = std::hypot(e2.x, e2.y);
-    const double mean = (l1 + l2) / 2;
-    double theta = 0;
-    if (l1 > 0 && l2 > 0) theta = std::atan2(e1.x * e2.y - e1.y * e2.x, e1.x * e2.x + e1.y * e2.y);
-    return params.curvature_weight * theta * theta / std::max(mean, 1e-9) +
-           params.distortion_weight * d2 * mean;
-}
-
 LineNetwork::LineNetwork(const PlanarMap& input, const OriginalIndex& original,
                          double disc_radius_px)
     : m_input(input), m_segments(bounds_of(input, 2 * disc_radius_px), disc_radius_px) {

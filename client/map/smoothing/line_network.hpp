@@ -11,6 +11,8 @@
 // Internal to client/map. Vertices are never removed: a replaced one is marked dead, and new
 // ones are appended, so ids stay valid for the whole smoothing.
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <utility>
@@ -30,7 +32,19 @@ inline constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
 /// ∫ w_c κ² ds, the squared turning angle over the mean length of its two segments, plus its
 /// share of ∫ w_d d² ds, the squared distance `d2` (pixels²) to the original line times that
 /// same length.
-double vertex_energy(Point2 a, Point2 p, Point2 b, double d2, const SmoothingParams& params);
+/// Inline: the pass and the disc sub-problem call it for every vertex they score.
+inline double vertex_energy(Point2 a, Point2 p, Point2 b, double d2,
+                            const SmoothingParams& params) {
+    const Point2 e1{p.x - a.x, p.y - a.y};
+    const Point2 e2{b.x - p.x, b.y - p.y};
+    const double l1 = std::hypot(e1.x, e1.y);
+    const double l2 = std::hypot(e2.x, e2.y);
+    const double mean = (l1 + l2) / 2;
+    double theta = 0;
+    if (l1 > 0 && l2 > 0) theta = std::atan2(e1.x * e2.y - e1.y * e2.x, e1.x * e2.x + e1.y * e2.y);
+    return params.curvature_weight * theta * theta / std::max(mean, 1e-9) +
+           params.distortion_weight * d2 * mean;
+}
 
 struct Vertex {
     Point2 p;

@@ -44,6 +44,19 @@ OriginalIndex::OriginalIndex(const PlanarMap& original, double cell)
     for (const Item& it : items) m_entries.push_back({it.line, it.seg});
 }
 
+// Inlined into distance2's ring loop, as it was when both lived in line_smoothing.cpp: out of
+// line it cost the whole smoothing about 2 % more instructions (callgrind, Connecticut).
+[[gnu::always_inline]] inline void OriginalIndex::scan_cell(std::size_t c, std::uint32_t line,
+                                                            Point2 p, const Polyline& orig,
+                                                            double& best) const {
+    const Entry* begin = m_entries.data() + m_start[c];
+    const Entry* end = m_entries.data() + m_start[c + 1];
+    const Entry* it = std::lower_bound(begin, end, line,
+                                       [](const Entry& e, std::uint32_t l) { return e.line < l; });
+    for (; it != end && it->line == line; ++it)
+        best = std::min(best, distance2_to_segment(p, orig[it->seg], orig[it->seg + 1]));
+}
+
 double OriginalIndex::distance2(std::uint32_t line, Point2 p) const {
     const Polyline& orig = (*m_lines)[line];
     if (orig.empty()) return 0;
@@ -76,16 +89,6 @@ void OriginalIndex::visit_ring(int ci, int cj, int k, F&& f) const {
         for (int i = ci - k; i <= ci + k; i += step)
             if (i >= 0 && i < nx) f(m_frame.index(i, j));
     }
-}
-
-void OriginalIndex::scan_cell(std::size_t c, std::uint32_t line, Point2 p, const Polyline& orig,
-                              double& best) const {
-    const Entry* begin = m_entries.data() + m_start[c];
-    const Entry* end = m_entries.data() + m_start[c + 1];
-    const Entry* it = std::lower_bound(begin, end, line,
-                                       [](const Entry& e, std::uint32_t l) { return e.line < l; });
-    for (; it != end && it->line == line; ++it)
-        best = std::min(best, distance2_to_segment(p, orig[it->seg], orig[it->seg + 1]));
 }
 
 }  // namespace fovea::client::map::smoothing
