@@ -14,6 +14,8 @@
 #include <vector>
 
 #include "common/geo/segment_predicates.hpp"
+#include "common/geo/tile_pyramid.hpp"
+#include "common/util/errors.hpp"
 
 namespace fovea::common::geo {
 namespace {
@@ -173,6 +175,18 @@ TEST(SegmentPredicates, DoubleOrientationIsExactWhereThePlainDeterminantIsNot) {
             naive_wrong += (naive > 0) - (naive < 0) != truth;
         }
     EXPECT_GT(naive_wrong, 0) << "the case must be one the plain determinant fails";
+}
+
+TEST(SegmentPredicates, TilePyramidRefusesAGridBeyondTheExactBound) {
+    MapData map;
+    map.arcs.push_back({{0, 0}, {1, 1}, {2, 0}});
+    PyramidOptions ok;
+    ok.zooms = 16;
+    ok.units_per_tile = max_exact_integer >> 15;  // the largest extent the predicates allow
+    EXPECT_NO_THROW(TilePyramid::build(map, ok));
+    PyramidOptions too_wide = ok;
+    too_wide.units_per_tile += 1;
+    EXPECT_THROW(TilePyramid::build(map, too_wide), UsageError);
 }
 
 }  // namespace
