@@ -365,21 +365,36 @@ int stream(const std::string& server, const Access& access, const std::string& d
         recording.emplace(record_path, unix_micros());
     }
     Player player(options);
+    // Ticks: render tick T once the receiver has caught up with T (see player.hpp).
+    const auto every_us = static_cast<std::uint64_t>(options.every.count()) * 1000;
+    std::uint64_t tick = every_us;
+    // Feeds one arrival as a replay does, first cutting the frame of each tick it comes after:
+    // the handshake too, which on a loaded machine can outlast the first tick (then the live
+    // run drew its first frame a tick earlier than its replay did).
+    const auto feed_at_its_time = [&](const Arrival& a) {
+        while (a.t_us > tick) {
+            if (player.changed()) player.frame(tick);
+            tick += every_us;
+        }
+        player.feed(a);
+    };
     std::vector<std::uint8_t> raw;
     auto send = [&](const proto::Message& m) {
         connection->send(m);
+        // One time for the record and the player, as the replay reads it.
+        const std::uint64_t t = micros_since(t0);
         if (recording) {
             std::vector<std::uint8_t> frame;
             proto::append_message(frame, m);
-            recording->append(micros_since(t0), true, frame);
+            recording->append(t, true, frame);
         }
-        player.feed({micros_since(t0), true, m, 0});
+        feed_at_its_time({t, true, m, 0});
     };
     auto receive = [&]() {
         proto::Message m = connection->receive(30s, &raw);
         const std::uint64_t t = micros_since(t0);
         if (recording) recording->append(t, false, raw);
-        player.feed({t, false, m, raw.size()});
+        feed_at_its_time({t, false, m, raw.size()});
         if (const auto* e = std::get_if<proto::Error>(&m)) throw NetError(e->sentence, e->code);
         return m;
     };
@@ -438,9 +453,6 @@ int stream(const std::string& server, const Access& access, const std::string& d
         }
     }).detach();
 
-    // Ticks: render tick T once the receiver has caught up with T (see player.hpp).
-    const auto every_us = static_cast<std::uint64_t>(options.every.count()) * 1000;
-    std::uint64_t tick = every_us;
     std::uint64_t rates_seen = 0;
     std::string failure;
     // What the player cannot apply (a malformed stream) ends the session: the receiver is
@@ -456,13 +468,7 @@ int stream(const std::string& server, const Access& access, const std::string& d
     // Feeds arrivals in order, first cutting the frame of each tick one comes after, as a
     // replay does.
     const auto feed_in_order = [&](std::deque<Arrival>& due) {
-        for (auto& a : due) {
-            while (a.t_us > tick) {
-                if (player.changed()) player.frame(tick);
-                tick += every_us;
-            }
-            player.feed(a);
-        }
+        for (auto& a : due) feed_at_its_time(a);
     };
     try {
         while (true) {

@@ -182,6 +182,33 @@ TEST_F(HeadlessClient, LiveRunAndItsRecordingGiveTheSameImages) {
     EXPECT_GE(n, 2u);
 }
 
+// A tick shorter than the handshake (connect, Hello, Opened): the live run must cut its first
+// frames where its replay does. It used to feed the handshake without looking at the clock, so
+// on a loaded machine (the handshake outlasting the 25 ms tick above) the live run drew a frame
+// one tick before its replay did, and the test above failed now and then.
+TEST_F(HeadlessClient, ATickShorterThanTheHandshakeCutsTheFramesItsReplayCuts) {
+    TempDir tmp;
+    const std::string opts = " --size 48 --every 1ms --until rate=3";
+    const ClientRun live = client(server_arg(*s_server) + " --dataset brainsmall --fovea 20,100,40" +
+                                  " --record " + (tmp / "r.fvs").string() + opts + " --out " +
+                                  (tmp / "live").string());
+    ASSERT_EQ(live.code, 0) << live.err;
+    const ClientRun replay =
+        client("replay " + (tmp / "r.fvs").string() + opts + " --out " + (tmp / "replay").string());
+    ASSERT_EQ(replay.code, 0) << replay.err;
+    const auto live_log = nlohmann::json::parse(slurp(tmp / "live" / "frames.json"));
+    const auto replay_log = nlohmann::json::parse(slurp(tmp / "replay" / "frames.json"));
+    ASSERT_EQ(live_log.size(), replay_log.size());
+    for (std::size_t i = 0; i < live_log.size(); ++i) {
+        EXPECT_EQ(live_log[i]["file"], replay_log[i]["file"]) << i;
+        EXPECT_EQ(live_log[i]["nodes"], replay_log[i]["nodes"]) << i;
+        if (live_log[i]["cut"] != "final") EXPECT_EQ(live_log[i]["t_ms"], replay_log[i]["t_ms"]) << i;
+        const std::string file = live_log[i]["file"];
+        EXPECT_EQ(slurp(tmp / "live" / file), slurp(tmp / "replay" / file)) << file;
+    }
+    EXPECT_GE(live_log.size(), 2u) << "tick frames besides the final one";
+}
+
 // The frames.json fields a replay must reproduce (the rest are timings and memory; the final
 // frame's time is when it was drawn).
 std::vector<nlohmann::json> cut_log(const fs::path& dir) {
