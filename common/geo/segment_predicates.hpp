@@ -91,6 +91,16 @@ int orientation(const P& a, const P& b, const P& c) {
 /// touch, a shared end point or a collinear overlap). Exact.
 template <PlanarPoint P>
 bool segments_intersect(const P& a, const P& b, const P& c, const P& d) {
+    // Closed segments that meet have overlapping boxes. For the smoothing's doubles, where a
+    // disc's candidates are mostly apart, these exact comparisons refuse most pairs before any
+    // orientation is formed (bench_map: the smoothing 2-4 % faster); the tile pyramid's
+    // integer pairs mostly overlap, and there the test only cost time (about 10 %).
+    if constexpr (std::is_floating_point_v<std::remove_cvref_t<decltype(a.x)>>) {
+        if (std::max(a.x, b.x) < std::min(c.x, d.x) || std::max(c.x, d.x) < std::min(a.x, b.x) ||
+            std::max(a.y, b.y) < std::min(c.y, d.y) || std::max(c.y, d.y) < std::min(a.y, b.y)) {
+            return false;
+        }
+    }
     const int o1 = orientation(a, b, c);
     const int o2 = orientation(a, b, d);
     const int o3 = orientation(c, d, a);
