@@ -1,7 +1,8 @@
 #pragma once
-// Brute-force references for the smoothing's segment indexes (test_segment_grid*.cpp): each
-// query the smoother makes, answered by a scan over every segment, compared with the index's
-// answer. Shared by the synthetic (unit) and the us-atlas (integration) tests.
+// Straightforward references for the smoothing's tests: the shoelace area (test_bezier_fit,
+// test_disc_problem), and for the segment indexes (test_segment_grid*.cpp) each query the
+// smoother makes, answered by a scan over every segment and compared with the index's answer,
+// shared by the synthetic (unit) and the us-atlas (integration) tests.
 
 #include <gtest/gtest.h>
 
@@ -17,6 +18,17 @@
 #include "client/map/smoothing/segment_grid.hpp"
 
 namespace fovea::client::map::smoothing::checks {
+
+/// Signed area of the polygon closed from the last point to the first (shoelace about the
+/// origin): counter-clockwise in (x, y) axes is positive.
+inline double shoelace(const std::vector<Point2>& pts) {
+    double twice = 0;
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+        const Point2 p = pts[i], q = pts[(i + 1) % pts.size()];
+        twice += p.x * q.y - q.x * p.y;
+    }
+    return twice / 2;
+}
 
 struct Seg {
     std::uint32_t id;

@@ -14,19 +14,12 @@
 #include <vector>
 
 #include "client/map/smoothing/bezier_fit.hpp"
+#include "tests/client/segment_index_checks.hpp"
 
 namespace fovea::client::map::smoothing {
 namespace {
 
-// Shoelace about the origin of the polygon closed from the last point to the first.
-double shoelace(const std::vector<Point2>& pts) {
-    double twice = 0;
-    for (std::size_t i = 0; i < pts.size(); ++i) {
-        const Point2 p = pts[i], q = pts[(i + 1) % pts.size()];
-        twice += p.x * q.y - q.x * p.y;
-    }
-    return twice / 2;
-}
+using checks::shoelace;
 
 Point2 lerp(Point2 a, Point2 b, double t) { return {a.x + t * (b.x - a.x), a.y + t * (b.y - a.y)}; }
 

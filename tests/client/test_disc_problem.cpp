@@ -17,6 +17,7 @@
 
 #include "client/map/geometry.hpp"
 #include "client/map/smoothing/disc_problem.hpp"
+#include "tests/client/segment_index_checks.hpp"
 
 namespace fovea::client::map::smoothing {
 namespace {
@@ -81,14 +82,7 @@ std::map<std::pair<std::uint32_t, std::uint32_t>, int> contacts(const PlanarMap&
     return out;
 }
 
-double shoelace(const std::vector<Point2>& pts) {
-    double twice = 0;
-    for (std::size_t i = 0; i < pts.size(); ++i) {
-        const Point2 p = pts[i], q = pts[(i + 1) % pts.size()];
-        twice += p.x * q.y - q.x * p.y;
-    }
-    return twice / 2;
-}
+using checks::shoelace;
 
 TEST(DiscProblem, RefusesThreePiecesThroughTheDisc) {
     std::mt19937_64 rng(1);
